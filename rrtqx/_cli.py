@@ -1,0 +1,58 @@
+"""Shared command-line plumbing: one-line usage errors, JSON output, exit codes.
+
+Exit codes (ARCHITECTURE.md): 0 everything checked holds, 1 a finding, 2 bad input or usage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+
+from rrtqx.errors import RrtqxError
+from rrtqx.io import dumps_json
+
+__all__ = ["OneLineParser", "run_main", "print_json", "EXIT_OK", "EXIT_FINDING", "EXIT_USAGE"]
+
+EXIT_OK = 0
+EXIT_FINDING = 1
+EXIT_USAGE = 2
+
+
+class UsageError(RrtqxError):
+    """A command line that cannot be parsed."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose errors are one line on stderr and exit code 2."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        raise UsageError(f"{self.prog}: error: {message}")
+
+
+def print_json(obj) -> None:
+    """Print one JSON object on stdout (and nothing else there)."""
+    sys.stdout.write(dumps_json(obj) + "\n")
+    sys.stdout.flush()
+
+
+def run_main(build_parser: Callable[[], argparse.ArgumentParser], argv: Sequence[str] | None) -> int:
+    """Parse ``argv`` and dispatch to ``args.func``; turn :class:`RrtqxError` into exit 2."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        func = getattr(args, "func", None)
+        if func is None:
+            parser.print_help(sys.stderr)
+            return EXIT_USAGE
+        return int(func(args))
+    except RrtqxError as exc:
+        msg = " ".join(str(exc).split())
+        prog = parser.prog
+        if not msg.startswith(prog):
+            msg = f"{prog}: error: {msg}"
+        print(msg, file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"{parser.prog}: interrupted", file=sys.stderr)
+        return 130
