@@ -1,0 +1,431 @@
+"""Scenarios: TOML files (or built-in presets) validated strictly into dataclasses.
+
+A scenario holds the game of the paper and everything a run needs around it. The tables
+``[system]`` (keys ``A``, ``B``, ``F``) and ``[cost]`` (keys ``M``, ``R``, ``gamma``, ``P_T``,
+``horizon``) are required; the others are optional:
+
+``[game]``
+    One boundary-value problem: ``x0``, ``x_r`` (length-n vectors), ``dt`` (simulation step,
+    default 1e-3 s).
+``[disturbance]``
+    ``kind`` in ``"zero"``, ``"sine"`` (``amplitude * sin(frequency * t + phase)`` on every
+    disturbance channel) or ``"uniform"`` (bounded random, piecewise constant over
+    ``hold`` seconds, uniform in ``[-amplitude, amplitude]``).
+``[learning]``
+    Learning-rate constants of (35)-(37): ``alpha_c``, ``alpha_a``, ``alpha_d``, the Bellman
+    window ``bellman_window`` (Delta t of (26), seconds) and ``learner`` (``"paper"`` or
+    ``"consistent"``).
+``[trigger]``
+    Event-trigger constants of (41): ``beta`` in [0, 1), Lipschitz constants ``L`` and ``L1``,
+    and ``upper_bar`` (the fraction of the threshold that fires an event; 0.95 in VI-A).
+``[navigation]``
+    ``start``, ``goal`` (length-n states), the admissible window ``rho`` in (0, 1) and the
+    ``perception_radius``.
+
+Every unknown key is an error naming it, every missing required key is an error naming it,
+and every value is checked for type, shape and range (:class:`rrtqx.errors.ScenarioError`,
+whose message starts with the file and the dotted key).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rrtqx.errors import RrtqxError, ScenarioError
+from rrtqx.problem import GameProblem
+
+__all__ = [
+    "Scenario",
+    "GameSpec",
+    "DisturbanceSpec",
+    "LearningSpec",
+    "TriggerSpec",
+    "NavigationSpec",
+    "load_scenario",
+    "parse_scenario",
+    "list_presets",
+]
+
+_PRESET_PACKAGE = "rrtqx.presets"
+
+# --------------------------------------------------------------------------------------
+# value parsers: each takes (value, key) and returns the parsed value or raises _Bad
+# --------------------------------------------------------------------------------------
+
+
+class _Bad(Exception):
+    """A value that does not fit; carries the message without the location prefix."""
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _matrix(value: Any) -> np.ndarray:
+    if not isinstance(value, list) or not value:
+        raise _Bad(f"expected a matrix as a non-empty list of rows; found {_typename(value)}")
+    if not all(isinstance(r, list) for r in value):
+        bad = next(i for i, r in enumerate(value) if not isinstance(r, list))
+        raise _Bad(f"expected a matrix as a list of rows; row {bad + 1} is {_typename(value[bad])}")
+    width = len(value[0])
+    if width == 0:
+        raise _Bad("expected non-empty rows; row 1 is empty")
+    for i, row in enumerate(value):
+        if len(row) != width:
+            raise _Bad(f"ragged rows: row {i + 1} has {len(row)} entries, row 1 has {width}")
+        for j, v in enumerate(row):
+            if not _is_number(v):
+                raise _Bad(f"expected real numbers; entry [{i + 1}, {j + 1}] is {_typename(v)} {v!r}")
+    arr = np.array(value, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        i, j = (int(k) for k in np.argwhere(~np.isfinite(arr))[0])
+        raise _Bad(f"expected finite entries; entry [{i + 1}, {j + 1}] is {arr[i, j]}")
+    return arr
+
+
+def _vector(value: Any) -> np.ndarray:
+    if not isinstance(value, list) or not value:
+        raise _Bad(f"expected a non-empty list of numbers; found {_typename(value)}")
+    for i, v in enumerate(value):
+        if not _is_number(v):
+            raise _Bad(f"expected real numbers; entry {i + 1} is {_typename(v)} {v!r}")
+    arr = np.array(value, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise _Bad(f"expected finite entries; entry {int(np.argmax(~np.isfinite(arr))) + 1} is not finite")
+    return arr
+
+
+def _real(lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False, hi_open: bool = False,
+          what: str = "a real number") -> Callable[[Any], float]:
+    def parse(value: Any) -> float:
+        if not _is_number(value):
+            raise _Bad(f"expected {what}; found {_typename(value)} {value!r}")
+        v = float(value)
+        if not math.isfinite(v):
+            raise _Bad(f"expected {what}; found {v}")
+        if v < lo or (lo_open and v == lo) or v > hi or (hi_open and v == hi):
+            lb = "(" if lo_open else "["
+            rb = ")" if hi_open else "]"
+            raise _Bad(f"expected {what} in {lb}{lo:g}, {hi:g}{rb}; found {v:g}")
+        return v
+    return parse
+
+
+def _choice(*options: str) -> Callable[[Any], str]:
+    def parse(value: Any) -> str:
+        if not isinstance(value, str) or value not in options:
+            raise _Bad(f"expected one of {', '.join(repr(o) for o in options)}; found {value!r}")
+        return value
+    return parse
+
+
+def _text(value: Any) -> str:
+    if not isinstance(value, str):
+        raise _Bad(f"expected a string; found {_typename(value)}")
+    return value
+
+
+def _typename(v: Any) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a float", str: "a string", list: "a list",
+            dict: "a table"}.get(type(v), type(v).__name__)
+
+
+_POSITIVE = _real(0.0, lo_open=True, what="a positive number")
+_NONNEG = _real(0.0, what="a non-negative number")
+
+_REQUIRED = object()
+
+#: The schema: table -> key -> (parser, default). ``_REQUIRED`` marks a required key.
+_SCHEMA: dict[str, dict[str, tuple[Callable[[Any], Any], Any]]] = {
+    "system": {"A": (_matrix, _REQUIRED), "B": (_matrix, _REQUIRED), "F": (_matrix, _REQUIRED)},
+    "cost": {
+        "M": (_matrix, _REQUIRED),
+        "R": (_matrix, _REQUIRED),
+        "gamma": (_real(what="a positive number"), _REQUIRED),
+        "P_T": (_matrix, _REQUIRED),
+        "horizon": (_real(what="a positive number"), _REQUIRED),
+    },
+    "game": {"x0": (_vector, _REQUIRED), "x_r": (_vector, _REQUIRED), "dt": (_POSITIVE, 1e-3)},
+    "disturbance": {
+        "kind": (_choice("zero", "sine", "uniform"), "zero"),
+        "amplitude": (_NONNEG, 0.0),
+        "frequency": (_NONNEG, 1.0),
+        "phase": (_real(), 0.0),
+        "hold": (_POSITIVE, 0.1),
+    },
+    "learning": {
+        "alpha_c": (_POSITIVE, _REQUIRED),
+        "alpha_a": (_POSITIVE, _REQUIRED),
+        "alpha_d": (_POSITIVE, _REQUIRED),
+        "bellman_window": (_POSITIVE, 0.01),
+        "learner": (_choice("paper", "consistent"), "paper"),
+    },
+    "trigger": {
+        "beta": (_real(0.0, 1.0, hi_open=True, what="a number"), _REQUIRED),
+        "L": (_POSITIVE, _REQUIRED),
+        "L1": (_POSITIVE, _REQUIRED),
+        "upper_bar": (_real(0.0, 1.0, lo_open=True, what="a fraction"), 0.95),
+    },
+    "navigation": {
+        "start": (_vector, _REQUIRED),
+        "goal": (_vector, _REQUIRED),
+        "rho": (_real(0.0, 1.0, lo_open=True, hi_open=True, what="a number"), _REQUIRED),
+        "perception_radius": (_POSITIVE, _REQUIRED),
+    },
+}
+_TOP_LEVEL = {"name": _text, "description": _text, "reference": _text}
+_REQUIRED_TABLES = ("system", "cost")
+
+
+# --------------------------------------------------------------------------------------
+# dataclasses
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class GameSpec:
+    """One boundary-value problem: drive ``x0`` to ``x_r`` over the horizon (Section VI-A)."""
+
+    x0: np.ndarray
+    x_r: np.ndarray
+    dt: float = 1e-3
+
+
+@dataclass(frozen=True)
+class DisturbanceSpec:
+    """The disturbance ``d(t)`` applied by the simulated world (and measured by the robot)."""
+
+    kind: str = "zero"
+    amplitude: float = 0.0
+    frequency: float = 1.0
+    phase: float = 0.0
+    hold: float = 0.1
+
+
+@dataclass(frozen=True)
+class LearningSpec:
+    """Learning rates of (35), (36), (37) and the Bellman window Delta t of (26)."""
+
+    alpha_c: float
+    alpha_a: float
+    alpha_d: float
+    bellman_window: float = 0.01
+    learner: str = "paper"
+
+
+@dataclass(frozen=True)
+class TriggerSpec:
+    """Event-trigger constants of (41): beta, L, L1 and the upper bar (Section VI-A: 95 %)."""
+
+    beta: float
+    L: float
+    L1: float
+    upper_bar: float = 0.95
+
+
+@dataclass(frozen=True, eq=False)
+class NavigationSpec:
+    """Navigation task of Section VI-B: start and goal states, rho, perception radius."""
+
+    start: np.ndarray
+    goal: np.ndarray
+    rho: float
+    perception_radius: float
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A validated scenario.
+
+    Attributes
+    ----------
+    name : str
+        Preset name or file stem.
+    problem : GameProblem
+        The game (1), (3).
+    game, learning, trigger, navigation : optional specs
+        ``None`` when the table is absent.
+    disturbance : DisturbanceSpec
+        Zero when the table is absent.
+    source : str
+        ``"preset:NAME"`` or the file path.
+    """
+
+    name: str
+    problem: GameProblem
+    disturbance: DisturbanceSpec = field(default_factory=DisturbanceSpec)
+    game: GameSpec | None = None
+    learning: LearningSpec | None = None
+    trigger: TriggerSpec | None = None
+    navigation: NavigationSpec | None = None
+    description: str = ""
+    reference: str = ""
+    source: str = ""
+
+
+# --------------------------------------------------------------------------------------
+# loading
+# --------------------------------------------------------------------------------------
+
+
+def list_presets() -> list[str]:
+    """Names of the scenarios shipped inside the package."""
+    root = resources.files(_PRESET_PACKAGE)
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".toml"))
+
+
+def load_scenario(spec: str | Path) -> Scenario:
+    """Load a scenario from a preset name or a TOML file path.
+
+    Parameters
+    ----------
+    spec : str or pathlib.Path
+        A preset name (see :func:`list_presets`) or a path to a ``.toml`` file.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        Missing file, TOML syntax error, unknown or missing key, or an invalid value; the
+        message names the file and the key.
+    """
+    text_spec = str(spec)
+    if text_spec in list_presets():
+        data = resources.files(_PRESET_PACKAGE).joinpath(f"{text_spec}.toml").read_bytes()
+        return _parse_bytes(data, origin=f"preset {text_spec}", name=text_spec, source=f"preset:{text_spec}")
+    path = Path(text_spec)
+    if not path.exists():
+        raise ScenarioError(
+            f"scenario {text_spec!r}: no such file, and not a preset (presets: {', '.join(list_presets())})"
+        )
+    if not path.is_file():
+        raise ScenarioError(f"scenario {text_spec!r}: not a regular file")
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(f"scenario {text_spec!r}: cannot read ({exc.strerror})") from None
+    return _parse_bytes(data, origin=str(path), name=path.stem, source=str(path))
+
+
+def _parse_bytes(data: bytes, origin: str, name: str, source: str) -> Scenario:
+    try:
+        raw = tomllib.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{origin}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{origin}: TOML syntax error: {exc}") from None
+    return parse_scenario(raw, origin=origin, name=name, source=source)
+
+
+def parse_scenario(raw: Mapping[str, Any], origin: str = "scenario", name: str = "scenario",
+                   source: str = "") -> Scenario:
+    """Validate a parsed TOML document (a mapping) into a :class:`Scenario`.
+
+    Parameters
+    ----------
+    raw : mapping
+        The document, as returned by :func:`tomllib.loads`.
+    origin : str
+        Prefix of error messages (file or preset).
+    name, source : str
+        Recorded in the result.
+
+    Raises
+    ------
+    ScenarioError
+        See :func:`load_scenario`.
+    """
+    def fail(key: str, msg: str) -> ScenarioError:
+        return ScenarioError(f"{origin}: scenario.{key}: {msg}")
+
+    tables: dict[str, dict[str, Any]] = {}
+    top: dict[str, Any] = {}
+    for key, value in raw.items():
+        if key in _SCHEMA:
+            if not isinstance(value, dict):
+                raise fail(key, f"expected a table [{key}]; found {_typename(value)}")
+            tables[key] = value
+        elif key in _TOP_LEVEL:
+            try:
+                top[key] = _TOP_LEVEL[key](value)
+            except _Bad as exc:
+                raise fail(key, str(exc)) from None
+        else:
+            known = sorted(set(_SCHEMA) | set(_TOP_LEVEL))
+            raise fail(key, f"unknown key; expected one of {', '.join(known)}")
+    for t in _REQUIRED_TABLES:
+        if t not in tables:
+            raise fail(t, f"missing required table [{t}]")
+
+    parsed: dict[str, dict[str, Any]] = {}
+    for tname, table in tables.items():
+        schema = _SCHEMA[tname]
+        out: dict[str, Any] = {}
+        for key, value in table.items():
+            if key not in schema:
+                raise fail(f"{tname}.{key}", f"unknown key; expected one of {', '.join(schema)}")
+            try:
+                out[key] = schema[key][0](value)
+            except _Bad as exc:
+                raise fail(f"{tname}.{key}", str(exc)) from None
+        for key, (_, default) in schema.items():
+            if key not in out:
+                if default is _REQUIRED:
+                    raise fail(f"{tname}.{key}", "missing required key")
+                out[key] = default
+        parsed[tname] = out
+
+    sysd, cost = parsed["system"], parsed["cost"]
+    try:
+        problem = GameProblem(A=sysd["A"], B=sysd["B"], F=sysd["F"], M=cost["M"], R=cost["R"],
+                              gamma=cost["gamma"], P_T=cost["P_T"], T=cost["horizon"])
+    except RrtqxError as exc:
+        msg = str(exc)
+        if msg.startswith("Incompatible dimensions of "):
+            key, rest = msg[len("Incompatible dimensions of "):].split(";", 1)
+            raise fail(key, f"incompatible dimensions;{rest}") from None
+        key, _, rest = msg.partition(": ")
+        raise fail(key, rest) from None
+
+    n = problem.n
+
+    def state_vector(tname: str, key: str) -> np.ndarray:
+        v = parsed[tname][key]
+        if v.shape != (n,):
+            raise fail(f"{tname}.{key}", f"expected a state of length {n}; found length {v.shape[0]}")
+        v.setflags(write=False)
+        return v
+
+    game = None
+    if "game" in parsed:
+        g = parsed["game"]
+        game = GameSpec(x0=state_vector("game", "x0"), x_r=state_vector("game", "x_r"), dt=g["dt"])
+        if g["dt"] > problem.T:
+            raise fail("game.dt", f"expected a step no longer than the horizon {problem.T:g}; found {g['dt']:g}")
+    navigation = None
+    if "navigation" in parsed:
+        nv = parsed["navigation"]
+        navigation = NavigationSpec(start=state_vector("navigation", "start"),
+                                    goal=state_vector("navigation", "goal"), rho=nv["rho"],
+                                    perception_radius=nv["perception_radius"])
+    disturbance = DisturbanceSpec(**parsed["disturbance"]) if "disturbance" in parsed else DisturbanceSpec()
+    learning = LearningSpec(**parsed["learning"]) if "learning" in parsed else None
+    trigger = TriggerSpec(**parsed["trigger"]) if "trigger" in parsed else None
+    if learning is not None and learning.bellman_window > problem.T:
+        raise fail("learning.bellman_window",
+                   f"expected a window shorter than the horizon {problem.T:g}; found {learning.bellman_window:g}")
+    return Scenario(name=top.get("name", name), problem=problem, disturbance=disturbance, game=game,
+                    learning=learning, trigger=trigger, navigation=navigation,
+                    description=top.get("description", ""), reference=top.get("reference", ""),
+                    source=source)

@@ -1,0 +1,112 @@
+"""The ``rrtqx-verify`` command: the model-based checks and the verification report.
+
+Exit codes: 0 everything checked holds, 1 a finding (for ``gamma`` and ``riccati``: the
+scenario's gamma admits no saddle point on [0, T]; for ``report``: a check failed), 2 bad input
+or usage (one line on stderr naming the field).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+import numpy as np
+
+from rrtqx import __version__
+from rrtqx._cli import EXIT_FINDING, EXIT_OK, OneLineParser, print_json, run_main
+from rrtqx.scenario import list_presets, load_scenario
+
+__all__ = ["main", "build_parser"]
+
+
+def _fmt_matrix(M) -> str:
+    A = np.atleast_2d(np.asarray(M, dtype=float))
+    return "\n".join("    [" + ", ".join(f"{v: .6g}" for v in row) + "]" for row in A)
+
+
+def _cmd_riccati(args: argparse.Namespace) -> int:
+    from rrtqx_verify.truth import riccati_summary
+
+    sc = load_scenario(args.scenario)
+    out = riccati_summary(sc, backend=args.backend)
+    if args.json:
+        print_json(out)
+    else:
+        w = sys.stdout.write
+        w(f"game Riccati ODE (11) of {sc.name} on [0, {out['horizon']:g}], gamma = {out['gamma']:g}\n")
+        if out["escape_time"] is not None:
+            w(f"  NO SADDLE POINT: {out['note']}\n")
+        else:
+            w(f"  P(0) =\n{_fmt_matrix(out['P0'])}\n")
+            w(f"  K(0) = R^-1 B' P(0) =\n{_fmt_matrix(out['K0'])}\n")
+            w(f"  L(0) = gamma^-2 F' P(0) =\n{_fmt_matrix(out['L0'])}\n")
+            if out["value"] is not None:
+                w(f"  saddle value 1/2 x0' P(0) x0 = {out['value']:.10g}\n")
+            w(f"  casadi vs scipy: max relative difference {out['max_rel_diff']:.3g}\n")
+    return EXIT_OK if out["escape_time"] is None else EXIT_FINDING
+
+
+def _cmd_gamma(args: argparse.Namespace) -> int:
+    from rrtqx_verify.truth import gamma_summary
+
+    sc = load_scenario(args.scenario)
+    out = gamma_summary(sc)
+    if args.json:
+        print_json(out)
+    else:
+        w = sys.stdout.write
+        w(f"gamma bounds of {sc.name}\n")
+        w(f"  gamma (scenario)                 {out['gamma']:.10g}\n")
+        w(f"  gamma* (SDP, bounded real lemma) {out['gamma_star']:.10g}\n")
+        w(f"  gamma* (Hamiltonian bisection)   {out['gamma_star_hamiltonian']:.10g}\n")
+        w(f"  gamma* certificate (achieved)    {out['gamma_star_certificate']:.10g}\n")
+        w(f"  gamma_T on [0, {out['horizon']:g}]            {out['gamma_T']:.10g}\n")
+        w(f"  {out['verdict']}\n")
+    return EXIT_OK if out["saddle_point_exists"] else EXIT_FINDING
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from rrtqx_verify.report import run_report
+
+    return run_report(out_dir=args.out, junit=args.junit, seed=args.seed, mode="full" if args.full else "quick",
+                      scenarios=args.scenario or None)
+
+
+def build_parser() -> OneLineParser:
+    """Build the argument parser of ``rrtqx-verify``."""
+    p = OneLineParser(prog="rrtqx-verify", description="Model-based checks of RRT-Q-infinity-X and the paper audit.")
+    p.add_argument("--version", action="version", version=f"rrtqx-verify {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
+    presets = ", ".join(list_presets())
+
+    r = sub.add_parser("riccati", help="solve the game Riccati ODE (11) (CasADi, checked against scipy)")
+    r.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
+    r.add_argument("--backend", choices=("casadi", "scipy", "expm"), default="casadi")
+    r.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    r.set_defaults(func=_cmd_riccati)
+
+    g = sub.add_parser("gamma", help="gamma* (SDP and Hamiltonian), its certificate, and gamma_T")
+    g.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
+    g.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    g.set_defaults(func=_cmd_gamma)
+
+    rep = sub.add_parser("report", help="run the verification and write report.md, report.json, JUnit XML")
+    mode = rep.add_mutually_exclusive_group()
+    mode.add_argument("--quick", action="store_true", help="the quick report (default)")
+    mode.add_argument("--full", action="store_true", help="everything, including long experiments")
+    rep.add_argument("--out", default="reports/latest", help="output directory (default: reports/latest)")
+    rep.add_argument("--junit", default=None, help="JUnit XML file (default: OUT/junit.xml)")
+    rep.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
+    rep.add_argument("--scenario", action="append", help="limit to these scenarios (repeatable)")
+    rep.set_defaults(func=_cmd_report)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``rrtqx-verify`` console script."""
+    return run_main(build_parser, argv)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

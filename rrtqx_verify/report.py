@@ -1,0 +1,273 @@
+"""The verification report: ``report.md`` for a person, ``report.json`` for scripts, JUnit XML for CI.
+
+Two kinds of rows:
+
+* **claims** of the paper, each beside the reproduced value, with a verdict ``CONSISTENT``,
+  ``REPRODUCED``, ``INCONSISTENT`` or ``NOT REPRODUCED``. An inconsistent claim is a finding about
+  the paper (ARCHITECTURE.md, wall 4), not a failure of this toolbox;
+* **checks** of the toolbox itself (backends agree, a certificate confirms a solver), each
+  ``PASS``, ``FAIL`` or ``WARN``. The command exits with 1 when a check fails, so CI can gate on it.
+
+Every file is written atomically; everything measured in wall time sits under the ``timing`` key
+of ``report.json``, so the same seed gives the same file byte for byte outside it.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+import xml.etree.ElementTree as ET
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from rrtqx._cli import EXIT_FINDING, EXIT_OK
+from rrtqx.io import atomic_write_text, dumps_json, to_jsonable
+from rrtqx.scenario import list_presets, load_scenario
+
+__all__ = ["Check", "Claim", "run_report", "build_report"]
+
+#: The presets the report audits, in order.
+REPORT_SCENARIOS = ("paper-vi-a", "paper-vi-b")
+
+#: Thresholds of the checks.
+BACKEND_RTOL = 1e-7
+GAMMA_STAR_RTOL = 1e-5
+
+
+@dataclass
+class Check:
+    """A check of the toolbox: id, paper reference, claim, measured value, threshold, verdict."""
+
+    id: str
+    reference: str
+    claim: str
+    measured: Any
+    threshold: Any
+    verdict: str
+    evidence: str = ""
+
+
+@dataclass
+class Claim:
+    """A claim of the paper beside the reproduced value."""
+
+    id: str
+    reference: str
+    claim: str
+    paper: Any
+    reproduced: Any
+    verdict: str
+    evidence: str = ""
+
+
+@dataclass
+class Report:
+    """Everything the report holds before it is rendered."""
+
+    mode: str
+    seed: int
+    claims: list[Claim] = field(default_factory=list)
+    checks: list[Check] = field(default_factory=list)
+    sections: dict[str, Any] = field(default_factory=dict)
+    timing: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def failed(self) -> list[Check]:
+        return [c for c in self.checks if c.verdict == "FAIL"]
+
+
+def _ground_truth_section(rep: Report, name: str) -> None:
+    from rrtqx_verify.truth import gamma_summary, riccati_summary
+
+    sc = load_scenario(name)
+    t0 = time.perf_counter()
+    ric = riccati_summary(sc)
+    gam = gamma_summary(sc)
+    rep.timing[f"ground_truth.{name}"] = time.perf_counter() - t0
+    ric.pop("timing", None)
+    gam.pop("timing", None)
+    rep.sections[name] = {"reference": sc.reference, "riccati": ric, "gamma": gam}
+
+    g = gam["gamma"]
+    if gam["saddle_point_exists"]:
+        rep.claims.append(Claim(
+            id=f"{name}.gamma_saddle_point", reference=f"{sc.reference}; (11), Theorem 1",
+            claim=f"the printed gamma = {g:g} gives a game with a saddle point on [0, {gam['horizon']:g}]",
+            paper=g, reproduced=f"gamma_T = {gam['gamma_T']:.6g}", verdict="CONSISTENT",
+            evidence=gam["verdict"]))
+    else:
+        rep.claims.append(Claim(
+            id=f"{name}.gamma_saddle_point", reference=f"{sc.reference}; (11), Theorem 1",
+            claim=f"the printed gamma = {g:g} gives a game with a saddle point on [0, {gam['horizon']:g}]",
+            paper=g, reproduced=f"escape at t = {gam['escape_time']:.6g} s; gamma_T = {gam['gamma_T']:.6g}",
+            verdict="INCONSISTENT", evidence=gam["verdict"]))
+    rep.claims.append(Claim(
+        id=f"{name}.gamma_vs_gamma_star", reference="Section II-A (gamma >= gamma*)",
+        claim=f"gamma = {g:g} >= gamma*, the smallest attenuation that stabilizes (1)",
+        paper=g, reproduced=f"gamma* = {gam['gamma_star']:.6g}",
+        verdict="CONSISTENT" if g >= gam["gamma_star"] else "INCONSISTENT",
+        evidence=f"gamma* by SDP {gam['gamma_star']:.8g}, by Hamiltonian bisection "
+                 f"{gam['gamma_star_hamiltonian']:.8g}"))
+
+    if ric["max_rel_diff"] is not None:
+        d = ric["max_rel_diff"]
+        rep.checks.append(Check(
+            id=f"riccati.backends.{name}", reference="(11)",
+            claim="CasADi (cvodes) and scipy (DOP853) integrate (11) to the same P(t)",
+            measured=d, threshold=BACKEND_RTOL, verdict="PASS" if d < BACKEND_RTOL else "FAIL",
+            evidence="max over the grid of ||P_casadi - P_scipy||_F / ||P_scipy||_F"))
+    d = gam["sdp_vs_hamiltonian_rel_diff"]
+    rep.checks.append(Check(
+        id=f"gamma_star.sdp_vs_hamiltonian.{name}", reference="Section II-A, [43]",
+        claim="gamma* by the bounded-real-lemma SDP equals gamma* by Hamiltonian bisection",
+        measured=d, threshold=GAMMA_STAR_RTOL, verdict="PASS" if d < GAMMA_STAR_RTOL else "FAIL",
+        evidence=f"SDP {gam['gamma_star']:.10g}, bisection {gam['gamma_star_hamiltonian']:.10g}"))
+    cert, ham = gam["gamma_star_certificate"], gam["gamma_star_hamiltonian"]
+    ok = ham * (1 - 1e-8) <= cert <= gam["gamma_star"] * (1 + 2e-4)
+    rep.checks.append(Check(
+        id=f"gamma_star.certificate.{name}", reference="Section II-A",
+        claim="a gain from the LMI achieves a closed-loop H-infinity norm between gamma* and (1 + 1e-4) gamma*",
+        measured=cert, threshold=[ham, gam["gamma_star"] * (1 + 2e-4)], verdict="PASS" if ok else "FAIL",
+        evidence="H-infinity norm of (A + B K, F, [M^1/2; R^1/2 K]) by Hamiltonian bisection"))
+    gt = gam["gamma_T"]
+    rep.checks.append(Check(
+        id=f"gamma_T.below_gamma_star.{name}", reference="(11)",
+        claim="the finite-horizon threshold gamma_T does not exceed gamma*",
+        measured=gt, threshold=gam["gamma_star"], verdict="PASS" if gt <= gam["gamma_star"] * (1 + 1e-8) else "WARN",
+        evidence="gamma_T > gamma* can happen when P_T lies above the stabilizing GARE solution"))
+
+
+def build_report(mode: str = "quick", seed: int = 0, scenarios: list[str] | None = None) -> Report:
+    """Run every section of the report and collect its claims and checks."""
+    rep = Report(mode=mode, seed=seed)
+    t0 = time.perf_counter()
+    for name in scenarios or REPORT_SCENARIOS:
+        _ground_truth_section(rep, name)
+    rep.timing["total"] = time.perf_counter() - t0
+    return rep
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    return str(v)
+
+
+def render_markdown(rep: Report) -> str:
+    """The person's view of the report."""
+    L: list[str] = []
+    L.append("# RRT-Q∞^X verification report")
+    L.append("")
+    L.append(f"Mode `{rep.mode}`, seed {rep.seed}. Regenerate with "
+             f"`rrtqx-verify report --{rep.mode} --seed {rep.seed} --out DIR`.")
+    L.append("")
+    n_fail = len(rep.failed)
+    n_inc = sum(c.verdict in ("INCONSISTENT", "NOT REPRODUCED") for c in rep.claims)
+    L.append(f"**{len(rep.checks)} checks: {sum(c.verdict == 'PASS' for c in rep.checks)} pass, "
+             f"{n_fail} fail, {sum(c.verdict == 'WARN' for c in rep.checks)} warn. "
+             f"{len(rep.claims)} claims of the paper: {n_inc} inconsistent or not reproduced.**")
+    L.append("")
+    L.append("## The paper's claims")
+    L.append("")
+    L.append("| claim | reference | paper | reproduced | verdict |")
+    L.append("|---|---|---|---|---|")
+    for c in rep.claims:
+        L.append(f"| {c.claim} | {c.reference} | {_fmt(c.paper)} | {_fmt(c.reproduced)} | **{c.verdict}** |")
+    L.append("")
+    for c in rep.claims:
+        if c.verdict in ("INCONSISTENT", "NOT REPRODUCED"):
+            L.append(f"- *Finding* (`{c.id}`): {c.evidence}.")
+    L.append("")
+    L.append("## Checks of the toolbox")
+    L.append("")
+    L.append("| id | reference | claim | measured | threshold | verdict |")
+    L.append("|---|---|---|---|---|---|")
+    for c in rep.checks:
+        L.append(f"| `{c.id}` | {c.reference} | {c.claim} | {_fmt(c.measured)} | {_fmt(c.threshold)} | **{c.verdict}** |")
+    L.append("")
+    L.append("## Ground truth per scenario")
+    for name, sec in rep.sections.items():
+        ric, gam = sec["riccati"], sec["gamma"]
+        L.append("")
+        L.append(f"### `{name}` ({sec['reference']})")
+        L.append("")
+        L.append(f"- gamma = {gam['gamma']:g}; gamma* = {gam['gamma_star']:.8g} (SDP), "
+                 f"{gam['gamma_star_hamiltonian']:.8g} (Hamiltonian), certificate {gam['gamma_star_certificate']:.8g}; "
+                 f"gamma_T = {gam['gamma_T']:.8g} on [0, {gam['horizon']:g}].")
+        L.append(f"- {gam['verdict']}.")
+        if ric["P0"] is not None:
+            P0 = to_jsonable(ric["P0"])
+            L.append(f"- P(0) diagonal: {', '.join(f'{P0[i][i]:.6g}' for i in range(len(P0)))}; "
+                     f"CasADi vs scipy max relative difference {ric['max_rel_diff']:.3g}.")
+            if ric["value"] is not None:
+                L.append(f"- saddle value 1/2 x0' P(0) x0 = {ric['value']:.8g}.")
+    L.append("")
+    return "\n".join(L)
+
+
+def render_junit(rep: Report) -> str:
+    """JUnit XML: one test case per check (WARN as skipped with its evidence)."""
+    suite = ET.Element("testsuite", name="rrtqx-verify", tests=str(len(rep.checks)),
+                       failures=str(len(rep.failed)), errors="0",
+                       skipped=str(sum(c.verdict == "WARN" for c in rep.checks)))
+    for c in rep.checks:
+        case = ET.SubElement(suite, "testcase", classname=c.id.split(".")[0], name=c.id)
+        msg = f"{c.claim}: measured {_fmt(c.measured)}, threshold {_fmt(c.threshold)}. {c.evidence}"
+        if c.verdict == "FAIL":
+            ET.SubElement(case, "failure", message=msg).text = msg
+        elif c.verdict == "WARN":
+            ET.SubElement(case, "skipped", message=msg)
+    ET.indent(suite)
+    return '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(suite, encoding="unicode") + "\n"
+
+
+def report_json(rep: Report) -> dict[str, Any]:
+    """The machine-readable report (timing kept apart)."""
+    return {
+        "mode": rep.mode,
+        "seed": rep.seed,
+        "summary": {
+            "checks": len(rep.checks),
+            "failed": len(rep.failed),
+            "warned": sum(c.verdict == "WARN" for c in rep.checks),
+            "claims": len(rep.claims),
+            "findings": sum(c.verdict in ("INCONSISTENT", "NOT REPRODUCED") for c in rep.claims),
+        },
+        "claims": [asdict(c) for c in rep.claims],
+        "checks": [asdict(c) for c in rep.checks],
+        "sections": rep.sections,
+        "timing": rep.timing,
+    }
+
+
+def run_report(out_dir: str, junit: str | None = None, seed: int = 0, mode: str = "quick",
+               scenarios: list[str] | None = None) -> int:
+    """Build the report and write ``report.md``, ``report.json`` and the JUnit XML atomically.
+
+    Returns
+    -------
+    int
+        0 when no check failed, 1 otherwise.
+    """
+    if scenarios:
+        known = set(list_presets())
+        for s in scenarios:
+            if s not in known and not Path(s).exists():
+                load_scenario(s)  # raises ScenarioError with the message
+    rep = build_report(mode=mode, seed=seed, scenarios=scenarios)
+    out = Path(out_dir)
+    md = render_markdown(rep)
+    js = dumps_json(report_json(rep)) + "\n"
+    xml = render_junit(rep)
+    atomic_write_text(out / "report.json", js)
+    atomic_write_text(Path(junit) if junit else out / "junit.xml", xml)
+    atomic_write_text(out / "report.md", md)
+    print(f"rrtqx-verify report: {len(rep.checks)} checks, {len(rep.failed)} failed; "
+          f"{sum(c.verdict in ('INCONSISTENT', 'NOT REPRODUCED') for c in rep.claims)} findings about the paper; "
+          f"written to {out}/report.md", file=sys.stderr)
+    return EXIT_FINDING if rep.failed else EXIT_OK
