@@ -112,9 +112,11 @@ def _real(lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False, hi
         if not math.isfinite(v):
             raise _Bad(f"expected {what}; found {v}")
         if v < lo or (lo_open and v == lo) or v > hi or (hi_open and v == hi):
-            lb = "(" if lo_open else "["
-            rb = ")" if hi_open else "]"
-            raise _Bad(f"expected {what} in {lb}{lo:g}, {hi:g}{rb}; found {v:g}")
+            if math.isinf(hi):
+                rng = f"{'>' if lo_open else '>='} {lo:g}"
+            else:
+                rng = f"in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+            raise _Bad(f"expected {what} {rng}; found {v:g}")
         return v
     return parse
 

@@ -25,6 +25,7 @@ gamma*.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -197,8 +198,10 @@ def gamma_star_sdp(problem: GameProblem, *, return_gain: bool = False):
     lmi = _lmi_blocks(problem, X, Y, g, cp)
     prob = cp.Problem(cp.Minimize(g), [X >> 0, lmi << 0])
     try:
-        prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10,
-                   max_iter=500)
+        with warnings.catch_warnings():
+            # OPTIMAL_INACCURATE is accepted below and reported by the certificate check
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-9, tol_gap_rel=1e-9, tol_feas=1e-9, max_iter=500)
     except cp.error.SolverError as exc:
         raise SolverFailure(f"gamma* SDP: Clarabel failed ({exc}); inconclusive") from None
     if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or g.value is None:
