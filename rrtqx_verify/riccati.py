@@ -15,6 +15,11 @@ on ``vech(P)``, so the matrix is symmetric by construction. Backends:
     Davison-Maki stepping of the linear Hamiltonian flow with matrix exponentials (the
     third, exact-in-exact-arithmetic route; also the conjugate-point detector).
 
+``"auto"``
+    CasADi up to n = 6 and the expm route above (measured in ``benchmarks/riccati.py``: at
+    n = 4 CasADi is fastest warm; at n = 10 and 20 its integrator build and per-call cost grow
+    with the n(n+1)/2-state expression graph, and scipy/expm are several times faster).
+
 A conjugate point (finite escape of P) on [0, T] means the game has no saddle point
 (Theorem 1 requires P on all of [0, T]); :func:`solve_riccati` then raises
 :class:`rrtqx.errors.NoSaddlePoint` with the escape time, and never returns a blown-up P.
@@ -53,6 +58,9 @@ __all__ = [
 ]
 
 BACKENDS = ("casadi", "scipy", "expm")
+
+#: Largest n for which ``backend="auto"`` picks CasADi.
+AUTO_CASADI_MAX_N = 6
 
 #: Default integration tolerances (relative, absolute).
 RTOL = 1e-11
@@ -284,7 +292,7 @@ class RiccatiSolution:
 
 
 @lru_cache(maxsize=32)
-def _casadi_integrator(n: int, grid_key: bytes, rtol: float, atol: float):
+def _casadi_integrator(n: int, grid_key: bytes, rtol: float, atol: float, stiff: bool = False):
     import casadi as ca
 
     tau_grid = np.frombuffer(grid_key, dtype=float)
@@ -305,19 +313,32 @@ def _casadi_integrator(n: int, grid_key: bytes, rtol: float, atol: float):
     rhs = PA + PA.T + M + ca.mtimes(ca.mtimes(Pm, S), Pm)
     f = ca.vertcat(*[rhs[i, j] for i in range(n) for j in range(i, n)])
     dae = {"x": x, "p": pars, "ode": f}
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000}
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000, "print_stats": False}
+    if not stiff:
+        # The game Riccati ODE is not stiff for these problems: Adams with functional iteration
+        # avoids forming the (n(n+1)/2)^2 Jacobian, which dominates BDF/Newton for n >= 10.
+        opts.update(linear_multistep_method="adams", nonlinear_solver_iteration="functional")
     return ca.integrator("game_riccati", "cvodes", dae, 0.0, list(tau_grid[1:]), opts)
 
 
 def _solve_casadi(problem: GameProblem, tau: np.ndarray, rtol: float, atol: float) -> np.ndarray:
     n = problem.n
-    F = _casadi_integrator(n, np.ascontiguousarray(tau, dtype=float).tobytes(), rtol, atol)
+    key = np.ascontiguousarray(tau, dtype=float).tobytes()
     par = np.concatenate([problem.A.ravel(order="F"), problem.M.ravel(order="F"), problem.S.ravel(order="F")])
-    try:
-        out = F(x0=vech(problem.P_T), p=par)
-    except RuntimeError as exc:
-        raise SolverFailure(f"casadi cvodes failed on the game Riccati ODE: {str(exc).splitlines()[0]}") from None
-    xf = np.array(out["xf"]).T  # (N-1, nv)
+    xf = None
+    for stiff in (False, True):  # Adams first; BDF/Newton if the functional iteration fails
+        F = _casadi_integrator(n, key, rtol, atol, stiff)
+        try:
+            out = F(x0=vech(problem.P_T), p=par)
+        except RuntimeError as exc:
+            err = str(exc).splitlines()[0]
+            continue
+        xf = np.array(out["xf"]).T  # (N-1, nv)
+        if np.all(np.isfinite(xf)):
+            break
+        err = "non-finite values"
+    if xf is None or not np.all(np.isfinite(xf)):
+        raise SolverFailure(f"casadi cvodes failed on the game Riccati ODE: {err}")
     return np.vstack([vech(problem.P_T)[None, :], xf])
 
 
@@ -373,7 +394,7 @@ def solve_riccati(problem: GameProblem, grid: np.ndarray | None = None, *, backe
         The game (1), (3).
     grid : array_like, optional
         Ascending forward-time output grid from 0 to T (default :func:`default_grid`).
-    backend : {"casadi", "scipy", "expm"}
+    backend : {"casadi", "scipy", "expm", "auto"}
         Integrator (see the module docstring).
     rtol, atol : float
         Integration tolerances (casadi and scipy).
@@ -398,8 +419,10 @@ def solve_riccati(problem: GameProblem, grid: np.ndarray | None = None, *, backe
     ----------
     Equation (11) and Theorem 1 of the paper; the Davison-Maki method for the escape test.
     """
+    if backend == "auto":
+        backend = "casadi" if problem.n <= AUTO_CASADI_MAX_N else "expm"
     if backend not in _SOLVERS:
-        raise ParameterError(f"backend: expected one of {', '.join(BACKENDS)}; found {backend!r}")
+        raise ParameterError(f"backend: expected one of {', '.join(BACKENDS)}, auto; found {backend!r}")
     T = problem.T
     if grid is None:
         t = default_grid(T)

@@ -1,0 +1,91 @@
+"""The rrtqx-verify commands: JSON keys, exit codes, the report files and their determinism."""
+
+from __future__ import annotations
+
+import json
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from rrtqx_verify.cli import main
+
+
+def run_json(capsys, *argv):
+    rc = main(list(argv) + ["--json"])
+    out, err = capsys.readouterr()
+    return rc, json.loads(out), err
+
+
+def test_riccati_json_paper_vi_b(capsys):
+    rc, d, _ = run_json(capsys, "riccati", "paper-vi-b")
+    assert rc == 0
+    for key in ("P0", "K0", "L0", "value", "max_rel_diff", "escape_time"):
+        assert key in d
+    assert d["escape_time"] is None and d["value"] is None  # no [game] table in paper-vi-b
+    assert d["max_rel_diff"] < 1e-7
+    P0, K0, L0 = (np.array(d[k]) for k in ("P0", "K0", "L0"))
+    assert P0.shape == (4, 4) and K0.shape == (2, 4) and L0.shape == (1, 4)
+    assert np.allclose(K0, P0[2:, :] * 0.025 / 0.525)  # R^-1 B' P with B = 0.025 [0; I]
+    assert np.allclose(L0, (P0[2] + P0[3]) / 15.0**2)
+
+
+def test_riccati_json_paper_vi_a_escapes(capsys):
+    rc, d, _ = run_json(capsys, "riccati", "paper-vi-a")
+    assert rc == 1
+    assert d["P0"] is None and d["value"] is None and 0 <= d["escape_time"] <= 15
+
+
+def test_riccati_value_on_a_game(tmp_path, capsys):
+    from test_scenarios import GOOD
+
+    f = tmp_path / "g.toml"
+    f.write_text(GOOD)
+    rc, d, _ = run_json(capsys, "riccati", str(f))
+    assert rc == 0
+    P0 = np.array(d["P0"])
+    assert d["value"] == pytest.approx(0.5 * P0[0, 0])  # x0 - x_r = e1
+
+
+def test_gamma_json(capsys):
+    rc, d, _ = run_json(capsys, "gamma", "paper-vi-a")
+    assert rc == 1  # gamma = 0.1 admits no saddle point on [0, 15]
+    for key in ("gamma", "gamma_star", "gamma_star_hamiltonian", "gamma_star_certificate", "gamma_T",
+                "horizon", "saddle_point_exists", "escape_time"):
+        assert key in d
+    assert d["saddle_point_exists"] is False and d["gamma"] == 0.1
+    assert "NO saddle point" in d["verdict"]
+    rc, d, _ = run_json(capsys, "gamma", "paper-vi-b")
+    assert rc == 0 and d["saddle_point_exists"] is True and d["escape_time"] is None
+    assert d["gamma_T"] <= d["gamma_star"] < d["gamma"]
+
+
+def test_human_output(capsys):
+    assert main(["gamma", "paper-vi-a"]) == 1
+    out = capsys.readouterr().out
+    assert "NO saddle point" in out and "gamma_T" in out
+
+
+def test_report_writes_and_is_deterministic(tmp_path, capsys):
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert main(["report", "--quick", "--out", str(a), "--seed", "3"]) == 0
+    assert main(["report", "--quick", "--out", str(b), "--seed", "3", "--junit", str(tmp_path / "j.xml")]) == 0
+    capsys.readouterr()
+    ja, jb = (json.loads((d / "report.json").read_text()) for d in (a, b))
+    assert ja.pop("timing") and jb.pop("timing")
+    assert json.dumps(ja) == json.dumps(jb)
+    assert ja["summary"]["failed"] == 0 and ja["summary"]["findings"] >= 1
+    md = (a / "report.md").read_text()
+    assert "INCONSISTENT" in md and "paper-vi-a" in md
+    root = ET.parse(a / "junit.xml").getroot()
+    assert root.tag == "testsuite" and int(root.get("tests")) == len(ja["checks"])
+    assert (tmp_path / "j.xml").exists()
+    # nothing else left behind (atomic writes leave no temporary files)
+    assert sorted(p.name for p in a.iterdir()) == ["junit.xml", "report.json", "report.md"]
+
+
+def test_report_bad_scenario(capsys, tmp_path):
+    rc = main(["report", "--out", str(tmp_path / "r"), "--scenario", "nope"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "nope" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "r").exists()
