@@ -1,0 +1,617 @@
+"""Obstacles of the planar workspace and exact, vectorised segment tests.
+
+The obstacle space of the paper (Section II, below (6)) is a finite union of closed sets
+:math:`\\mathcal{X}_{obs} = \\cup_l \\mathcal{X}_{obs,l}`; the free space is its open complement.
+Here an obstacle is a closed disc (:class:`Circle`) or a closed convex polygon
+(:class:`ConvexPolygon`).  A straight edge of RRT^X is *blocked* when the closed segment meets
+the closed obstacle (touching counts as a collision).  The tests are exact up to floating point
+rounding: segment/disc by the distance from the centre to the segment, segment/polygon by
+Cyrus-Beck clipping of the segment against the polygon's half-planes.  Nothing is sampled along
+the segment.
+
+:class:`ObstacleSet` keeps the obstacles in flat numpy arrays and answers many segment queries
+at once; a coarse grid of the workspace lists, per cell, the obstacles that a short segment
+starting in that cell can reach, so that most queries of the planner touch no obstacle at all.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+from rrtqx.errors import DimensionError, ParameterError
+
+__all__ = [
+    "Circle",
+    "ConvexPolygon",
+    "ObstacleSet",
+    "convex_hull",
+    "regular_polygon",
+    "minkowski_sum",
+    "segments_hit_disc",
+    "segments_hit_polygon",
+]
+
+_EPS_AREA = 1e-12
+
+
+def _as_points(arr, name: str) -> np.ndarray:
+    a = np.asarray(arr, dtype=float)
+    if a.ndim == 1:
+        a = a.reshape(1, -1)
+    if a.ndim != 2 or a.shape[1] != 2:
+        raise DimensionError(f"{name}: expected points of shape (n, 2); found {np.shape(arr)}")
+    return a
+
+
+def segments_hit_disc(p: np.ndarray, q: np.ndarray, center, radius: float) -> np.ndarray:
+    """Exact test of closed segments ``[p_i, q_i]`` against one closed disc.
+
+    Parameters
+    ----------
+    p, q : ndarray, shape (n, 2)
+        Segment end points.
+    center : array_like, shape (2,)
+        Disc centre.
+    radius : float
+        Disc radius (>= 0).
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+        True where the segment meets the disc (distance from the centre <= radius).
+    """
+    c = np.asarray(center, dtype=float)
+    d = q - p
+    w = c - p
+    dd = np.einsum("ij,ij->i", d, d)
+    t = np.einsum("ij,ij->i", w, d)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(dd > 0.0, t / dd, 0.0)
+    t = np.clip(t, 0.0, 1.0)
+    cx = p[:, 0] + t * d[:, 0] - c[0]
+    cy = p[:, 1] + t * d[:, 1] - c[1]
+    return cx * cx + cy * cy <= radius * radius
+
+
+def segments_hit_polygon(p: np.ndarray, q: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """Exact test of closed segments against one closed convex polygon {x : n_k . x <= b_k}.
+
+    Cyrus-Beck clipping: the segment ``x(t) = p + t (q - p)``, ``t in [0, 1]``, meets the
+    polygon iff the interval of ``t`` left by every half-plane is non-empty.
+
+    Parameters
+    ----------
+    p, q : ndarray, shape (n, 2)
+        Segment end points.
+    normals : ndarray, shape (k, 2)
+        Outward edge normals.
+    offsets : ndarray, shape (k,)
+        Offsets ``b_k``.
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+    """
+    d = q - p
+    num = offsets[None, :] - p @ normals.T  # (n, k): b - n.p
+    den = d @ normals.T  # (n, k): n.d
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = num / den
+    lower = np.where(den < 0.0, ratio, -np.inf).max(axis=1)
+    upper = np.where(den > 0.0, ratio, np.inf).min(axis=1)
+    parallel_out = ((den == 0.0) & (num < 0.0)).any(axis=1)
+    t_lo = np.maximum(lower, 0.0)
+    t_hi = np.minimum(upper, 1.0)
+    return (t_lo <= t_hi) & ~parallel_out
+
+
+class Circle:
+    """A closed disc obstacle.
+
+    Parameters
+    ----------
+    id : str
+        Identifier, unique within a world.
+    center : array_like, shape (2,)
+        Centre.
+    radius : float
+        Radius, >= 0.
+
+    Raises
+    ------
+    ParameterError
+        If the radius is negative or not finite.
+    DimensionError
+        If the centre is not a 2-vector.
+    """
+
+    kind = "circle"
+
+    def __init__(self, id: str, center, radius: float):
+        c = np.asarray(center, dtype=float)
+        if c.shape != (2,) or not np.all(np.isfinite(c)):
+            raise DimensionError(f"circle {id!r}: expected a finite centre [x, y]; found {center!r}")
+        r = float(radius)
+        if not math.isfinite(r) or r < 0.0:
+            raise ParameterError(f"circle {id!r}: expected a radius >= 0; found {radius!r}")
+        self.id = str(id)
+        self.center = c
+        self.radius = r
+
+    # bounding circle used by the spatial prefilter
+    @property
+    def bounding_circle(self) -> tuple[np.ndarray, float]:
+        """Centre and radius of a disc that contains the obstacle."""
+        return self.center, self.radius
+
+    def contains(self, xy) -> np.ndarray:
+        """True for points in the closed disc (vectorised over (n, 2) points)."""
+        pts = _as_points(xy, "xy")
+        d = pts - self.center
+        return np.einsum("ij,ij->i", d, d) <= self.radius * self.radius
+
+    def segments_hit(self, p, q) -> np.ndarray:
+        """Exact segment test; see :func:`segments_hit_disc`."""
+        return segments_hit_disc(_as_points(p, "p"), _as_points(q, "q"), self.center, self.radius)
+
+    def distance(self, xy) -> np.ndarray:
+        """Euclidean distance from points to the disc (0 inside)."""
+        pts = _as_points(xy, "xy")
+        return np.maximum(np.linalg.norm(pts - self.center, axis=1) - self.radius, 0.0)
+
+    def inflated(self, D: float, new_id: str | None = None) -> "Circle":
+        """The Minkowski sum with a disc of radius ``D`` (exact: a disc of radius r + D).
+
+        Parameters
+        ----------
+        D : float
+            Inflation radius (the maximum kinodynamic distance of (8)), >= 0.
+        new_id : str, optional
+            Identifier of the result (default: the same id).
+
+        Returns
+        -------
+        Circle
+        """
+        if D < 0:
+            raise ParameterError(f"circle {self.id!r}: inflation radius must be >= 0; found {D}")
+        return Circle(self.id if new_id is None else new_id, self.center, self.radius + D)
+
+    def to_json(self) -> dict:
+        """The WORLD-file representation ``{"id", "circle": {"center", "radius"}}``."""
+        return {"id": self.id, "circle": {"center": self.center.tolist(), "radius": self.radius}}
+
+    def shapely(self, resolution: int = 64):
+        """A shapely polygon approximating the disc (for plots and independent checks)."""
+        from shapely.geometry import Point
+
+        return Point(*self.center).buffer(self.radius, quad_segs=resolution)
+
+    def __repr__(self) -> str:
+        return f"Circle({self.id!r}, center={self.center.tolist()}, radius={self.radius})"
+
+
+class ConvexPolygon:
+    """A closed convex polygon obstacle.
+
+    Parameters
+    ----------
+    id : str
+        Identifier, unique within a world.
+    vertices : array_like, shape (k, 2)
+        Vertices in order (clockwise or counter-clockwise, stored counter-clockwise), k >= 3.
+        Collinear vertices are allowed; repeated consecutive vertices are not.
+
+    Raises
+    ------
+    ParameterError
+        If there are fewer than 3 vertices, the polygon is degenerate (zero area) or not
+        convex (including self-intersecting vertex orders).
+    """
+
+    kind = "polygon"
+
+    def __init__(self, id: str, vertices):
+        v = np.asarray(vertices, dtype=float)
+        if v.ndim != 2 or v.shape[1] != 2:
+            raise DimensionError(f"polygon {id!r}: expected vertices [[x, y], ...]; found shape {v.shape}")
+        if v.shape[0] < 3:
+            raise ParameterError(f"polygon {id!r}: expected at least 3 vertices; found {v.shape[0]}")
+        if not np.all(np.isfinite(v)):
+            raise ParameterError(f"polygon {id!r}: vertices must be finite")
+        e = np.roll(v, -1, axis=0) - v
+        if np.any(np.einsum("ij,ij->i", e, e) == 0.0):
+            raise ParameterError(f"polygon {id!r}: repeated consecutive vertices")
+        area2 = float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
+        scale = float(np.max(np.abs(v - v.mean(axis=0)))) or 1.0
+        if abs(area2) <= _EPS_AREA * scale * scale:
+            raise ParameterError(f"polygon {id!r}: degenerate (zero area)")
+        if area2 < 0:
+            v = v[::-1].copy()
+            e = np.roll(v, -1, axis=0) - v
+        cross = e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0]
+        tol = 1e-12 * scale * scale
+        # convex and simple: every turn is a left turn (or straight), total turning 2*pi
+        ang = np.arctan2(cross, np.einsum("ij,ij->i", e, np.roll(e, -1, axis=0)))
+        if np.any(cross < -tol) or abs(float(ang.sum()) - 2 * math.pi) > 1e-6:
+            raise ParameterError(f"polygon {id!r}: vertices do not form a convex polygon")
+        self.id = str(id)
+        self.vertices = v
+        n = np.stack([e[:, 1], -e[:, 0]], axis=1)  # outward for CCW
+        n /= np.linalg.norm(n, axis=1)[:, None]
+        self.normals = n
+        self.offsets = np.einsum("ij,ij->i", n, v)
+        c = v.mean(axis=0)
+        self._bc = (c, float(np.max(np.linalg.norm(v - c, axis=1))))
+
+    @property
+    def bounding_circle(self) -> tuple[np.ndarray, float]:
+        """Centre and radius of a disc that contains the obstacle."""
+        return self._bc
+
+    def contains(self, xy) -> np.ndarray:
+        """True for points in the closed polygon (vectorised over (n, 2) points)."""
+        pts = _as_points(xy, "xy")
+        return np.all(pts @ self.normals.T <= self.offsets[None, :], axis=1)
+
+    def segments_hit(self, p, q) -> np.ndarray:
+        """Exact segment test; see :func:`segments_hit_polygon`."""
+        return segments_hit_polygon(_as_points(p, "p"), _as_points(q, "q"), self.normals, self.offsets)
+
+    def distance(self, xy) -> np.ndarray:
+        """Euclidean distance from points to the polygon (0 inside)."""
+        pts = _as_points(xy, "xy")
+        a = self.vertices
+        b = np.roll(a, -1, axis=0)
+        ab = b - a
+        t = np.einsum("nkj,kj->nk", pts[:, None, :] - a[None], ab) / np.einsum("kj,kj->k", ab, ab)
+        t = np.clip(t, 0.0, 1.0)
+        closest = a[None] + t[..., None] * ab[None]
+        d = np.linalg.norm(pts[:, None, :] - closest, axis=2).min(axis=1)
+        return np.where(self.contains(pts), 0.0, d)
+
+    def minkowski_regular(self, p: int, radius: float, *, circumscribed: bool = True,
+                          new_id: str | None = None) -> "ConvexPolygon":
+        """Minkowski sum with a regular ``p``-gon, the augmentation (8) of the paper.
+
+        Parameters
+        ----------
+        p : int
+            Number of vertices of the regular polygon (>= 3).
+        radius : float
+            ``D_rob^kin`` of (8), >= 0.
+        circumscribed : bool
+            If True (default) the p-gon circumscribes the disc of radius ``radius`` (its
+            vertices lie at ``radius / cos(pi / p)``), so the result contains the exact
+            Minkowski sum with the disc of (8) (conservative).  If False the p-gon is
+            inscribed (vertices on the circle; the result is contained in the exact sum).
+        new_id : str, optional
+            Identifier of the result (default: the same id).
+
+        Returns
+        -------
+        ConvexPolygon
+            The convex hull of all pairwise vertex sums.
+
+        References
+        ----------
+        Equation (8) of the paper: X_obs^aug = X_obs (+) X_kin.
+        """
+        return ConvexPolygon(self.id if new_id is None else new_id,
+                             minkowski_sum(self.vertices, regular_polygon(p, radius, circumscribed=circumscribed)))
+
+    def to_json(self) -> dict:
+        """The WORLD-file representation ``{"id", "polygon": [[x, y], ...]}``."""
+        return {"id": self.id, "polygon": self.vertices.tolist()}
+
+    def shapely(self, resolution: int = 64):
+        """The shapely polygon (for plots and independent checks)."""
+        from shapely.geometry import Polygon
+
+        return Polygon(self.vertices)
+
+    def __repr__(self) -> str:
+        return f"ConvexPolygon({self.id!r}, vertices={self.vertices.tolist()})"
+
+
+def convex_hull(points) -> np.ndarray:
+    """Convex hull of planar points (Andrew's monotone chain), counter-clockwise.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+
+    Returns
+    -------
+    ndarray, shape (h, 2)
+        Hull vertices without collinear points, counter-clockwise.
+    """
+    pts = np.unique(_as_points(points, "points"), axis=0)
+    if len(pts) < 3:
+        return pts
+    pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
+
+    def half(seq):
+        out: list[np.ndarray] = []
+        for pt in seq:
+            while len(out) >= 2:
+                o, a = out[-2], out[-1]
+                if (a[0] - o[0]) * (pt[1] - o[1]) - (a[1] - o[1]) * (pt[0] - o[0]) <= 0:
+                    out.pop()
+                else:
+                    break
+            out.append(pt)
+        return out
+
+    lower = half(pts)
+    upper = half(pts[::-1])
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def regular_polygon(p: int, radius: float, *, circumscribed: bool = False, phase: float = 0.0) -> np.ndarray:
+    """Vertices of a regular ``p``-gon centred at the origin.
+
+    Parameters
+    ----------
+    p : int
+        Number of vertices, >= 3.
+    radius : float
+        Radius of the circle the p-gon approximates, >= 0.
+    circumscribed : bool
+        If True the p-gon contains the circle (vertex radius ``radius / cos(pi/p)``);
+        otherwise its vertices lie on the circle.
+    phase : float
+        Angle of the first vertex.
+
+    Returns
+    -------
+    ndarray, shape (p, 2)
+    """
+    if int(p) != p or p < 3:
+        raise ParameterError(f"regular polygon: expected p >= 3 vertices; found {p}")
+    if radius < 0:
+        raise ParameterError(f"regular polygon: expected radius >= 0; found {radius}")
+    R = radius / math.cos(math.pi / p) if circumscribed else radius
+    a = phase + 2 * math.pi * np.arange(int(p)) / p
+    return np.stack([R * np.cos(a), R * np.sin(a)], axis=1)
+
+
+def minkowski_sum(a, b) -> np.ndarray:
+    """Minkowski sum of two convex polygons: the convex hull of all pairwise vertex sums.
+
+    Parameters
+    ----------
+    a, b : array_like, shape (n, 2) and (m, 2)
+
+    Returns
+    -------
+    ndarray, shape (h, 2)
+        Counter-clockwise vertices of the sum.
+    """
+    A = _as_points(a, "a")
+    B = _as_points(b, "b")
+    return convex_hull((A[:, None, :] + B[None, :, :]).reshape(-1, 2))
+
+
+class ObstacleSet:
+    """A mutable set of obstacles with vectorised exact queries.
+
+    Parameters
+    ----------
+    obstacles : iterable of Circle or ConvexPolygon
+        Initial obstacles (ids must be unique).
+    bounds : array_like, shape (2, 2), optional
+        ``[[xmin, xmax], [ymin, ymax]]``; enables the per-cell prefilter for short segments.
+    reach : float
+        Longest segment the per-cell prefilter must cover (the planner's saturation
+        distance delta).
+    """
+
+    def __init__(self, obstacles: Iterable = (), *, bounds=None, reach: float = 0.0):
+        self._obs: dict[str, object] = {}
+        self._bounds = None if bounds is None else np.asarray(bounds, dtype=float)
+        self._reach = float(reach)
+        for o in obstacles:
+            if o.id in self._obs:
+                raise ParameterError(f"duplicate obstacle id {o.id!r}")
+            self._obs[o.id] = o
+        self._rebuild()
+
+    # ------------------------------------------------------------------ bookkeeping
+    def __contains__(self, obs_id) -> bool:
+        return obs_id in self._obs
+
+    def __len__(self) -> int:
+        return len(self._obs)
+
+    def __iter__(self):
+        return iter(list(self._obs.values()))
+
+    def get(self, obs_id):
+        """The obstacle with this id (KeyError if absent)."""
+        return self._obs[obs_id]
+
+    def ids(self) -> list[str]:
+        """Obstacle ids in insertion order."""
+        return list(self._obs)
+
+    def add(self, obs) -> None:
+        """Add an obstacle (ParameterError on a duplicate id)."""
+        if obs.id in self._obs:
+            raise ParameterError(f"duplicate obstacle id {obs.id!r}")
+        self._obs[obs.id] = obs
+        self._rebuild()
+
+    def remove(self, obs_id: str):
+        """Remove and return the obstacle with this id (KeyError if absent)."""
+        o = self._obs.pop(obs_id)
+        self._rebuild()
+        return o
+
+    def _rebuild(self) -> None:
+        obs = list(self._obs.values())
+        self._circles = [o for o in obs if isinstance(o, Circle)]
+        self._polys = [o for o in obs if isinstance(o, ConvexPolygon)]
+        self._cc = np.array([o.center for o in self._circles]).reshape(-1, 2)
+        self._cr = np.array([o.radius for o in self._circles], dtype=float)
+        kmax = max((len(o.vertices) for o in self._polys), default=0)
+        P = len(self._polys)
+        self._pn = np.zeros((P, kmax, 2))
+        self._pb = np.ones((P, kmax))  # padded half-planes 0.x <= 1 never bind
+        for i, o in enumerate(self._polys):
+            k = len(o.vertices)
+            self._pn[i, :k] = o.normals
+            self._pb[i, :k] = o.offsets
+        self._pbc = np.array([o.bounding_circle[0] for o in self._polys]).reshape(-1, 2)
+        self._pbr = np.array([o.bounding_circle[1] for o in self._polys], dtype=float)
+        self._grid = None
+        if self._bounds is not None and self._reach > 0:
+            self._build_grid()
+
+    def _build_grid(self) -> None:
+        (x0, x1), (y0, y1) = self._bounds
+        h = max(self._reach, 1e-9)
+        self._gh = h
+        self._gx0, self._gy0 = x0, y0
+        nx = max(1, int(math.ceil((x1 - x0) / h)))
+        ny = max(1, int(math.ceil((y1 - y0) / h)))
+        self._gnx, self._gny = nx, ny
+        grid: dict[int, tuple[list[int], list[int]]] = {}
+        L = self._reach
+
+        def cells_of(c, r):
+            i0 = max(0, int(math.floor((c[0] - r - L - x0) / h)))
+            i1 = min(nx - 1, int(math.floor((c[0] + r + L - x0) / h)))
+            j0 = max(0, int(math.floor((c[1] - r - L - y0) / h)))
+            j1 = min(ny - 1, int(math.floor((c[1] + r + L - y0) / h)))
+            for i in range(i0, i1 + 1):
+                for j in range(j0, j1 + 1):
+                    yield i * ny + j
+
+        for k, o in enumerate(self._circles):
+            for key in cells_of(o.center, o.radius):
+                grid.setdefault(key, ([], []))[0].append(k)
+        for k, o in enumerate(self._polys):
+            c, r = o.bounding_circle
+            for key in cells_of(c, r):
+                grid.setdefault(key, ([], []))[1].append(k)
+        self._grid = {key: (np.array(a, dtype=np.intp), np.array(b, dtype=np.intp)) for key, (a, b) in grid.items()}
+
+    def _cell_candidates(self, x: float, y: float):
+        """Obstacle indices (circles, polygons) that a segment of length <= reach from (x, y) can hit,
+        or None when the point is outside the grid."""
+        i = int(math.floor((x - self._gx0) / self._gh))
+        j = int(math.floor((y - self._gy0) / self._gh))
+        if i < 0 or j < 0 or i >= self._gnx or j >= self._gny:
+            return None
+        return self._grid.get(i * self._gny + j, _EMPTY)
+
+    # ------------------------------------------------------------------ queries
+    def point_free(self, x: float, y: float) -> bool:
+        """True if the point (x, y) lies in no obstacle."""
+        if self._grid is not None:
+            cand = self._cell_candidates(x, y)
+            if cand is not None:
+                ci, pi = cand
+                if len(ci):
+                    d = self._cc[ci] - (x, y)
+                    if np.any(np.einsum("ij,ij->i", d, d) <= self._cr[ci] ** 2):
+                        return False
+                if len(pi):
+                    if np.any(np.all(self._pn[pi] @ np.array([x, y]) <= self._pb[pi], axis=1)):
+                        return False
+                return True
+        return not bool(self.points_in(np.array([[x, y]]))[0])
+
+    def points_in(self, pts) -> np.ndarray:
+        """True for points in some obstacle (vectorised over (n, 2) points)."""
+        pts = _as_points(pts, "pts")
+        out = np.zeros(len(pts), dtype=bool)
+        if len(self._cr):
+            d = pts[:, None, :] - self._cc[None]
+            out |= (np.einsum("nkj,nkj->nk", d, d) <= self._cr[None] ** 2).any(axis=1)
+        if len(self._polys):
+            s = np.einsum("pkj,nj->npk", self._pn, pts)
+            out |= np.all(s <= self._pb[None], axis=2).any(axis=1)
+        return out
+
+    def free_from(self, x: float, y: float, targets: np.ndarray, max_len: float) -> np.ndarray:
+        """Exact test of the segments from (x, y) to each target point.
+
+        Parameters
+        ----------
+        x, y : float
+            Common start point of the segments.
+        targets : ndarray, shape (n, 2)
+            End points.
+        max_len : float
+            An upper bound of the segment lengths (selects the fast per-cell prefilter
+            when it does not exceed the reach given at construction).
+
+        Returns
+        -------
+        ndarray of bool, shape (n,)
+            True where the segment is collision-free.
+        """
+        n = len(targets)
+        if self._grid is not None and max_len <= self._reach:
+            cand = self._cell_candidates(x, y)
+            if cand is not None:
+                ci, pi = cand
+                if not len(ci) and not len(pi):
+                    return np.ones(n, dtype=bool)
+                p = np.broadcast_to(np.array([x, y]), (n, 2))
+                hit = np.zeros(n, dtype=bool)
+                for k in ci:
+                    hit |= segments_hit_disc(p, targets, self._cc[k], self._cr[k])
+                for k in pi:
+                    hit |= segments_hit_polygon(p, targets, self._pn[k], self._pb[k])
+                return ~hit
+        p = np.broadcast_to(np.array([x, y], dtype=float), (n, 2))
+        return ~self.segments_hit(p, targets)
+
+    def segments_hit(self, p, q, only=None) -> np.ndarray:
+        """Exact test of segments ``[p_i, q_i]`` against the obstacles.
+
+        Parameters
+        ----------
+        p, q : ndarray, shape (n, 2)
+        only : iterable of obstacle, optional
+            Test only against these obstacles (default: all in the set).
+
+        Returns
+        -------
+        ndarray of bool, shape (n,)
+            True where the segment meets some obstacle.
+        """
+        p = _as_points(p, "p")
+        q = _as_points(q, "q")
+        hit = np.zeros(len(p), dtype=bool)
+        if len(p) == 0:
+            return hit
+        lo = np.minimum(p, q)
+        hi = np.maximum(p, q)
+        if only is not None:
+            for o in only:
+                c, r = o.bounding_circle
+                m = np.flatnonzero(np.all((lo <= c + r) & (hi >= c - r), axis=1))
+                if len(m):
+                    hit[m] |= o.segments_hit(p[m], q[m])
+            return hit
+        for k in range(len(self._cr)):
+            c, r = self._cc[k], self._cr[k]
+            m = np.flatnonzero(np.all((lo <= c + r) & (hi >= c - r), axis=1) & ~hit)
+            if len(m):
+                hit[m] |= segments_hit_disc(p[m], q[m], c, r)
+        for k in range(len(self._polys)):
+            c, r = self._pbc[k], self._pbr[k]
+            m = np.flatnonzero(np.all((lo <= c + r) & (hi >= c - r), axis=1) & ~hit)
+            if len(m):
+                hit[m] |= segments_hit_polygon(p[m], q[m], self._pn[k], self._pb[k])
+        return hit
+
+
+_EMPTY = (np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp))

@@ -1,0 +1,1032 @@
+"""RRT^X (Otte & Frazzoli 2016): a shortest-path tree rooted at the goal, repaired in place.
+
+This is stage (i) of the paper's Figure 1 and its Algorithm 2.  The 14 procedures of RRT^X are
+methods of :class:`RRTX` named after them (``_extend``, ``_cull_neighbors``,
+``_rewire_neighbors``, ``reduce_inconsistency``, ``_find_parent``, ``shrinking_ball_radius``,
+``update_obstacles``, ``_propagate_descendants``, ``_verify_orphan``, ``_remove_obstacle``,
+``_add_new_obstacle``, ``_verify_queue``, ``_update_lmc``, ``_make_parent_of``).
+
+Choices where the algorithm leaves room (see ``shared/reference/RRTX.md``)
+--------------------------------------------------------------------------
+Neighbour bookkeeping (I7).
+    Straight edges and obstacles are symmetric, so pi(v, u) is free iff pi(u, v) is.  When v
+    is inserted with the free near set U_v (Algorithm 2), ``N0+(v) = N0-(v) = U_v`` (stored
+    once, never changed) and v is appended to the running lists ``Nr+(u)`` and ``Nr-(u)`` of
+    every u in U_v.  The in-lists are kept as the exact *mirror* of the out-lists:
+    ``u in N-(v)  <=>  v in N+(u)`` at all times.  Culling u from ``Nr+(v)`` (Algorithm 3)
+    therefore also removes v from u's in-list, which for the pairing of Algorithm 2 lives in
+    ``N0-(u)`` (the literal Algorithm 3 line 3 removes it from ``Nr-(u)``, where it is not);
+    this is recorded in ``_culled_in[u]``.  The mirror makes rewireNeighbors never give a
+    node a parent that is not one of its out-neighbours, so the tree is a subgraph of the
+    exported graph and g equals a Dijkstra distance on it exactly (I3, I4).
+Culling length.
+    ``cullNeighbors`` compares the *geometric* edge length with r, not the current d_pi
+    (which is infinite while blocked).  Otte's code culls blocked edges; we keep them so that
+    removing an obstacle restores exactly the graph it found (the add/remove round trip).
+lmc in updateLMC.
+    Not reset before the loop (Otte's ``recalculateLMCMineVTwo``): lmc(v) only ever holds the
+    cost through its current parent or infinity, because every rise of a parent's lmc comes
+    from ``propagateDescendants``, which sets the whole subtree to infinity.
+New nodes.
+    After ``rewireNeighbors(v)`` of a new node, ``g(v) <- lmc(v)``: this is what
+    ``reduceInconsistency`` would do on popping v (line 5), and without it g(v) would stay
+    infinite, as nothing puts a fresh node on the queue.
+Parent search.
+    ``V_near = near(v, r) U {nearest(v)}``; the nearest is at most delta away after
+    saturation (Otte: ``if U is empty, U <- {v_nearest}``), so no edge is longer than delta.
+    The radius test of Algorithm 6 is not applied to the nearest node.
+Start and robot.
+    The start is a node created at construction with g = lmc = infinity and no edges; it is
+    treated as a member of ``near(v, r)`` of every later sample v within r of it, so the first
+    such sample with a free edge makes itself the start's parent through rewireNeighbors, and
+    from then on the start is an ordinary indexed node.  ``v_bot`` is the node the robot
+    drives to.  The robot's *current edge* runs from its position to ``v_bot``; when the robot
+    leaves ``v_bot`` it heads to ``p+(v_bot)``.  If that edge is cut by a new obstacle (or
+    v_bot loses its path), the robot is re-targeted to the node u within delta minimising
+    ``|x_bot - u| + lmc(u)`` over free segments.
+Radius.
+    ``r = min(delta, gamma * (log(1 + n) / n) ** (1/2))`` with n = |V| (Otte's code) and, by
+    default, ``gamma = 1.1 * (2 (1 + 1/d) mu(X) / zeta_d) ** (1/d)`` (the RRT* bound of
+    Karaman & Frazzoli with OMPL's rewire factor 1.1); for [-50, 50]^2 this is 107.5, close to
+    Otte's 100.
+Keys.
+    ``key(v) = (min(g, lmc), g)`` compared lexicographically; a queued node's key is refreshed
+    whenever its g or lmc changes, so the heap is ordered by current keys (I9).
+
+References
+----------
+M. Otte and E. Frazzoli, "RRT^X: Asymptotically optimal single-query sampling-based motion
+planning with quick replanning", IJRR 35(7), 2016.  The paper's Algorithm 2 and Section V-A.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+import numpy as np
+
+from rrtqx.errors import DimensionError, ParameterError
+from rrtqx.planning.geometry import Circle, ConvexPolygon, ObstacleSet
+from rrtqx.planning.neighbors import NeighborIndex
+from rrtqx.planning.queue import IndexedHeap
+
+__all__ = ["RRTX"]
+
+INF = math.inf
+GOAL = 0
+
+
+class RRTX:
+    """The RRT^X planner in a bounded planar workspace with disc and convex-polygon obstacles.
+
+    Parameters
+    ----------
+    bounds : array_like, shape (2, 2)
+        ``[[xmin, xmax], [ymin, ymax]]``.
+    goal_xy : array_like, shape (2,)
+        The goal, root of the tree (node id 0).
+    start_xy : array_like, shape (2,), optional
+        The robot's start (node id 1).  Without it there is no robot and every
+        ``reduce_inconsistency`` drains the queue.
+    delta : float, optional
+        Saturation distance; default ``min(xmax - xmin, ymax - ymin) / 20`` (5 for the
+        [-50, 50]^2 forest, Otte's value).
+    epsilon : float
+        Consistency threshold (the paper's experiments use 0.5 or 1.0; 0 gives exact
+        consistency).
+    ball_constant : float, optional
+        gamma of the shrinking radius; default as in the module docstring.
+    rng : numpy.random.Generator, optional
+        Source of the samples (default ``np.random.default_rng(0)``).
+    obstacles : iterable of Circle or ConvexPolygon
+        Initial obstacles.
+    block_size : int
+        Number of samples drawn and near-queried together.
+
+    Raises
+    ------
+    ParameterError
+        Bad bounds, delta, epsilon or ball constant; goal or start outside the bounds or in an
+        obstacle.
+    DimensionError
+        Points that are not 2-vectors.
+
+    References
+    ----------
+    The paper's Algorithm 2 (RRTX) and Otte & Frazzoli (2016), Algorithms 1-14.
+    """
+
+    def __init__(self, bounds, goal_xy, start_xy=None, *, delta: float | None = None, epsilon: float = 0.5,
+                 ball_constant: float | None = None, rng: np.random.Generator | None = None,
+                 obstacles: Iterable = (), block_size: int = 256):
+        b = np.asarray(bounds, dtype=float)
+        if b.shape != (2, 2) or not np.all(np.isfinite(b)) or not np.all(b[:, 1] > b[:, 0]):
+            raise ParameterError(f"bounds: expected [[xmin, xmax], [ymin, ymax]] with min < max; found {bounds!r}")
+        self.bounds = b
+        ext = b[:, 1] - b[:, 0]
+        self.delta = float(delta) if delta is not None else float(ext.min()) / 20.0
+        if not (self.delta > 0 and math.isfinite(self.delta)):
+            raise ParameterError(f"delta: expected > 0; found {delta!r}")
+        self.epsilon = float(epsilon)
+        if not (self.epsilon >= 0 and math.isfinite(self.epsilon)):
+            raise ParameterError(f"epsilon: expected >= 0; found {epsilon!r}")
+        d = 2
+        if ball_constant is None:
+            mu = float(ext.prod())
+            ball_constant = 1.1 * (2.0 * (1.0 + 1.0 / d) * mu / math.pi) ** (1.0 / d)
+        self.ball_constant = float(ball_constant)
+        if not (self.ball_constant > 0 and math.isfinite(self.ball_constant)):
+            raise ParameterError(f"ball_constant: expected > 0; found {ball_constant!r}")
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self._block = int(block_size)
+        self.obstacles = ObstacleSet(obstacles, bounds=b, reach=self.delta)
+
+        cap = 1024
+        self._X = np.zeros((cap, 2))
+        self._g = np.full(cap, INF)
+        self._lmc = np.full(cap, INF)
+        self._parent = np.full(cap, -1, dtype=np.intp)
+        self._children: list[set] = []
+        self._n0: list[np.ndarray] = []
+        self._nr_out: list[set] = []
+        self._nr_in: list[list] = []
+        self._culled_in: list[set] = []
+        self._blocked: list[set] = []
+        self._n_blocked = 0
+        self.n = 0
+        self._index = NeighborIndex(self._X, leaf_size=256)
+        self._Q = IndexedHeap()
+        self._orphans: list[int] = []
+        self._orphan_set: set[int] = set()
+        self.samples = 0
+        self._r = self.delta
+        self._blk_pts = np.zeros((0, 2))
+        self._blk_j = 0
+
+        gx, gy = self._check_point(goal_xy, "goal")
+        v = self._new_node(gx, gy)
+        self._g[v] = 0.0
+        self._lmc[v] = 0.0
+        self._index.add(v)
+        self._start = None
+        self._start_indexed = True
+        self._bot = None
+        self._robot = None
+        self._at_node = True
+        self._bot_edge_valid = True
+        if start_xy is not None:
+            sx, sy = self._check_point(start_xy, "start")
+            s = self._new_node(sx, sy)
+            self._start = s
+            self._start_indexed = False
+            self._bot = s
+            self._robot = np.array([sx, sy])
+
+    # ================================================================== basics
+    def _check_point(self, xy, name):
+        p = np.asarray(xy, dtype=float)
+        if p.shape != (2,) or not np.all(np.isfinite(p)):
+            raise DimensionError(f"{name}: expected a finite point [x, y]; found {xy!r}")
+        if not self.in_bounds(p):
+            raise ParameterError(f"{name} {p.tolist()} is outside the bounds {self.bounds.tolist()}")
+        if not self.obstacles.point_free(float(p[0]), float(p[1])):
+            raise ParameterError(f"{name} {p.tolist()} lies inside an obstacle")
+        return float(p[0]), float(p[1])
+
+    def in_bounds(self, xy) -> bool:
+        """True if the point lies in the closed workspace box."""
+        b = self.bounds
+        return bool(b[0, 0] <= xy[0] <= b[0, 1] and b[1, 0] <= xy[1] <= b[1, 1])
+
+    def _new_node(self, x: float, y: float) -> int:
+        v = self.n
+        if v >= len(self._X):
+            cap = 2 * len(self._X)
+            X = np.zeros((cap, 2)); X[:v] = self._X[:v]; self._X = X
+            g = np.full(cap, INF); g[:v] = self._g[:v]; self._g = g
+            l = np.full(cap, INF); l[:v] = self._lmc[:v]; self._lmc = l
+            p = np.full(cap, -1, dtype=np.intp); p[:v] = self._parent[:v]; self._parent = p
+            self._index.set_coords(self._X)
+        self._X[v, 0] = x
+        self._X[v, 1] = y
+        self._children.append(set())
+        self._n0.append(_EMPTY_IDS)
+        self._nr_out.append(set())
+        self._nr_in.append([])
+        self._culled_in.append(set())
+        self._blocked.append(set())
+        self.n = v + 1
+        return v
+
+    @property
+    def goal(self) -> int:
+        """Node id of the goal (the root)."""
+        return GOAL
+
+    @property
+    def start(self) -> int | None:
+        """Node id of the start, or None."""
+        return self._start
+
+    @property
+    def v_bot(self) -> int | None:
+        """Node id the robot currently drives to, or None without a robot."""
+        return self._bot
+
+    @property
+    def robot_xy(self) -> np.ndarray | None:
+        """The robot's position."""
+        return None if self._robot is None else self._robot.copy()
+
+    def xy(self, v: int) -> np.ndarray:
+        """Coordinates of node v."""
+        return self._X[v].copy()
+
+    @property
+    def coords(self) -> np.ndarray:
+        """Coordinates of all nodes, shape (n, 2) (a copy)."""
+        return self._X[:self.n].copy()
+
+    @property
+    def g(self) -> np.ndarray:
+        """g of all nodes (copy)."""
+        return self._g[:self.n].copy()
+
+    @property
+    def lmc(self) -> np.ndarray:
+        """lmc of all nodes (copy)."""
+        return self._lmc[:self.n].copy()
+
+    @property
+    def parent(self) -> np.ndarray:
+        """Parent ids (-1 for none), copy."""
+        return self._parent[:self.n].copy()
+
+    @property
+    def radius(self) -> float:
+        """The ball radius r of the latest shrinkingBallRadius()."""
+        return self._r
+
+    def _key(self, v: int) -> tuple:
+        g = self._g[v]
+        l = self._lmc[v]
+        return (float(g if g < l else l), float(g))
+
+    # ================================================================== Algorithm 7
+    def shrinking_ball_radius(self) -> float:
+        """Algorithm 7: ``r = min(delta, gamma (log(1 + n) / n)^(1/2))``, n = |V|.
+
+        Returns
+        -------
+        float
+        """
+        n = self.n
+        r = self.ball_constant * math.sqrt(math.log(1.0 + n) / n) if n > 0 else INF
+        self._r = r if r < self.delta else self.delta
+        return self._r
+
+    # ================================================================== neighbour lists
+    def _dist_to(self, v: int, ids: np.ndarray) -> np.ndarray:
+        P = self._X[ids]
+        x, y = self._X[v]
+        dx = P[:, 0] - x
+        dy = P[:, 1] - y
+        d = np.sqrt(dx * dx + dy * dy)
+        if self._n_blocked:
+            bl = self._blocked[v]
+            if bl:
+                for k, u in enumerate(ids.tolist()):
+                    if u in bl:
+                        d[k] = INF
+        return d
+
+    def out_neighbors(self, v: int) -> np.ndarray:
+        """N+(v) = N0+(v) U Nr+(v) as an array of node ids."""
+        n0 = self._n0[v]
+        nr = self._nr_out[v]
+        if nr:
+            return np.concatenate([n0, np.fromiter(nr, dtype=np.intp, count=len(nr))])
+        return n0
+
+    def in_neighbors(self, v: int) -> np.ndarray:
+        """N-(v): every u with v in N+(u) (the mirror of the out-lists)."""
+        n0 = self._n0[v]
+        c = self._culled_in[v]
+        if c:
+            n0 = np.array([u for u in n0.tolist() if u not in c], dtype=np.intp)
+        nr = self._nr_in[v]
+        if nr:
+            return np.concatenate([np.array(nr, dtype=np.intp), n0])
+        return n0
+
+    def edge_cost(self, v: int, u: int) -> float:
+        """Current d_pi(v, u): the length, or infinity while the edge is blocked."""
+        if u in self._blocked[v]:
+            return INF
+        return float(math.hypot(*(self._X[v] - self._X[u])))
+
+    # ================================================================== Algorithm 3
+    def _cull_neighbors(self, v: int) -> None:
+        """Algorithm 3: drop u from Nr+(v) when its length exceeds r (never the parent)."""
+        nr = self._nr_out[v]
+        if not nr:
+            return
+        r = self._r
+        ids = np.fromiter(nr, dtype=np.intp, count=len(nr))
+        P = self._X[ids]
+        x, y = self._X[v]
+        dx = P[:, 0] - x
+        dy = P[:, 1] - y
+        far = dx * dx + dy * dy > r * r
+        if not far.any():
+            return
+        p = self._parent[v]
+        for u in ids[far].tolist():
+            if u != p:
+                nr.discard(u)
+                self._culled_in[u].add(v)
+
+    # ================================================================== makeParentOf
+    def _make_parent_of(self, p: int, v: int) -> None:
+        old = self._parent[v]
+        if old >= 0:
+            self._children[old].discard(v)
+        self._parent[v] = p
+        self._children[p].add(v)
+
+    # ================================================================== Algorithm 13
+    def _verify_queue(self, v: int) -> None:
+        """Algorithm 13: insert v in Q or update its key."""
+        self._Q.push(v, self._key(v))
+
+    def _touch(self, v: int) -> None:
+        if v in self._Q:
+            self._Q.push(v, self._key(v))
+
+    # ================================================================== Algorithm 4
+    def _rewire_neighbors(self, v: int, ids: np.ndarray | None = None, d: np.ndarray | None = None) -> None:
+        """Algorithm 4: offer v as parent to its in-neighbours when that lowers their lmc."""
+        eps = self.epsilon
+        g = self._g
+        lmc = self._lmc
+        if not (g[v] - lmc[v] > eps):
+            return
+        self._cull_neighbors(v)
+        if ids is None:
+            ids = self.in_neighbors(v)
+            if not len(ids):
+                return
+            d = self._dist_to(v, ids)
+        lv = lmc[v]
+        cand = d + lv
+        better = np.flatnonzero(lmc[ids] > cand)
+        if not len(better):
+            return
+        p = self._parent[v]
+        Q = self._Q
+        for k in better.tolist():
+            u = int(ids[k])
+            if u == p:
+                continue
+            lmc[u] = cand[k]
+            self._make_parent_of(v, u)
+            if g[u] - lmc[u] > eps:
+                Q.push(u, self._key(u))
+            elif u in Q:
+                Q.push(u, self._key(u))
+
+    # ================================================================== Algorithm 14
+    def _update_lmc(self, v: int) -> None:
+        """Algorithm 14: pick the best parent among N+(v) \\ V^c_T (no lmc reset; see module doc)."""
+        self._cull_neighbors(v)
+        ids = self.out_neighbors(v)
+        if not len(ids):
+            return
+        d = self._dist_to(v, ids)
+        cand = d + self._lmc[ids]
+        cand[self._parent[ids] == v] = INF
+        if self._orphan_set:
+            for k, u in enumerate(ids.tolist()):
+                if u in self._orphan_set:
+                    cand[k] = INF
+        k = int(np.argmin(cand))
+        if cand[k] < self._lmc[v]:
+            self._lmc[v] = cand[k]
+            self._make_parent_of(int(ids[k]), v)
+
+    # ================================================================== Algorithm 5
+    def reduce_inconsistency(self, full: bool = False) -> int:
+        """Algorithm 5: pop Q until v_bot is consistent (or Q is empty).
+
+        Parameters
+        ----------
+        full : bool
+            Drain the whole queue regardless of v_bot (always so without a robot).
+
+        Returns
+        -------
+        int
+            Number of pops.
+        """
+        Q = self._Q
+        g = self._g
+        lmc = self._lmc
+        eps = self.epsilon
+        b = self._bot
+        full = full or b is None
+        pops = 0
+        while Q:
+            if not full:
+                if not (Q.top_key() < self._key(b) or lmc[b] != g[b] or g[b] == INF or b in Q):
+                    break
+            v = Q.pop()
+            pops += 1
+            if g[v] - lmc[v] > eps:
+                self._update_lmc(v)
+                self._rewire_neighbors(v)
+            g[v] = lmc[v]
+        return pops
+
+    # ================================================================== Algorithms 2, 6
+    def _extend(self, x: float, y: float, ids: np.ndarray, d: np.ndarray) -> int:
+        """Algorithms 2 and 6: findParent over the free near set, insert, record neighbours.
+
+        Returns the new node id, or -1 when no parent was found.
+        """
+        if len(ids):
+            free = self.obstacles.free_from(x, y, self._X[ids], self.delta)
+            if not free.all():
+                ids = ids[free]
+                d = d[free]
+        s = self._start
+        if not self._start_indexed:
+            sx, sy = self._X[s]
+            ds = math.hypot(sx - x, sy - y)
+            if ds <= self._r and self.obstacles.free_from(x, y, self._X[s:s + 1], self.delta)[0]:
+                ids = np.append(ids, s)
+                d = np.append(d, ds)
+        if not len(ids):
+            return -1
+        cand = d + self._lmc[ids]
+        k = int(np.argmin(cand))
+        if cand[k] == INF:
+            return -1
+        v = self._new_node(x, y)
+        p = int(ids[k])
+        self._lmc[v] = cand[k]
+        self._parent[v] = p
+        self._children[p].add(v)
+        self._n0[v] = ids
+        nr_out = self._nr_out
+        nr_in = self._nr_in
+        for u in ids.tolist():
+            nr_out[u].add(v)
+            nr_in[u].append(v)
+        self._index.add(v)
+        # new node: its in-neighbours are exactly N0-(v) = ids
+        self._rewire_neighbors(v, ids, d)
+        self._g[v] = self._lmc[v]
+        if not self._start_indexed and self._parent[s] >= 0:
+            self._index.add(s)
+            self._start_indexed = True
+        return v
+
+    # ================================================================== Algorithm 1/2 main loop
+    def _next_sample(self) -> tuple[int, float, float]:
+        if self._blk_j >= len(self._blk_pts):
+            self._index.flush()
+            b = self.bounds
+            self._blk_pts = self.rng.uniform(b[:, 0], b[:, 1], size=(self._block, 2))
+            self._blk_j = 0
+            self._index.prefetch(self._blk_pts, self._r)
+        j = self._blk_j
+        self._blk_j += 1
+        return j, float(self._blk_pts[j, 0]), float(self._blk_pts[j, 1])
+
+    def step(self) -> int:
+        """One iteration of Algorithm 2 (lines 4 and 11-21): sample, saturate, extend, rewire.
+
+        Returns
+        -------
+        int
+            The new node id, or -1 when the sample was rejected.
+        """
+        r = self.shrinking_ball_radius()
+        j, x, y = self._next_sample()
+        self.samples += 1
+        if r > self._pf_r():
+            ids, d = self._index.near(x, y, r)
+        else:
+            ids, d = self._index.near_prefetched(j, x, y, r)
+        if not len(ids):
+            nn, dn = self._index.nearest(x, y)
+            px, py = self._X[nn]
+            if dn > self.delta:
+                s = self.delta / dn
+                x = px + (x - px) * s
+                y = py + (y - py) * s
+                dn = self.delta
+            ids, d = self._index.near(x, y, r)
+            if not len(ids) or nn not in set(ids.tolist()):
+                ids = np.append(ids, nn)
+                d = np.append(d, math.hypot(px - x, py - y))
+        if not self.obstacles.point_free(x, y):
+            return -1
+        v = self._extend(x, y, ids, d)
+        if v >= 0:
+            self.reduce_inconsistency()
+        return v
+
+    def _pf_r(self) -> float:
+        return self._index.prefetch_radius
+
+    def grow(self, n_samples: int, events=None) -> int:
+        """Run ``n_samples`` iterations of the main loop.
+
+        Parameters
+        ----------
+        n_samples : int
+            Number of random samples to draw.
+        events : callable, optional
+            ``events(samples_so_far)`` called after every iteration (used by the CLI to
+            apply obstacle events).
+
+        Returns
+        -------
+        int
+            Number of nodes inserted.
+        """
+        if n_samples < 0:
+            raise ParameterError(f"n_samples: expected >= 0; found {n_samples}")
+        before = self.n
+        for _ in range(int(n_samples)):
+            self.step()
+            if events is not None:
+                events(self.samples)
+        return self.n - before
+
+    def grow_to(self, n_nodes: int, max_samples: int | None = None) -> int:
+        """Iterate until the tree has ``n_nodes`` nodes (or ``max_samples`` samples were drawn).
+
+        Returns
+        -------
+        int
+            Number of samples drawn.
+        """
+        drawn = 0
+        while self.n < n_nodes and (max_samples is None or drawn < max_samples):
+            self.step()
+            drawn += 1
+        return drawn
+
+    # ================================================================== obstacles
+    def _edges_near(self, obstacles) -> tuple[np.ndarray, np.ndarray]:
+        """Undirected graph edges (a < b) with an endpoint close enough to hit one of ``obstacles``."""
+        half = 0.5 * self.delta
+        nodes: set[int] = set()
+        for o in obstacles:
+            c, R = o.bounding_circle
+            ids, _ = self._index.near(float(c[0]), float(c[1]), R + half + 1e-9)
+            nodes.update(ids.tolist())
+        A, B = [], []
+        for a in nodes:
+            nb = np.concatenate([self.out_neighbors(a), self.in_neighbors(a)])
+            if len(nb):
+                A.append(np.full(len(nb), a, dtype=np.intp))
+                B.append(nb)
+        if not A:
+            return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+        a = np.concatenate(A)
+        b = np.concatenate(B)
+        lo = np.minimum(a, b)
+        hi = np.maximum(a, b)
+        pairs = np.unique(lo * (self.n + 1) + hi)
+        return pairs // (self.n + 1), pairs % (self.n + 1)
+
+    def _block_edge(self, a: int, b: int) -> None:
+        if b not in self._blocked[a]:
+            self._blocked[a].add(b)
+            self._blocked[b].add(a)
+            self._n_blocked += 1
+
+    def _unblock_edge(self, a: int, b: int) -> None:
+        if b in self._blocked[a]:
+            self._blocked[a].discard(b)
+            self._blocked[b].discard(a)
+            self._n_blocked -= 1
+
+    def _verify_orphan(self, v: int) -> None:
+        """Algorithm 10: take v off Q and put it in the orphan set V^c_T."""
+        self._Q.remove(v)
+        if v not in self._orphan_set:
+            self._orphan_set.add(v)
+            self._orphans.append(v)
+
+    def _add_new_obstacle(self, obs, in_set: bool = False) -> None:
+        """Algorithm 12: block the edges that meet ``obs``; orphan nodes whose parent edge is cut."""
+        if not in_set:
+            self.obstacles.add(obs)
+        a, b = self._edges_near([obs])
+        if len(a):
+            hit = obs.segments_hit(self._X[a], self._X[b])
+            parent = self._parent
+            for u, w in zip(a[hit].tolist(), b[hit].tolist()):
+                self._block_edge(u, w)
+                if parent[u] == w:
+                    self._verify_orphan(u)
+                if parent[w] == u:
+                    self._verify_orphan(w)
+        if self._robot is not None and not self._at_node:
+            if obs.segments_hit(self._robot, self._X[self._bot])[0]:
+                self._bot_edge_valid = False
+
+    def _remove_obstacle(self, obs_id: str, replacement=None) -> None:
+        """Algorithm 11: restore the edges that only ``obs`` blocked; update their end points.
+
+        With ``replacement`` the obstacle is swapped for the new shape first, so an edge is
+        restored only if neither the new shape nor any other obstacle blocks it.
+        """
+        obs = self.obstacles.remove(obs_id)
+        if replacement is not None:
+            self.obstacles.add(replacement)
+        if not self._n_blocked:
+            return
+        a, b = self._edges_near([obs])
+        if not len(a):
+            return
+        m = np.array([w in self._blocked[u] for u, w in zip(a.tolist(), b.tolist())], dtype=bool)
+        a, b = a[m], b[m]
+        if not len(a):
+            return
+        hit_o = obs.segments_hit(self._X[a], self._X[b])
+        a, b = a[hit_o], b[hit_o]
+        still = self.obstacles.segments_hit(self._X[a], self._X[b])
+        touched = set()
+        for u, w in zip(a[~still].tolist(), b[~still].tolist()):
+            self._unblock_edge(u, w)
+            touched.add(u)
+            touched.add(w)
+        for v in sorted(touched):
+            self._update_lmc(v)
+            if self._lmc[v] != self._g[v]:
+                self._verify_queue(v)
+            else:
+                self._touch(v)
+
+    def _propagate_descendants(self) -> None:
+        """Algorithm 9: orphan every descendant of an orphan; re-queue their out-neighbours."""
+        orphans = self._orphans
+        oset = self._orphan_set
+        k = 0
+        while k < len(orphans):
+            v = orphans[k]
+            k += 1
+            for c in self._children[v]:
+                if c not in oset:
+                    oset.add(c)
+                    orphans.append(c)
+                    self._Q.remove(c)
+        g = self._g
+        for v in orphans:
+            nb = self.out_neighbors(v).tolist()
+            p = int(self._parent[v])
+            if p >= 0:
+                nb.append(p)
+            for u in nb:
+                if u not in oset:
+                    g[u] = INF
+                    self._verify_queue(u)
+        for v in orphans:
+            g[v] = INF
+            self._lmc[v] = INF
+            p = int(self._parent[v])
+            if p >= 0:
+                self._children[p].discard(v)
+            self._parent[v] = -1
+        orphans.clear()
+        oset.clear()
+
+    def update_obstacles(self, add: Iterable = (), remove: Iterable = (), replace: Iterable = ()) -> None:
+        """Algorithm 8: apply vanished obstacles, then appeared ones, and repair the tree.
+
+        Parameters
+        ----------
+        add : iterable of Circle or ConvexPolygon
+            Obstacles that appeared.
+        remove : iterable of str
+            Ids of obstacles that vanished.
+        replace : iterable of Circle or ConvexPolygon
+            New shapes for existing ids (for example the augmentation (8) when
+            ``D_rob^kin`` grows).  Only edges near the old or the new shape are rechecked:
+            edges the new shape no longer blocks are restored as in removeObstacle, edges it
+            newly blocks are cut as in addNewObstacle.
+
+        Raises
+        ------
+        ParameterError
+            Removing or replacing an unknown id, adding a duplicate id.
+        """
+        add = list(add)
+        remove = list(remove)
+        replace = list(replace)
+        for oid in remove:
+            if oid not in self.obstacles:
+                raise ParameterError(f"remove: unknown obstacle id {oid!r}")
+        for o in replace:
+            if o.id not in self.obstacles:
+                raise ParameterError(f"replace: unknown obstacle id {o.id!r}")
+        for o in add:
+            if o.id in self.obstacles and o.id not in remove:
+                raise ParameterError(f"add: duplicate obstacle id {o.id!r}")
+        if remove or replace:
+            for oid in remove:
+                self._remove_obstacle(oid)
+            for o in replace:
+                self._remove_obstacle(o.id, replacement=o)
+            self.reduce_inconsistency()
+        if add or replace:
+            self._bot_edge_valid = True
+            for o in add:
+                self._add_new_obstacle(o)
+            for o in replace:
+                self._add_new_obstacle(o, in_set=True)
+            self._propagate_descendants()
+            if self._bot is not None:
+                self._verify_queue(self._bot)
+            self.reduce_inconsistency()
+            if self._robot is not None and not self._bot_edge_valid:
+                self._retarget()
+
+    def add_obstacle(self, obs) -> None:
+        """Add one obstacle (through :meth:`update_obstacles`)."""
+        self.update_obstacles(add=[obs])
+
+    def remove_obstacle(self, obs_id: str) -> None:
+        """Remove one obstacle by id (through :meth:`update_obstacles`)."""
+        self.update_obstacles(remove=[obs_id])
+
+    def replace_obstacle(self, obs_id: str, new_obs) -> None:
+        """Replace obstacle ``obs_id`` by ``new_obs`` (which must carry the same id)."""
+        if new_obs.id != obs_id:
+            raise ParameterError(f"replace_obstacle: new obstacle id {new_obs.id!r} != {obs_id!r}")
+        self.update_obstacles(replace=[new_obs])
+
+    # ================================================================== robot
+    def update_robot(self, xy) -> None:
+        """Move the robot to ``xy`` (the measured position) and repair its target.
+
+        When the robot leaves the node ``v_bot`` it was at, it heads to ``p+(v_bot)``, which
+        becomes ``v_bot``.  If the robot's current edge (position -> v_bot) is blocked or
+        v_bot has no path, the robot is re-targeted (see the module docstring).
+
+        Parameters
+        ----------
+        xy : array_like, shape (2,)
+
+        Raises
+        ------
+        ParameterError
+            Without a start (no robot), or a position outside the bounds.
+        """
+        if self._robot is None:
+            raise ParameterError("update_robot: the planner was built without a start (no robot)")
+        p = np.asarray(xy, dtype=float)
+        if p.shape != (2,) or not np.all(np.isfinite(p)):
+            raise DimensionError(f"update_robot: expected a finite point [x, y]; found {xy!r}")
+        tol = 1e-9 * (1.0 + float(np.abs(self.bounds).max()))
+        b = self._bot
+        if self._at_node and math.hypot(*(p - self._X[b])) > tol and self._parent[b] >= 0:
+            self._bot = int(self._parent[b])
+        self._robot = p
+        self._at_node = math.hypot(*(p - self._X[self._bot])) <= tol
+        bad = self._lmc[self._bot] == INF
+        if not self._at_node and not bad:
+            bad = bool(self.obstacles.segments_hit(p, self._X[self._bot])[0])
+        if bad:
+            self._retarget()
+        else:
+            self.reduce_inconsistency()
+
+    def _retarget(self) -> None:
+        """Point v_bot at the free-reachable node within delta minimising |x_bot - u| + lmc(u)."""
+        tol = 1e-9 * (1.0 + float(np.abs(self.bounds).max()))
+        for _ in range(4):
+            self.reduce_inconsistency()
+            x, y = float(self._robot[0]), float(self._robot[1])
+            ids, d = self._index.near(x, y, self.delta)
+            b = self._bot
+            if b not in set(ids.tolist()):
+                ids = np.append(ids, b)
+                d = np.append(d, math.hypot(*(self._robot - self._X[b])))
+            cost = d + self._lmc[ids]
+            ok = np.isfinite(cost)
+            if ok.any():
+                free = ~self.obstacles.segments_hit(np.broadcast_to(self._robot, (len(ids), 2)), self._X[ids])
+                cost[~free] = INF
+            k = int(np.argmin(cost))
+            if cost[k] == INF:
+                return
+            nb = int(ids[k])
+            changed = nb != self._bot
+            self._bot = nb
+            self._at_node = bool(d[k] <= tol)
+            self.reduce_inconsistency()
+            if not changed:
+                return
+
+    # ================================================================== results
+    def path(self) -> np.ndarray | None:
+        """The current path from the robot to the goal, shape (k, 2), or None.
+
+        Follows parents from v_bot; the first point is the robot's position.
+        """
+        if self._bot is None:
+            return None
+        b = self._bot
+        if self._lmc[b] == INF:
+            return None
+        pts = [self._robot.copy()]
+        if not self._at_node:
+            pts.append(self._X[b].copy())
+        v = b
+        for _ in range(self.n + 1):
+            p = self._parent[v]
+            if p < 0:
+                break
+            pts.append(self._X[p].copy())
+            v = int(p)
+        if v != GOAL:
+            return None
+        return np.array(pts)
+
+    def path_cost(self) -> float | None:
+        """Length of :meth:`path` (None when there is no path)."""
+        p = self.path()
+        if p is None:
+            return None
+        return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+
+    def cost_to_go(self) -> float:
+        """``|x_bot - v_bot| + g(v_bot)`` (infinity without a path)."""
+        if self._bot is None:
+            return INF
+        return float(math.hypot(*(self._robot - self._X[self._bot])) + self._g[self._bot])
+
+    def edges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """All directed out-neighbour edges v -> u of N+(v) with their current costs.
+
+        Returns
+        -------
+        src, dst : ndarray of int
+        cost : ndarray of float (infinity when blocked)
+        """
+        S, D, C = [], [], []
+        for v in range(self.n):
+            ids = self.out_neighbors(v)
+            if len(ids):
+                S.append(np.full(len(ids), v, dtype=np.intp))
+                D.append(ids)
+                C.append(self._dist_to(v, ids))
+        if not S:
+            z = np.zeros(0, dtype=np.intp)
+            return z, z, np.zeros(0)
+        return np.concatenate(S), np.concatenate(D), np.concatenate(C)
+
+    def export_graph(self) -> dict:
+        """The planner's graph in the issue's JSON shape (inf -> None via rrtqx.io).
+
+        Returns
+        -------
+        dict
+            ``{"goal", "epsilon", "nodes": [{"id", "xy", "g", "lmc", "parent"}],
+            "edges": [{"from", "to", "cost"}], "obstacles": [...]}``.
+        """
+        nodes = []
+        for v in range(self.n):
+            g = float(self._g[v]); l = float(self._lmc[v]); p = int(self._parent[v])
+            nodes.append({"id": v, "xy": [float(self._X[v, 0]), float(self._X[v, 1])],
+                          "g": g if g < INF else None, "lmc": l if l < INF else None,
+                          "parent": p if p >= 0 else None})
+        s, d, c = self.edges()
+        edges = [{"from": int(a), "to": int(b), "cost": (float(w) if w < INF else None)}
+                 for a, b, w in zip(s.tolist(), d.tolist(), c.tolist())]
+        return {"goal": GOAL, "epsilon": self.epsilon, "nodes": nodes, "edges": edges,
+                "obstacles": [o.to_json() for o in self.obstacles]}
+
+    # ================================================================== audit
+    def invariant_report(self, *, check_edges: bool = True, tol: float = 1e-9) -> list[str]:
+        """Check the invariants I1-I9 of ``shared/reference/RRTX.md``; return violations.
+
+        Parameters
+        ----------
+        check_edges : bool
+            Also check exactly that every finite-cost edge and every tree edge is
+            collision-free and every blocked edge meets an obstacle (O(|E|)).
+        tol : float
+            Relative float tolerance.
+
+        Returns
+        -------
+        list of str
+            One message per violation; empty when everything holds.
+        """
+        errs: list[str] = []
+        n = self.n
+        g, lmc, par = self._g[:n], self._lmc[:n], self._parent[:n]
+        eps = self.epsilon
+        inQ = set(self._Q.items())
+
+        def close(a, b):
+            return a == b or abs(a - b) <= tol * (1.0 + abs(a) + abs(b))
+
+        if g[GOAL] != 0.0 or lmc[GOAL] != 0.0 or par[GOAL] != -1:
+            errs.append("goal: g, lmc must be 0 and the goal has no parent")
+        # I9 heap
+        errs += self._Q.check(self._key)
+        if self._orphans or self._orphan_set:
+            errs.append("orphan set is not empty outside updateObstacles")
+        out = [set(self.out_neighbors(v).tolist()) for v in range(n)]
+        inn = [self.in_neighbors(v).tolist() for v in range(n)]
+        for v in range(n):
+            # I1 / epsilon-consistency
+            if v not in inQ:
+                if eps == 0.0:
+                    if not close(g[v], lmc[v]):
+                        errs.append(f"I1: node {v} not in Q but g={g[v]} != lmc={lmc[v]}")
+                elif g[v] - lmc[v] > eps * (1 + tol):
+                    errs.append(f"eps: node {v} not in Q but g-lmc={g[v] - lmc[v]} > eps={eps}")
+            # I7 mirror
+            if len(inn[v]) != len(set(inn[v])):
+                errs.append(f"I7: in-list of {v} has duplicates")
+            for u in inn[v]:
+                if v not in out[u]:
+                    errs.append(f"I7: {u} in N-({v}) but {v} not in N+({u})")
+            for u in out[v]:
+                if u == v:
+                    errs.append(f"I7: self loop at {v}")
+            p = int(par[v])
+            # I4
+            if lmc[v] < INF and v != GOAL:
+                if p < 0:
+                    errs.append(f"I4: node {v} has finite lmc but no parent")
+                else:
+                    if p not in out[v]:
+                        errs.append(f"I4: parent {p} of {v} not in N+({v})")
+                    dp = self.edge_cost(v, p)
+                    if dp == INF:
+                        errs.append(f"I4: parent edge {v}->{p} is blocked")
+                    elif eps == 0.0 and v not in inQ and p not in inQ:
+                        if not close(lmc[v], dp + lmc[p]):
+                            errs.append(f"I4: lmc({v})={lmc[v]} != d+lmc(parent)={dp + lmc[p]}")
+                    elif lmc[v] + tol * (1 + lmc[v]) < dp + lmc[p]:
+                        errs.append(f"I4: lmc({v})={lmc[v]} < d+lmc(parent)={dp + lmc[p]}")
+            if lmc[v] == INF and p >= 0:
+                errs.append(f"I5: node {v} has infinite lmc but a parent {p}")
+            # I6
+            for c in self._children[v]:
+                if par[c] != v:
+                    errs.append(f"I6: {c} in children({v}) but parent is {par[c]}")
+            if p >= 0 and v not in self._children[p]:
+                errs.append(f"I6: parent of {v} is {p} but {v} not in children({p})")
+            # I2 (epsilon = 0, drained)
+            if eps == 0.0 and not inQ and v != GOAL:
+                ids = np.fromiter(out[v], dtype=np.intp, count=len(out[v]))
+                best = float(np.min(self._dist_to(v, ids) + lmc[ids])) if len(ids) else INF
+                if not close(best, lmc[v]):
+                    errs.append(f"I2: lmc({v})={lmc[v]} != min over N+ = {best}")
+        # I5 forest
+        for v in range(n):
+            u, steps = v, 0
+            while par[u] >= 0 and steps <= n:
+                u = int(par[u]); steps += 1
+            if steps > n:
+                errs.append(f"I5: cycle through node {v}")
+                break
+            if lmc[v] < INF and u != GOAL:
+                errs.append(f"I5: parents of {v} end at {u}, not the goal")
+        # blocked bookkeeping
+        cnt = 0
+        for v in range(n):
+            for u in self._blocked[v]:
+                cnt += 1
+                if v not in self._blocked[u]:
+                    errs.append(f"blocked: {v}-{u} not symmetric")
+        if cnt != 2 * self._n_blocked:
+            errs.append(f"blocked: count {self._n_blocked} != {cnt // 2}")
+        if check_edges and n > 1:
+            s, d, c = self.edges()
+            hit = self.obstacles.segments_hit(self._X[s], self._X[d]) if len(s) else np.zeros(0, bool)
+            for a, b in zip(s[np.isfinite(c) & hit].tolist(), d[np.isfinite(c) & hit].tolist()):
+                errs.append(f"edges: finite-cost edge {a}->{b} meets an obstacle")
+            for a, b in zip(s[~np.isfinite(c) & ~hit].tolist(), d[~np.isfinite(c) & ~hit].tolist()):
+                errs.append(f"edges: blocked edge {a}->{b} meets no obstacle")
+            kids = np.flatnonzero(par >= 0)
+            if len(kids):
+                th = self.obstacles.segments_hit(self._X[kids], self._X[par[kids]])
+                for v in kids[th].tolist():
+                    errs.append(f"tree: edge {v}->{par[v]} meets an obstacle")
+        return errs
+
+
+_EMPTY_IDS = np.zeros(0, dtype=np.intp)
