@@ -370,7 +370,7 @@ class RRTX:
         eps = self.epsilon
         g = self._g
         lmc = self._lmc
-        if not (g[v] - lmc[v] > eps):
+        if not (g[v] > lmc[v] + eps):
             return
         self._cull_neighbors(v)
         if ids is None:
@@ -391,7 +391,7 @@ class RRTX:
                 continue
             lmc[u] = cand[k]
             self._make_parent_of(v, u)
-            if g[u] - lmc[u] > eps:
+            if g[u] > lmc[u] + eps:
                 Q.push(u, self._key(u))
             elif u in Q:
                 Q.push(u, self._key(u))
@@ -442,7 +442,7 @@ class RRTX:
                     break
             v = Q.pop()
             pops += 1
-            if g[v] - lmc[v] > eps:
+            if g[v] > lmc[v] + eps:
                 self._update_lmc(v)
                 self._rewire_neighbors(v)
             g[v] = lmc[v]
@@ -954,7 +954,7 @@ class RRTX:
                 if eps == 0.0:
                     if not close(g[v], lmc[v]):
                         errs.append(f"I1: node {v} not in Q but g={g[v]} != lmc={lmc[v]}")
-                elif g[v] - lmc[v] > eps * (1 + tol):
+                elif g[v] > lmc[v] + eps * (1 + tol):
                     errs.append(f"eps: node {v} not in Q but g-lmc={g[v] - lmc[v]} > eps={eps}")
             # I7 mirror
             if len(inn[v]) != len(set(inn[v])):

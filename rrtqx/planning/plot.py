@@ -1,0 +1,82 @@
+"""Plot of the RRT^X tree, the path and the obstacles (after the paper's Figure 3).
+
+The tree is drawn in black, the path in white, on a tinted background; obstacles are filled.
+The PNG is rendered into memory and written atomically.
+"""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+
+from rrtqx.io import atomic_write_bytes
+
+__all__ = ["plot_planner", "save_plot"]
+
+
+def plot_planner(planner, ax=None, *, title: str | None = None):
+    """Draw ``planner`` (an :class:`rrtqx.planning.rrtx.RRTX`) on a matplotlib axes.
+
+    Parameters
+    ----------
+    planner : RRTX
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on (a new figure when omitted).
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
+    from matplotlib.patches import Circle as MCircle, Polygon as MPolygon
+
+    from rrtqx.planning.geometry import Circle
+
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7, 7), dpi=120)
+    else:
+        fig = ax.figure
+    ax.set_facecolor("#6f8fa8")
+    X = planner.coords
+    par = planner.parent
+    kids = np.flatnonzero(par >= 0)
+    if len(kids):
+        segs = np.stack([X[kids], X[par[kids]]], axis=1)
+        ax.add_collection(LineCollection(segs, colors="black", linewidths=0.4, zorder=1))
+    for o in planner.obstacles:
+        if isinstance(o, Circle):
+            ax.add_patch(MCircle(o.center, o.radius, facecolor="#1f3b8c", edgecolor="#0b1740", zorder=2))
+        else:
+            ax.add_patch(MPolygon(o.vertices, closed=True, facecolor="#1f3b8c", edgecolor="#0b1740", zorder=2))
+    path = planner.path()
+    if path is not None:
+        ax.plot(path[:, 0], path[:, 1], color="white", linewidth=2.2, zorder=3)
+    g = planner.xy(planner.goal)
+    ax.plot(*g, marker="*", color="gold", markersize=14, zorder=4, linestyle="none")
+    if planner.robot_xy is not None:
+        ax.plot(*planner.robot_xy, marker="o", color="red", markersize=8, zorder=4, linestyle="none")
+    b = planner.bounds
+    ax.set_xlim(b[0]); ax.set_ylim(b[1]); ax.set_aspect("equal")
+    cost = planner.path_cost()
+    if title is None:
+        title = (f"RRT^X: {planner.n} nodes, path cost {cost:.3f}" if cost is not None
+                 else f"RRT^X: {planner.n} nodes, no path")
+    ax.set_title(title)
+    return fig
+
+
+def save_plot(planner, path, **kwargs) -> None:
+    """Render :func:`plot_planner` to PNG and write it atomically to ``path``."""
+    import matplotlib.pyplot as plt
+
+    fig = plot_planner(planner, **kwargs)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())

@@ -1,0 +1,256 @@
+"""WORLD and EVENTS files of ``rrtqx plan``: parsing and validation.
+
+WORLD::
+
+    {"bounds": [[xmin, xmax], [ymin, ymax]],
+     "obstacles": [{"id": "o1", "circle": {"center": [x, y], "radius": r}},
+                   {"id": "o2", "polygon": [[x, y], ...]}]}
+
+EVENTS (applied while the tree grows)::
+
+    [{"after_samples": k, "add": OBSTACLE}, {"after_samples": k, "remove": "ID"}]
+
+Every problem raises :class:`rrtqx.errors.ScenarioError` with one line naming the file and
+the field.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from rrtqx.errors import RrtqxError, ScenarioError
+from rrtqx.planning.geometry import Circle, ConvexPolygon, ObstacleSet
+
+__all__ = ["World", "Event", "load_world", "load_events", "parse_world", "parse_events",
+           "parse_obstacle", "check_endpoint"]
+
+
+@dataclass
+class World:
+    """A bounded workspace with obstacles.
+
+    Attributes
+    ----------
+    bounds : ndarray, shape (2, 2)
+    obstacles : list of Circle or ConvexPolygon
+    source : str
+        File name used in messages.
+    """
+
+    bounds: np.ndarray
+    obstacles: list = field(default_factory=list)
+    source: str = "<world>"
+
+
+@dataclass
+class Event:
+    """One obstacle change: ``add`` an obstacle or ``remove`` an id after ``after_samples``."""
+
+    after_samples: int
+    add: object | None = None
+    remove: str | None = None
+
+
+def _read_json(path) -> tuple[object, str]:
+    name = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(f"{name}: file not found") from None
+    except IsADirectoryError:
+        raise ScenarioError(f"{name}: is a directory, expected a JSON file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{name}: cannot read ({exc})") from None
+    try:
+        return json.loads(text), name
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(f"{name}: malformed JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
+
+
+def _number(x, where: str) -> float:
+    if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(float(x)):
+        raise ScenarioError(f"{where}: expected a finite number; found {json.dumps(x)}")
+    return float(x)
+
+
+def _point(x, where: str) -> list[float]:
+    if not isinstance(x, list) or len(x) != 2:
+        raise ScenarioError(f"{where}: expected a point [x, y]; found {json.dumps(x)}")
+    return [_number(x[0], f"{where}[0]"), _number(x[1], f"{where}[1]")]
+
+
+def parse_obstacle(obj, where: str):
+    """Build a Circle or ConvexPolygon from its JSON object.
+
+    Parameters
+    ----------
+    obj : dict
+        ``{"id": ..., "circle": {...}}`` or ``{"id": ..., "polygon": [...]}``.
+    where : str
+        Location used in error messages (file and field).
+
+    Returns
+    -------
+    Circle or ConvexPolygon
+
+    Raises
+    ------
+    ScenarioError
+        Missing or non-string id, unknown kind, bad circle or polygon.
+    """
+    if not isinstance(obj, dict):
+        raise ScenarioError(f"{where}: expected an object; found {json.dumps(obj)}")
+    oid = obj.get("id")
+    if not isinstance(oid, str) or not oid:
+        raise ScenarioError(f"{where}.id: expected a non-empty string; found {json.dumps(oid)}")
+    kinds = [k for k in obj if k != "id"]
+    if kinds == ["circle"]:
+        c = obj["circle"]
+        if not isinstance(c, dict) or set(c) != {"center", "radius"}:
+            raise ScenarioError(f"{where}.circle: expected {{\"center\": [x, y], \"radius\": r}}; found {json.dumps(c)}")
+        center = _point(c["center"], f"{where}.circle.center")
+        r = _number(c["radius"], f"{where}.circle.radius")
+        if r < 0:
+            raise ScenarioError(f"{where}.circle.radius: expected a radius >= 0; found {r}")
+        return Circle(oid, center, r)
+    if kinds == ["polygon"]:
+        v = obj["polygon"]
+        if not isinstance(v, list):
+            raise ScenarioError(f"{where}.polygon: expected a list of vertices [[x, y], ...]; found {json.dumps(v)}")
+        if len(v) < 3:
+            raise ScenarioError(f"{where}.polygon: expected at least 3 vertices; found {len(v)}")
+        pts = [_point(p, f"{where}.polygon[{i}]") for i, p in enumerate(v)]
+        try:
+            return ConvexPolygon(oid, pts)
+        except RrtqxError as exc:
+            raise ScenarioError(f"{where}.polygon: {exc}") from None
+    raise ScenarioError(f"{where} (id {oid!r}): unknown obstacle kind {kinds!r}; expected exactly one of 'circle', 'polygon'")
+
+
+def parse_world(obj, name: str = "<world>") -> World:
+    """Validate a WORLD object; see the module docstring.
+
+    Raises
+    ------
+    ScenarioError
+    """
+    if not isinstance(obj, dict):
+        raise ScenarioError(f"{name}: expected a JSON object with 'bounds' and 'obstacles'")
+    extra = set(obj) - {"bounds", "obstacles"}
+    if extra:
+        raise ScenarioError(f"{name}: unknown key(s) {sorted(extra)}; expected 'bounds', 'obstacles'")
+    if "bounds" not in obj:
+        raise ScenarioError(f"{name}.bounds: missing")
+    b = obj["bounds"]
+    if not isinstance(b, list) or len(b) != 2:
+        raise ScenarioError(f"{name}.bounds: expected [[xmin, xmax], [ymin, ymax]]; found {json.dumps(b)}")
+    bounds = np.array([_point(b[0], f"{name}.bounds[0]"), _point(b[1], f"{name}.bounds[1]")])
+    if not np.all(bounds[:, 1] > bounds[:, 0]):
+        raise ScenarioError(f"{name}.bounds: expected min < max on both axes; found {bounds.tolist()}")
+    obs_list = obj.get("obstacles", [])
+    if not isinstance(obs_list, list):
+        raise ScenarioError(f"{name}.obstacles: expected a list; found {json.dumps(obs_list)}")
+    obstacles, seen = [], set()
+    for i, o in enumerate(obs_list):
+        ob = parse_obstacle(o, f"{name}.obstacles[{i}]")
+        if ob.id in seen:
+            raise ScenarioError(f"{name}.obstacles[{i}].id: duplicate id {ob.id!r}")
+        seen.add(ob.id)
+        obstacles.append(ob)
+    return World(bounds, obstacles, name)
+
+
+def load_world(path) -> World:
+    """Read and validate a WORLD file.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    World
+
+    Raises
+    ------
+    ScenarioError
+        Missing file, malformed JSON, or any invalid field.
+    """
+    obj, name = _read_json(path)
+    return parse_world(obj, name)
+
+
+def parse_events(obj, world: World, name: str = "<events>") -> list[Event]:
+    """Validate an EVENTS list against ``world``; return events sorted by ``after_samples``.
+
+    Ids are tracked in order (stable sort by ``after_samples``): removing an id that does not
+    exist at that point, or adding an id that does, is an error.
+
+    Raises
+    ------
+    ScenarioError
+    """
+    if not isinstance(obj, list):
+        raise ScenarioError(f"{name}: expected a JSON list of events")
+    events = []
+    for i, e in enumerate(obj):
+        where = f"{name}[{i}]"
+        if not isinstance(e, dict):
+            raise ScenarioError(f"{where}: expected an object; found {json.dumps(e)}")
+        k = e.get("after_samples")
+        if isinstance(k, bool) or not isinstance(k, int) or k < 0:
+            raise ScenarioError(f"{where}.after_samples: expected an integer >= 0; found {json.dumps(k)}")
+        acts = [a for a in e if a != "after_samples"]
+        if acts == ["add"]:
+            events.append((k, i, Event(k, add=parse_obstacle(e["add"], f"{where}.add"))))
+        elif acts == ["remove"]:
+            rid = e["remove"]
+            if not isinstance(rid, str):
+                raise ScenarioError(f"{where}.remove: expected an obstacle id string; found {json.dumps(rid)}")
+            events.append((k, i, Event(k, remove=rid)))
+        else:
+            raise ScenarioError(f"{where}: expected exactly one of 'add', 'remove' besides 'after_samples'; found {acts}")
+    events.sort(key=lambda t: (t[0], t[1]))
+    ids = {o.id for o in world.obstacles}
+    for k, i, ev in events:
+        if ev.add is not None:
+            if ev.add.id in ids:
+                raise ScenarioError(f"{name}[{i}].add.id: obstacle id {ev.add.id!r} already exists")
+            ids.add(ev.add.id)
+        else:
+            if ev.remove not in ids:
+                raise ScenarioError(f"{name}[{i}].remove: unknown obstacle id {ev.remove!r}")
+            ids.discard(ev.remove)
+    return [ev for _, _, ev in events]
+
+
+def load_events(path, world: World) -> list[Event]:
+    """Read and validate an EVENTS file; see :func:`parse_events`."""
+    obj, name = _read_json(path)
+    return parse_events(obj, world, name)
+
+
+def check_endpoint(world: World, xy, what: str) -> None:
+    """Raise ScenarioError if ``xy`` is outside the bounds or inside an obstacle of ``world``.
+
+    Parameters
+    ----------
+    world : World
+    xy : sequence of 2 floats
+    what : str
+        Name used in the message (``--start`` or ``--goal``).
+    """
+    x, y = float(xy[0]), float(xy[1])
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ScenarioError(f"{what}: expected finite coordinates; found {x} {y}")
+    b = world.bounds
+    if not (b[0, 0] <= x <= b[0, 1] and b[1, 0] <= y <= b[1, 1]):
+        raise ScenarioError(f"{what} ({x}, {y}) is outside the bounds {b.tolist()} of {world.source}")
+    for o in world.obstacles:
+        if o.contains(np.array([x, y]))[0]:
+            raise ScenarioError(f"{what} ({x}, {y}) lies inside obstacle {o.id!r} of {world.source}")
