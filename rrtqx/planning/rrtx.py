@@ -332,7 +332,7 @@ class RRTX:
         nr = self._nr_out[v]
         if not nr:
             return
-        r = self._r
+        r = self._r * (1.0 + 1e-9)  # saturated edges have length delta up to rounding
         ids = np.fromiter(nr, dtype=np.intp, count=len(nr))
         P = self._X[ids]
         x, y = self._X[v]
