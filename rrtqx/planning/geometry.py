@@ -457,6 +457,7 @@ class ObstacleSet:
         self._polys = [o for o in obs if isinstance(o, ConvexPolygon)]
         self._cc = np.array([o.center for o in self._circles]).reshape(-1, 2)
         self._cr = np.array([o.radius for o in self._circles], dtype=float)
+        self._cpy = [(float(o.center[0]), float(o.center[1]), o.radius) for o in self._circles]
         kmax = max((len(o.vertices) for o in self._polys), default=0)
         P = len(self._polys)
         self._pn = np.zeros((P, kmax, 2))
@@ -516,9 +517,10 @@ class ObstacleSet:
             cand = self._cell_candidates(x, y)
             if cand is not None:
                 ci, pi = cand
-                if len(ci):
-                    d = self._cc[ci] - (x, y)
-                    if np.any(np.einsum("ij,ij->i", d, d) <= self._cr[ci] ** 2):
+                cpy = self._cpy
+                for k in ci.tolist():
+                    cx, cy, r = cpy[k]
+                    if (cx - x) * (cx - x) + (cy - y) * (cy - y) <= r * r:
                         return False
                 if len(pi):
                     if np.any(np.all(self._pn[pi] @ np.array([x, y]) <= self._pb[pi], axis=1)):
@@ -561,14 +563,34 @@ class ObstacleSet:
             cand = self._cell_candidates(x, y)
             if cand is not None:
                 ci, pi = cand
-                if not len(ci) and not len(pi):
+                hit = None
+                if len(ci):
+                    cpy = self._cpy
+                    dx = dy = dd = None
+                    for k in ci.tolist():
+                        cx, cy, r = cpy[k]
+                        wx, wy = cx - x, cy - y
+                        if math.sqrt(wx * wx + wy * wy) - r > max_len:
+                            continue  # farther than the longest segment
+                        if dx is None:
+                            dx = targets[:, 0] - x
+                            dy = targets[:, 1] - y
+                            dd = np.maximum(dx * dx + dy * dy, 1e-300)
+                        t = np.clip((wx * dx + wy * dy) / dd, 0.0, 1.0)
+                        ex = wx - t * dx
+                        ey = wy - t * dy
+                        h = ex * ex + ey * ey <= r * r
+                        hit = h if hit is None else (hit | h)
+                if len(pi):
+                    p = np.broadcast_to(np.array([x, y]), (n, 2))
+                    for k in pi.tolist():
+                        c, r = self._pbc[k], self._pbr[k]
+                        if math.hypot(c[0] - x, c[1] - y) - r > max_len:
+                            continue
+                        h = segments_hit_polygon(p, targets, self._pn[k], self._pb[k])
+                        hit = h if hit is None else (hit | h)
+                if hit is None:
                     return np.ones(n, dtype=bool)
-                p = np.broadcast_to(np.array([x, y]), (n, 2))
-                hit = np.zeros(n, dtype=bool)
-                for k in ci:
-                    hit |= segments_hit_disc(p, targets, self._cc[k], self._cr[k])
-                for k in pi:
-                    hit |= segments_hit_polygon(p, targets, self._pn[k], self._pb[k])
                 return ~hit
         p = np.broadcast_to(np.array([x, y], dtype=float), (n, 2))
         return ~self.segments_hit(p, targets)

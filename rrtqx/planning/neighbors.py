@@ -128,7 +128,7 @@ class NeighborIndex:
         Returns
         -------
         ids : ndarray of int
-            Sorted by id.
+            In a deterministic order (tree order, then insertion order).
         dist : ndarray of float
         """
         cand = self._pf_flat[self._pf_off[j]:self._pf_off[j + 1]]
@@ -145,17 +145,11 @@ class NeighborIndex:
         dy = P[:, 1] - y
         d = np.sqrt(dx * dx + dy * dy)
         m = d <= r
-        ids = cand[m]
-        d = d[m]
-        if len(ids) > 1:
-            o = np.argsort(ids)
-            ids = ids[o]
-            d = d[o]
-        return ids, d
+        return cand[m], d[m]
 
     # ------------------------------------------------------------------ single queries
     def near(self, x: float, y: float, r: float) -> tuple[np.ndarray, np.ndarray]:
-        """Ids within distance ``r`` of (x, y) (sorted by id) and their distances."""
+        """Ids within distance ``r`` of (x, y) and their distances (deterministic order)."""
         parts = [ids[tree.query_ball_point((x, y), r, return_sorted=False)] for tree, ids in self._trees]
         parts.append(self._pend())
         parts = [p for p in parts if len(p)]

@@ -16,7 +16,9 @@ Neighbour bookkeeping (I7).
     ``u in N-(v)  <=>  v in N+(u)`` at all times.  Culling u from ``Nr+(v)`` (Algorithm 3)
     therefore also removes v from u's in-list, which for the pairing of Algorithm 2 lives in
     ``N0-(u)`` (the literal Algorithm 3 line 3 removes it from ``Nr-(u)``, where it is not);
-    this is recorded in ``_culled_in[u]``.  The mirror makes rewireNeighbors never give a
+    this is recorded in ``_culled_in[u]``.  Storage: ``_n0[v]`` (fixed array), ``_nr[v]`` (the
+    newer nodes w with v in N0(w), append-only: Nr-(v) and Nr+(v) before culls) and the culled
+    sets ``_culled_out[v]`` (removed from Nr+(v)) and ``_culled_in[v]`` (its mirror).  The mirror makes rewireNeighbors never give a
     node a parent that is not one of its out-neighbours, so the tree is a subgraph of the
     exported graph and g equals a Dijkstra distance on it exactly (I3, I4).
 Culling length.
@@ -147,15 +149,16 @@ class RRTX:
         self._g = np.full(cap, INF)
         self._lmc = np.full(cap, INF)
         self._parent = np.full(cap, -1, dtype=np.intp)
+        self._nr_max = np.zeros(cap)  # longest running out-edge not yet culled (cull is skipped below r)
         self._children: list[set] = []
         self._n0: list[np.ndarray] = []
-        self._nr_out: list[set] = []
-        self._nr_in: list[list] = []
-        self._culled_in: list[set] = []
+        self._nr: list[list] = []          # newer w with v in N0(w): Nr-(v), and Nr+(v) before culls
+        self._culled_out: list[set] = []   # w in _nr[v] culled from Nr+(v)
+        self._culled_in: list[set] = []    # u in N0(v) with v culled from Nr+(u)
         self._blocked: list[set] = []
         self._n_blocked = 0
         self.n = 0
-        self._index = NeighborIndex(self._X, leaf_size=256)
+        self._index = NeighborIndex(self._X, leaf_size=128)
         self._Q = IndexedHeap()
         self._orphans: list[int] = []
         self._orphan_set: set[int] = set()
@@ -207,13 +210,14 @@ class RRTX:
             g = np.full(cap, INF); g[:v] = self._g[:v]; self._g = g
             l = np.full(cap, INF); l[:v] = self._lmc[:v]; self._lmc = l
             p = np.full(cap, -1, dtype=np.intp); p[:v] = self._parent[:v]; self._parent = p
+            m = np.zeros(cap); m[:v] = self._nr_max[:v]; self._nr_max = m
             self._index.set_coords(self._X)
         self._X[v, 0] = x
         self._X[v, 1] = y
         self._children.append(set())
         self._n0.append(_EMPTY_IDS)
-        self._nr_out.append(set())
-        self._nr_in.append([])
+        self._nr.append([])
+        self._culled_out.append(set())
         self._culled_in.append(set())
         self._blocked.append(set())
         self.n = v + 1
@@ -304,9 +308,14 @@ class RRTX:
     def out_neighbors(self, v: int) -> np.ndarray:
         """N+(v) = N0+(v) U Nr+(v) as an array of node ids."""
         n0 = self._n0[v]
-        nr = self._nr_out[v]
+        nr = self._nr[v]
         if nr:
-            return np.concatenate([n0, np.fromiter(nr, dtype=np.intp, count=len(nr))])
+            c = self._culled_out[v]
+            if c:
+                nr = [w for w in nr if w not in c]
+                if not nr:
+                    return n0
+            return np.concatenate([n0, np.array(nr, dtype=np.intp)])
         return n0
 
     def in_neighbors(self, v: int) -> np.ndarray:
@@ -315,10 +324,15 @@ class RRTX:
         c = self._culled_in[v]
         if c:
             n0 = np.array([u for u in n0.tolist() if u not in c], dtype=np.intp)
-        nr = self._nr_in[v]
+        nr = self._nr[v]
         if nr:
             return np.concatenate([np.array(nr, dtype=np.intp), n0])
         return n0
+
+    def running_out_neighbors(self, v: int) -> list[int]:
+        """Nr+(v): the running out-neighbours (culled by cullNeighbors)."""
+        c = self._culled_out[v]
+        return [w for w in self._nr[v] if w not in c]
 
     def edge_cost(self, v: int, u: int) -> float:
         """Current d_pi(v, u): the length, or infinity while the edge is blocked."""
@@ -329,23 +343,27 @@ class RRTX:
     # ================================================================== Algorithm 3
     def _cull_neighbors(self, v: int) -> None:
         """Algorithm 3: drop u from Nr+(v) when its length exceeds r (never the parent)."""
-        nr = self._nr_out[v]
-        if not nr:
-            return
         r = self._r * (1.0 + 1e-9)  # saturated edges have length delta up to rounding
-        ids = np.fromiter(nr, dtype=np.intp, count=len(nr))
+        if self._nr_max[v] <= r:
+            return  # no running out-edge is longer than r
+        nr = self._nr[v]
+        ids = np.array(nr, dtype=np.intp)
         P = self._X[ids]
         x, y = self._X[v]
         dx = P[:, 0] - x
         dy = P[:, 1] - y
-        far = dx * dx + dy * dy > r * r
-        if not far.any():
-            return
+        d2 = dx * dx + dy * dy
+        far = _nz(d2 > r * r)
         p = self._parent[v]
+        c = self._culled_out[v]
+        ci = self._culled_in
         for u in ids[far].tolist():
-            if u != p:
-                nr.discard(u)
-                self._culled_in[u].add(v)
+            if u != p and u not in c:
+                c.add(u)
+                ci[u].add(v)
+        keep = d2 <= r * r
+        keep |= ids == p
+        self._nr_max[v] = math.sqrt(float(d2[keep].max())) if keep.any() else 0.0
 
     # ================================================================== makeParentOf
     def _make_parent_of(self, p: int, v: int) -> None:
@@ -380,7 +398,7 @@ class RRTX:
             d = self._dist_to(v, ids)
         lv = lmc[v]
         cand = d + lv
-        better = np.flatnonzero(lmc[ids] > cand)
+        better = _nz(lmc[ids] > cand)
         if not len(better):
             return
         p = self._parent[v]
@@ -455,7 +473,7 @@ class RRTX:
         Returns the new node id, or -1 when no parent was found.
         """
         if len(ids):
-            free = self.obstacles.free_from(x, y, self._X[ids], self.delta)
+            free = self.obstacles.free_from(x, y, self._X[ids], float(d.max()))
             if not free.all():
                 ids = ids[free]
                 d = d[free]
@@ -478,11 +496,11 @@ class RRTX:
         self._parent[v] = p
         self._children[p].add(v)
         self._n0[v] = ids
-        nr_out = self._nr_out
-        nr_in = self._nr_in
+        nr = self._nr
         for u in ids.tolist():
-            nr_out[u].add(v)
-            nr_in[u].append(v)
+            nr[u].append(v)
+        m = self._nr_max
+        m[ids] = np.maximum(m[ids], d)
         self._index.add(v)
         # new node: its in-neighbours are exactly N0-(v) = ids
         self._rewire_neighbors(v, ids, d)
@@ -1021,7 +1039,7 @@ class RRTX:
                 errs.append(f"edges: finite-cost edge {a}->{b} meets an obstacle")
             for a, b in zip(s[~np.isfinite(c) & ~hit].tolist(), d[~np.isfinite(c) & ~hit].tolist()):
                 errs.append(f"edges: blocked edge {a}->{b} meets no obstacle")
-            kids = np.flatnonzero(par >= 0)
+            kids = _nz(par >= 0)
             if len(kids):
                 th = self.obstacles.segments_hit(self._X[kids], self._X[par[kids]])
                 for v in kids[th].tolist():
@@ -1030,3 +1048,7 @@ class RRTX:
 
 
 _EMPTY_IDS = np.zeros(0, dtype=np.intp)
+
+
+def _nz(mask):
+    return mask.nonzero()[0]

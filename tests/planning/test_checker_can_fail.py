@@ -56,8 +56,9 @@ def test_children_mismatch_is_reported(planner):
 
 
 def test_mirror_mismatch_is_reported(planner):
-    v, u = next((v, int(u)) for v in range(2, planner.n) for u in planner._n0[v] if v in planner._nr_out[int(u)])
-    planner._nr_out[u].discard(v)  # edge u -> v dropped from N+(u) without updating N-(v)
+    v, u = next((v, int(u)) for v in range(2, planner.n) for u in planner._n0[v]
+                if v in planner.running_out_neighbors(int(u)))
+    planner._culled_out[u].add(v)  # edge u -> v dropped from N+(u) without updating N-(v)
     assert any("I7" in e for e in planner.invariant_report())
 
 
