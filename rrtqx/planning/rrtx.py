@@ -361,8 +361,7 @@ class RRTX:
             if u != p and u not in c:
                 c.add(u)
                 ci[u].add(v)
-        keep = d2 <= r * r
-        keep |= ids == p
+        keep = d2 <= r * r  # the kept parent edge is re-added to the bound when v changes parent
         self._nr_max[v] = math.sqrt(float(d2[keep].max())) if keep.any() else 0.0
 
     # ================================================================== makeParentOf
@@ -370,6 +369,11 @@ class RRTX:
         old = self._parent[v]
         if old >= 0:
             self._children[old].discard(v)
+            # the old parent edge may be a running edge longer than r that cull kept
+            X = self._X
+            do = math.hypot(X[v, 0] - X[old, 0], X[v, 1] - X[old, 1])
+            if do > self._nr_max[v]:
+                self._nr_max[v] = do
         self._parent[v] = p
         self._children[p].add(v)
 
@@ -706,15 +710,16 @@ class RRTX:
                     orphans.append(c)
                     self._Q.remove(c)
         g = self._g
+        boundary: set[int] = set()
         for v in orphans:
-            nb = self.out_neighbors(v).tolist()
+            boundary.update(self.out_neighbors(v).tolist())
             p = int(self._parent[v])
             if p >= 0:
-                nb.append(p)
-            for u in nb:
-                if u not in oset:
-                    g[u] = INF
-                    self._verify_queue(u)
+                boundary.add(p)
+        boundary -= oset
+        for u in sorted(boundary):
+            g[u] = INF
+            self._verify_queue(u)
         for v in orphans:
             g[v] = INF
             self._lmc[v] = INF
