@@ -137,7 +137,7 @@ class GameRun:
 
 
 def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed: int = 0,
-             weight_stride: float = 0.01, **options: Any) -> GameRun:
+             weight_stride: float = 0.01, start_spread: float | None = None, **options: Any) -> GameRun:
     """Run the game of a scenario's ``[game]`` table with a learner, for one or more episodes.
 
     Each episode starts at ``x0 - x_r`` at t = 0 and runs to T; the learner's weights carry over
@@ -155,6 +155,10 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
         Seed of the weights, the probing signal and random disturbances.
     weight_stride : float
         Spacing of the weight/gain history (seconds).
+    start_spread : float, optional
+        Exploring starts: every episode but the last starts at ``xbar0 + spread * |xbar0| * N(0, I)/sqrt(n)``
+        (default 0 for the paper's learner, 1 for the consistent learner, whose critic needs
+        states in several directions at each time to identify P(t)).
     **options
         :class:`LearnerConfig` fields to override.
 
@@ -168,7 +172,9 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
         raise ParameterError(f"episodes: expected a positive integer; found {episodes!r}")
     t0 = time.perf_counter()
     ss = np.random.SeedSequence(seed)
-    rng_learn, rng_dist = (np.random.default_rng(s) for s in ss.spawn(2))
+    rng_learn, rng_dist, rng_start = (np.random.default_rng(s) for s in ss.spawn(3))
+    if start_spread is None:
+        start_spread = 1.0 if learner == "consistent" else 0.0
     cfg = learner_config(scenario, episodes=int(episodes), **options)
     p = scenario.problem
     plant = LinearPlant(p.A, p.B, p.F, cfg.dt)
@@ -181,8 +187,14 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
     run: dict[str, Any] = {"costs": [], "events": [], "min_iet": [], "mean_iet": []}
     for ep in range(int(episodes)):
         last = ep == episodes - 1
-        lrn.reset(xbar0.copy(), 0.0)
         x = xbar0.copy()
+        t_start = 0.0
+        if not last and start_spread > 0:
+            x = x + start_spread * np.linalg.norm(xbar0) / np.sqrt(p.n) * rng_start.standard_normal(x.shape)
+            if ep % 2 == 1:  # exploring starts in time too: data with large states near T
+                t_start = float(np.round(rng_start.uniform(0.3, 0.8) * p.T / dt) * dt)
+        lrn.reset(x.copy(), t_start)
+        k0 = int(round(t_start / dt))
         if last:
             X = np.empty((N + 1, p.n)); X[0] = x[0]
             Uh = np.empty((N, p.m)); Dh = np.empty((N, p.q))
@@ -192,8 +204,9 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
             tw = np.empty(n_w); Ka = np.empty((n_w, p.m, p.n)); Kc = np.empty((n_w, p.m, p.n))
             La = np.empty((n_w, p.q, p.n)); Lc = np.empty((n_w, p.q, p.n))
             Ker = np.empty((n_w, cfg.N, cfg.N))
-            Wc = np.empty((n_w,) + lrn.Wc.shape[1:]); Wa = np.empty((n_w,) + lrn.Wa.shape[1:])
-            Wd = np.empty((n_w,) + lrn.Wd.shape[1:])
+            w0 = lrn.weights()
+            Wc = np.empty((n_w,) + w0[0].shape); Wa = np.empty((n_w,) + w0[1].shape)
+            Wd = np.empty((n_w,) + w0[2].shape)
             iw = 0
 
             def snap(tk: float) -> None:
@@ -202,11 +215,11 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
                 kc, lc = lrn.critic_gains(tk)
                 tw[iw] = tk; Ka[iw] = -Ga[0]; La[iw] = Gd[0]; Kc[iw] = kc[0]; Lc[iw] = lc[0]
                 Ker[iw] = lrn.kernel(tk)[0]
-                Wc[iw] = lrn.Wc[0]; Wa[iw] = lrn.Wa[0]; Wd[iw] = lrn.Wd[0]
+                Wc[iw], Wa[iw], Wd[iw] = lrn.weights()
                 iw += 1
 
             snap(0.0)
-        for k in range(N):
+        for k in range(k0, N):
             tk = k * dt
             u = lrn.control()
             dk = dist(tk)

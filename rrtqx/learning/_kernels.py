@@ -16,7 +16,7 @@ __all__ = ["paper_observe"]
 def _rank(Om, count):
     if count == 0:
         return 0
-    sv = np.linalg.svd(Om[:count].copy(), compute_uv=False)
+    sv = np.linalg.svd(Om[:count].copy())[1]
     tol = 1e-9 * max(1.0, sv[0])
     r = 0
     for s in sv:

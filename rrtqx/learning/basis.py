@@ -103,7 +103,7 @@ class TimeBasis:
         if self.kind == "constant":
             return np.ones(t.shape + (1,))
         s = 2.0 * t / self.T - 1.0
-        return np.polynomial.legendre.legvander(s, self.K - 1)
+        return np.polynomial.legendre.legvander(s.ravel(), self.K - 1).reshape(t.shape + (self.K,))
 
     def derivative(self, t) -> np.ndarray:
         """db/dt, shape ``t.shape + (K,)``."""

@@ -56,6 +56,7 @@ import numpy as np
 from rrtqx.errors import ParameterError
 from rrtqx.learning.basis import QuadraticFeatures, parse_time_basis
 from rrtqx.learning.config import LearnerConfig
+from rrtqx.learning._kernels import paper_observe
 from rrtqx.learning.trigger import TriggerConstants
 
 __all__ = ["PaperLearner"]
@@ -132,7 +133,7 @@ class PaperLearner:
         self.buf_omega = np.zeros((B, self.buffer_cap, K * p))
         self.buf_const = np.zeros((B, self.buffer_cap))
         self.buf_norm = np.zeros((B, self.buffer_cap))
-        self.buf_count = np.zeros(B, dtype=int)
+        self.buf_count = np.zeros(B, dtype=np.int64)
         self.buf_full = np.zeros(B, dtype=bool)
 
     # ------------------------------------------------------------------------------------
@@ -181,7 +182,7 @@ class PaperLearner:
         self.ring_x[0] = x0
         self.C = np.zeros(self.B)
         self.cost_running = np.zeros(self.B)
-        self.events = np.zeros(self.B, dtype=int)
+        self.events = np.zeros(self.B, dtype=np.int64)
         self.last_event_t = np.full(self.B, self.t)
         self.min_iet = np.full(self.B, np.inf)
         self.sum_iet = np.zeros(self.B)
@@ -192,6 +193,8 @@ class PaperLearner:
         self.event_mask = np.zeros(self.B, dtype=bool)
         self.threshold = np.zeros(self.B)
         self.gap = np.zeros(self.B)
+        self._one = np.ones(1)
+        self._zero = np.zeros(1)
 
     def control(self) -> np.ndarray:
         """The input to apply over the next sample: the held u_d, plus the probe while recording."""
@@ -205,114 +208,38 @@ class PaperLearner:
         """One sample: the state ``x`` (B, n) reached after applying ``u`` (B, m) under the measured ``d`` (B, q).
 
         Runs Algorithm 3: critic (35) with recordData (Algorithm 4), trigger (41), control actor
-        jump (36) at events, disturbance actor flow (37). Returns the event mask (B,).
+        jump (36) at events, disturbance actor flow (37) (compiled kernel
+        :func:`rrtqx.learning._kernels.paper_observe`). Returns the event mask (B,).
         """
         cfg = self.cfg
-        dt = self.dt
         k = self.k + 1
-        t = self.t + dt
-        n, m = self.n, self.m
-        L = self.w + 1
-        slot, old = k % L, (k - self.w) % L
-        b = self.basis(t)
-        # running cost of the sample (rectangle rule with the applied u, d held over it)
-        xm = 0.5 * (x + self.x_prev)
-        r = (np.einsum("bi,ij,bj->b", xm, self.M, xm) + np.einsum("bi,ij,bj->b", u, self.R, u)
-             - self.gamma2 * np.einsum("bi,bi->b", d, d))
-        self.C = self.C + 0.5 * r * dt
-        self.cost_running = self.C
-        dU = d if cfg.critic_disturbance == "measured" else self.d_hat
-        U = np.concatenate([x, u, dU], axis=1)
-        phi = self.feat(U)
-        Phi = phi if self.K == 1 else (b[None, :, None] * phi[:, None, :]).reshape(self.B, -1)
-        Wc = self.Wc.reshape(self.B, -1)
-        grad = np.zeros_like(Wc)
-        if k >= self.w:
-            sigma = Phi - self.ring_Phi[old]
-            e1 = np.einsum("bp,bp->b", Wc, sigma) + (self.C - self.ring_C[old])
-            ss = np.einsum("bp,bp->b", sigma, sigma)
-            grad += sigma * (e1 / (1.0 + ss) ** 2)[:, None]
-        if self.use_e2:
-            e2 = 0.5 * np.einsum("bi,ij,bj->b", x, self.P_T, x) - np.einsum("bp,bp->b", Wc, Phi)
-            ff = np.einsum("bp,bp->b", Phi, Phi)
-            grad += self.e2_sign * Phi * (e2 / (1.0 + ff) ** 2)[:, None]
-        nb = self.buf_count.max()
-        if nb:
-            Om = self.buf_omega[:, :nb]
-            eb = self.buf_const[:, :nb] + np.einsum("bip,bp->bi", Om, Wc)
-            grad += np.einsum("bip,bi->bp", Om, eb * self.buf_norm[:, :nb])
-        # recordData (Algorithm 4)
-        if k >= self.w and k % self.record_stride == 0 and self.recording.any():
-            self._record(t, b, x, U, slot_old=old)
-        Wc = Wc - cfg.alpha_c * dt * grad
-        self.Wc = Wc.reshape(self.B, self.K, self.p)
-        self.ring_Phi[slot] = Phi
-        self.ring_C[slot] = self.C
-        self.ring_x[slot] = x
-        # disturbance actor (37) and d_hat (25)
-        Ga, Gd = self.gains(t)
-        Kc, Lc = self.critic_gains(t)
-        bb = float(b @ b)
-        xx = np.einsum("bi,bi->b", x, x)
-        self.d_hat = np.einsum("bqn,bn->bq", Gd, x)
-        ed = self.d_hat - np.einsum("bqn,bn->bq", Lc, x)
-        self.Wd = self.Wd - (cfg.alpha_d * dt / (1.0 + bb * xx))[:, None, None, None] * (
-            b[None, :, None, None] * (x[:, None, :, None] * ed[:, None, None, :]))
-        # trigger (41) on the error gap (2)
-        e = self.xhat - x
-        gap = np.einsum("bi,bi->b", e, e)
-        thr = ((self.trig.one_minus_beta2 * self.trig.lmin_M) * xx
-               + self.trig.lmin_R * np.einsum("bi,bi->b", self.u_hold, self.u_hold)
-               - self.trig.gamma2 * np.einsum("bi,bi->b", self.d_hat, self.d_hat)) / self.trig.denominator
-        ev = gap >= self.trig.upper_bar * thr
-        self.gap, self.threshold, self.event_mask = gap, thr, ev
-        if ev.any():
-            idx = np.nonzero(ev)[0]
-            xe = x[idx]
-            ea = np.einsum("bmn,bn->bm", Ga[idx] + Kc[idx], xe)
-            scale = cfg.alpha_a / (1.0 + bb * xx[idx])
-            self.Wa[idx] -= scale[:, None, None, None] * (b[None, :, None, None] * (xe[:, :, None] * ea[:, None, :])[:, None])
-            self.xhat[idx] = xe
-            Ga_new = np.einsum("k,bknm->bmn", b, self.Wa[idx])
-            self.u_hold[idx] = np.einsum("bmn,bn->bm", Ga_new, xe)
-            iet = t - self.last_event_t[idx]
-            self.min_iet[idx] = np.minimum(self.min_iet[idx], iet)
-            self.sum_iet[idx] += iet
-            self.last_event_t[idx] = t
-            self.events[idx] += 1
+        t = self.t + self.dt
+        x = np.ascontiguousarray(x, dtype=float)
+        u = np.ascontiguousarray(u, dtype=float)
+        d = np.ascontiguousarray(d, dtype=float)
+        b = self.basis(t) if self.K > 1 else self._one
+        db = self.basis.derivative(t) if self.K > 1 else self._zero
+        do_record = bool(k >= self.w and k % self.record_stride == 0 and self.recording.any())
+        paper_observe(k, t, self.dt, x, u, d, self.x_prev, b, db, do_record,
+                      self.M, self.R, self.R_inv, self.P_T, self.D, self.gamma2,
+                      self.feat.i, self.feat.j, self.feat.feature_scale, self.feat.weight_scale,
+                      cfg.alpha_c, cfg.alpha_a, cfg.alpha_d, self.e2_sign, self.use_e2,
+                      cfg.critic_disturbance == "measured", cfg.blocks == "known",
+                      self.trig.lmin_M, self.trig.lmin_R, self.trig.denominator, self.trig.one_minus_beta2,
+                      self.trig.upper_bar, self.w, self.rank_target,
+                      self.Wc, self.Wa, self.Wd, self.C, self.ring_Phi, self.ring_C, self.ring_x,
+                      self.xhat, self.u_hold, self.d_hat,
+                      self.buf_omega, self.buf_const, self.buf_norm, self.buf_count, self.recording,
+                      self.events, self.last_event_t, self.min_iet, self.sum_iet,
+                      self.gap, self.threshold, self.event_mask)
+        self.buf_full |= ~self.recording
         self.x_prev = x
         self.k, self.t = k, t
-        return ev
+        return self.event_mask
 
-    def _record(self, t: float, b: np.ndarray, x: np.ndarray, U: np.ndarray, slot_old: int) -> None:
-        """Algorithm 4: store omega(t_i) and the constant part of e_buff,i; rank test (Remark 5)."""
-        idx = np.nonzero(self.recording & (self.buf_count < self.buffer_cap))[0]
-        if idx.size == 0:
-            return
-        xdot = (x - self.ring_x[slot_old]) / (self.w * self.dt)
-        dU = np.zeros_like(U)
-        dU[:, : self.n] = xdot
-        phi = self.feat(U)
-        dphi = self.feat.directional(U, dU)
-        bd = self.basis.derivative(t)
-        omega = (bd[None, :, None] * phi[:, None, :] + b[None, :, None] * dphi[:, None, :]).reshape(self.B, -1)
-        Ga, _ = self.gains(t)
-        uc = np.einsum("bmn,bn->bm", Ga, x)
-        du = uc - self.u_hold
-        const = 0.5 * np.einsum("bi,ij,bj->b", U, self.D, U) - 0.5 * np.einsum("bi,ij,bj->b", du, self.R, du)
-        for bi in idx:
-            c = self.buf_count[bi]
-            self.buf_omega[bi, c] = omega[bi]
-            self.buf_const[bi, c] = const[bi]
-            oo = float(omega[bi] @ omega[bi])
-            self.buf_norm[bi, c] = 1.0 / (1.0 + oo) ** 2
-            self.buf_count[bi] = c + 1
-            Om = self.buf_omega[bi, : c + 1]
-            sv = np.linalg.svd(Om, compute_uv=False)
-            rank = int(np.sum(sv > 1e-9 * max(1.0, sv[0])))
-            if rank >= self.rank_target or self.buf_count[bi] >= self.buffer_cap:
-                self.buf_full[bi] = True
-                self.recording[bi] = False
+    def weights(self, index: int = 0):
+        """Flattened (W_c, W_a, W_d) of one run of the batch (for the weight plots)."""
+        return self.Wc[index].ravel(), self.Wa[index].ravel(), self.Wd[index].ravel()
 
     def buffer_rank(self) -> np.ndarray:
         """Numerical rank of each run's recorded [omega_1 ... omega_Nk] (Remark 5)."""
