@@ -66,6 +66,34 @@ def _cmd_gamma(args: argparse.Namespace) -> int:
     return EXIT_OK if out["saddle_point_exists"] else EXIT_FINDING
 
 
+def _cmd_learn(args: argparse.Namespace) -> int:
+    from rrtqx.errors import ParameterError
+    from rrtqx_verify.learn import learn_summary
+
+    if args.episodes < 1:
+        raise ParameterError(f"--episodes: expected a positive integer; found {args.episodes}")
+    sc = load_scenario(args.scenario)
+    if sc.game is None or sc.learning is None or sc.trigger is None:
+        raise ParameterError(f"{args.scenario}: learn needs the [game], [learning] and [trigger] tables")
+    out = learn_summary(sc, learner=args.learner, episodes=args.episodes, seed=args.seed, plot=args.plot)
+    if args.json:
+        print_json(out)
+    else:
+        w = sys.stdout.write
+        w(f"{out['learner']} learner on {sc.name}, {out['episodes']} episode(s)\n")
+        w(f"  events {out['events']}, inter-event time min {out['min_inter_event_time']}, mean {out['mean_inter_event_time']}\n")
+        if "paper" in out:
+            w(f"  paper (Figure 2): events {out['paper']['events']}, min 0.11 s, mean 0.24 s\n")
+        w(f"  cost {out['cost']:.6g} (saddle value {out['saddle_value']})\n")
+        if out.get("note"):
+            w(f"  note: {out['note']}\n")
+        else:
+            w(f"  gain error {out['gain_error']:.4g} (integrated {out['gain_error_integrated']:.4g}); "
+              f"critic gain error {out['critic_gain_error']:.4g}; disturbance gain error {out['disturbance_gain_error']:.4g}\n")
+            w(f"  projection floor {out['projection_floor']:.4g}; fixed-point residuals {out['fixed_point_residuals']}\n")
+    return EXIT_OK
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from rrtqx_verify.report import run_report
 
@@ -90,6 +118,15 @@ def build_parser() -> OneLineParser:
     g.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
     g.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     g.set_defaults(func=_cmd_gamma)
+
+    le = sub.add_parser("learn", help="learn one game online and compare it with the ground truth (Figure 2)")
+    le.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
+    le.add_argument("--learner", choices=("paper", "consistent"), default="paper")
+    le.add_argument("--episodes", type=int, default=1)
+    le.add_argument("--seed", type=int, default=0)
+    le.add_argument("--plot", default=None, help="write Figure 2 (a)-(g) to this PNG")
+    le.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    le.set_defaults(func=_cmd_learn)
 
     rep = sub.add_parser("report", help="run the verification and write report.md, report.json, JUnit XML")
     mode = rep.add_mutually_exclusive_group()

@@ -177,25 +177,10 @@ def paper_observe(k, t, dt, x, u, d, x_prev, b, db, do_record,
         else:
             Kc = np.linalg.solve(Q[n:n + m, n:n + m].copy(), Qux)
             Lc = -np.linalg.solve(Q[n + m:, n + m:].copy(), Qdx)
-        # disturbance actor (25), (37)
         xx = 0.0
         for i in range(n):
             xx += x[bi, i] * x[bi, i]
-        ed = np.empty(q)
-        for j in range(q):
-            s = 0.0
-            s2 = 0.0
-            for i in range(n):
-                s += Gd[j, i] * x[bi, i]
-                s2 += Lc[j, i] * x[bi, i]
-            d_hat[bi, j] = s
-            ed[j] = s - s2
-        f = alpha_d * dt / (1.0 + bb * xx)
-        for kk in range(K):
-            for i in range(n):
-                for j in range(q):
-                    Wd[bi, kk, i, j] -= f * b[kk] * x[bi, i] * ed[j]
-        # trigger (41) on the gap (2)
+        # trigger (41) on the gap (2), with the d_hat of the previous sample (Algorithm 3, line 5)
         gap = 0.0
         for i in range(n):
             e = xhat[bi, i] - x[bi, i]
@@ -238,3 +223,23 @@ def paper_observe(k, t, dt, x, u, d, x_prev, b, db, do_record,
             sum_iet[bi] += iet
             last_event_t[bi] = t
             events[bi] += 1
+        # disturbance actor (37), then d_hat (25) from the updated weights (Algorithm 3, lines 9-10)
+        ed = np.empty(q)
+        for j in range(q):
+            s = 0.0
+            s2 = 0.0
+            for i in range(n):
+                s += Gd[j, i] * x[bi, i]
+                s2 += Lc[j, i] * x[bi, i]
+            ed[j] = s - s2
+        f = alpha_d * dt / (1.0 + bb * xx)
+        for kk in range(K):
+            for i in range(n):
+                for j in range(q):
+                    Wd[bi, kk, i, j] -= f * b[kk] * x[bi, i] * ed[j]
+        for j in range(q):
+            s = 0.0
+            for kk in range(K):
+                for i in range(n):
+                    s += b[kk] * Wd[bi, kk, i, j] * x[bi, i]
+            d_hat[bi, j] = s

@@ -62,7 +62,7 @@ DEFAULT_PROBE = 100.0
 PI_ITERATIONS = 12
 PI_TOL = 1e-6
 #: Tikhonov weight (relative to the mean eigenvalue of the scaled normal matrix).
-RIDGE = 1e-8
+RIDGE = 1e-12
 
 
 class ConsistentLearner:
