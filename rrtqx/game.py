@@ -137,7 +137,8 @@ class GameRun:
 
 
 def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed: int = 0,
-             weight_stride: float = 0.01, start_spread: float | None = None, **options: Any) -> GameRun:
+             weight_stride: float = 0.01, start_spread: float | None = None, explore_time: str = "odd",
+             explore_t_lo: float = 0.3, **options: Any) -> GameRun:
     """Run the game of a scenario's ``[game]`` table with a learner, for one or more episodes.
 
     Each episode starts at ``x0 - x_r`` at t = 0 and runs to T; the learner's weights carry over
@@ -191,8 +192,8 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
         t_start = 0.0
         if not last and start_spread > 0:
             x = x + start_spread * np.linalg.norm(xbar0) / np.sqrt(p.n) * rng_start.standard_normal(x.shape)
-            if ep % 2 == 1:  # exploring starts in time too: data with large states near T
-                t_start = float(np.round(rng_start.uniform(0.3, 0.8) * p.T / dt) * dt)
+            if ep % 2 == 1 or explore_time == "all":  # exploring starts in time: large states near T
+                t_start = float(np.round(rng_start.uniform(explore_t_lo, 0.95) * p.T / dt) * dt)
         lrn.reset(x.copy(), t_start)
         k0 = int(round(t_start / dt))
         if last:

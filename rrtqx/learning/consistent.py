@@ -24,8 +24,9 @@ linear in ``(P_{i+1}, K_{i+1}, L_{i+1})``, needs no A, B, F, holds for any appli
 Newton's method on (11)). ``P(T) = P_T`` is imposed exactly as an equality constraint.
 
 **Time basis.** ``vech(P(t))``, K(t) and L(t) are expanded on Legendre polynomials of degree
-< ``K`` in ``2t/T - 1`` (``time_basis = "legendre:K"``, default K = 9: the projection floor of the
-gain on paper-vi-b-game is then about 5e-3, see ``rrtqx-verify learn``).
+< ``K`` in ``2t/T - 1`` (``time_basis = "legendre:K"``, default K = 11: the projection floor of the
+gain on paper-vi-b-game is then about 7e-4; L(t) uses the first 5, since only the measured d
+excites it, see ``rrtqx-verify learn``).
 
 **Data and solver.** The replay buffer keeps every sample of every episode; windows of
 ``window`` seconds give one equation each. Per window the moments ``int b_k b_l x x'``,
@@ -38,10 +39,12 @@ constraint. The critic is solved at the end of every episode.
 amplitude ``probe_amplitude`` (default 100, i.e. about 2.5 m/s^2 of acceleration) on every input,
 in every episode but the last of a multi-episode run.
 
-**Actors.** At an event the control actor jumps by the normalised gradient of
-``1/2 ||W_a' mu(t) + K_hat(t)||_F^2`` (the matrix form of e_a of (36), so a jump corrects the gain
-in every direction, not only along xbar(r_j)); the disturbance actor flows by the same gradient
-on ``||W_d' xi(t) - L_hat(t)||_F^2`` with alpha_d, as (37) does.
+**Actors.** Both keep the structure of (36) and (37) with the error taken over the whole horizon
+instead of at the current state: at an event the control actor jumps by the gradient of
+``1/2 sum_k ||W_a[k] - W_a*[k]||^2`` (proportional to ``int ||W_a' mu(t) + K_hat(t)||_F^2 dt`` for the
+Legendre basis), ``W_a+ = W_a - alpha_a (W_a - W_a*)``; between events it is constant. The
+disturbance actor flows by ``dW_d/dt = -alpha_d (W_d - W_d*)``. The targets come from the critic,
+which is fixed during an episode.
 """
 
 from __future__ import annotations
@@ -56,9 +59,10 @@ from rrtqx.learning.trigger import TriggerConstants
 
 __all__ = ["ConsistentLearner"]
 
-DEFAULT_BASIS = "legendre:9"
+DEFAULT_BASIS = "legendre:11"
 DEFAULT_WINDOW = 0.02
 DEFAULT_PROBE = 100.0
+DEFAULT_DISTURBANCE_BASIS = 5
 PI_ITERATIONS = 12
 PI_TOL = 1e-6
 #: Tikhonov weight (relative to the mean eigenvalue of the scaled normal matrix).
@@ -100,6 +104,8 @@ class ConsistentLearner:
         self.beta = float(c.beta if beta is None else beta)
         self.trig = TriggerConstants(self.M, self.R, c.gamma, self.beta, c.L, c.L1, c.upper_bar)
         self.window = float(c.extra.get("window", DEFAULT_WINDOW))
+        #: number of basis functions of L(t) (the disturbance gain is excited only by the measured d)
+        self.K_L = int(c.extra.get("disturbance_basis", DEFAULT_DISTURBANCE_BASIS))
         self.probe_amplitude = float(c.extra.get("probe_amplitude", DEFAULT_PROBE))
         self.dt = c.dt
         self.xfeat = QuadraticFeatures(self.n, "features")
@@ -198,7 +204,9 @@ class ConsistentLearner:
         self._bb = np.einsum("sk,sk->s", self._b, self._b)
         self._Kc = np.einsum("sk,kmn->smn", self._b, self.WK)
         self._Lc = np.einsum("sk,kqn->sqn", self._b, self.WL)
-        self._Gd = np.einsum("k,knq->qn", self._b[0], self.Wd)
+        # actor targets in weight space: W_a'mu = -K_hat, W_d'xi = L_hat
+        self._Wa_target = -self.WK.transpose(0, 2, 1)
+        self._Wd_target = self.WL.transpose(0, 2, 1)
 
     def control(self) -> np.ndarray:
         """The held control plus the probing signal (all episodes but the last)."""
@@ -221,13 +229,9 @@ class ConsistentLearner:
         b = self._b[k]
         bb = self._bb[k]
         Kc, Lc = self._Kc[k], self._Lc[k]
-        # disturbance actor: gradient flow on ||W_d' xi - L_hat||_F^2 (cf. (37))
-        Gd = np.einsum("k,knq->qn", b, self.Wd)
-        eD = Gd - Lc
-        f = self.cfg.alpha_d * self.dt / (1.0 + bb)
-        self.Wd -= f * b[:, None, None] * eD.T[None]
-        Gd = Gd - f * bb * eD
-        dh = Gd @ xv
+        # disturbance actor: normalised gradient flow toward the critic's L_hat (cf. (37))
+        self.Wd -= (self.cfg.alpha_d * self.dt) * (self.Wd - self._Wd_target)
+        dh = np.einsum("k,knq->q", b, self.Wd * xv[None, :, None])
         self.d_hat[0] = dh
         # trigger (41)
         e = self.xhat[0] - xv
@@ -238,9 +242,8 @@ class ConsistentLearner:
         ev = gap >= self.trig.upper_bar * thr
         self.gap[0], self.threshold[0], self.event_mask[0] = gap, thr, ev
         if ev:
-            Ga = np.einsum("k,knm->mn", b, self.Wa)
-            eA = Ga + Kc  # W_a' mu - (-K_hat): zero at the target
-            self.Wa -= (self.cfg.alpha_a / (1.0 + bb)) * b[:, None, None] * eA.T[None]
+            # jump (36) on the actor error over the horizon: W_a+ = W_a - alpha_a (W_a - W_a*)
+            self.Wa -= self.cfg.alpha_a * (self.Wa - self._Wa_target)
             self.xhat = x.copy()
             Ga_new = np.einsum("k,knm->mn", b, self.Wa)
             self.u_hold = (Ga_new @ xv)[None]
@@ -300,7 +303,7 @@ class ConsistentLearner:
         nPv = K * self.nP
         # terminal constraint: sum_k b_k(T) vech(P_k) = vech(P_T)
         bT = self.basis(self.cfg.T)
-        Cmat = np.zeros((self.nP, nPv + K * m * n + K * q * n))
+        Cmat = np.zeros((self.nP, nPv + K * m * n + self.K_L * q * n))
         for kk in range(K):
             Cmat[:, kk * self.nP:(kk + 1) * self.nP] = bT[kk] * np.eye(self.nP)
         cvec = self.P_T[self.xfeat.i, self.xfeat.j]
@@ -317,7 +320,7 @@ class ConsistentLearner:
             Vx = Ux + KS
             Wx = Dx - LS
             FK = -np.einsum("ab,wkbi->wkai", self.R, Vx).reshape(Wn, -1)
-            FL = -self.gamma2 * Wx.reshape(Wn, -1)
+            FL = -self.gamma2 * Wx[:, : self.K_L].reshape(Wn, -1)
             Gq = (np.einsum("kmi,mr,lrj->kilj", WK, self.R, WK)
                   - self.gamma2 * np.einsum("kqi,lqj->kilj", WL, WL))
             quad = Sflat @ Gq.ravel()
@@ -338,7 +341,8 @@ class ConsistentLearner:
             th = sol[: A.shape[1]] / scale
             vP = th[:nPv].reshape(K, self.nP)
             newK = th[nPv:nPv + K * m * n].reshape(K, m, n)
-            newL = th[nPv + K * m * n:].reshape(K, q, n)
+            newL = np.zeros((K, q, n))
+            newL[: self.K_L] = th[nPv + K * m * n:].reshape(self.K_L, q, n)
             change = (np.linalg.norm(newK - WK) + np.linalg.norm(newL - WL)) / max(1e-12, np.linalg.norm(newK) + np.linalg.norm(newL))
             self.pi_changes.append(float(change))
             WK, WL = newK, newL
