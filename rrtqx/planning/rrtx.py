@@ -63,6 +63,7 @@ planning with quick replanning", IJRR 35(7), 2016.  The paper's Algorithm 2 and 
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable
 
@@ -72,6 +73,8 @@ from rrtqx.errors import DimensionError, ParameterError
 from rrtqx.planning.geometry import Circle, ConvexPolygon, ObstacleSet
 from rrtqx.planning.neighbors import NeighborIndex
 from rrtqx.planning.queue import IndexedHeap
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
 __all__ = ["RRTX"]
 
@@ -157,6 +160,18 @@ class RRTX:
         self._culled_in: list[set] = []    # u in N0(v) with v culled from Nr+(u)
         self._blocked: list[set] = []
         self._n_blocked = 0
+        # flat pair store: pair k is the undirected edge {a, b}, b in N0(a), a newer than b;
+        # N0(a) occupies pairs _off[a] .. _off[a] + len(N0(a)); _nr_pid[b] parallels _nr[b].
+        pcap = 8 * cap
+        self._pa = np.zeros(pcap, dtype=np.intp)
+        self._pb = np.zeros(pcap, dtype=np.intp)
+        self._pblk = np.zeros(pcap, dtype=bool)   # blocked (mirror of _blocked)
+        self._pcull = np.zeros(pcap, dtype=bool)  # a culled from Nr+(b) (mirror of _culled_out[b])
+        self._npairs = 0
+        self._off = np.zeros(cap, dtype=np.intp)
+        self._n0len = np.zeros(cap, dtype=np.intp)
+        self._nr_pid: list[list] = []
+        self.batch_repair = True
         self.n = 0
         self._index = NeighborIndex(self._X, leaf_size=128)
         self._Q = IndexedHeap()
@@ -211,12 +226,15 @@ class RRTX:
             l = np.full(cap, INF); l[:v] = self._lmc[:v]; self._lmc = l
             p = np.full(cap, -1, dtype=np.intp); p[:v] = self._parent[:v]; self._parent = p
             m = np.zeros(cap); m[:v] = self._nr_max[:v]; self._nr_max = m
+            o = np.zeros(cap, dtype=np.intp); o[:v] = self._off[:v]; self._off = o
+            o = np.zeros(cap, dtype=np.intp); o[:v] = self._n0len[:v]; self._n0len = o
             self._index.set_coords(self._X)
         self._X[v, 0] = x
         self._X[v, 1] = y
         self._children.append(set())
         self._n0.append(_EMPTY_IDS)
         self._nr.append([])
+        self._nr_pid.append([])
         self._culled_out.append(set())
         self._culled_in.append(set())
         self._blocked.append(set())
@@ -357,10 +375,14 @@ class RRTX:
         p = self._parent[v]
         c = self._culled_out[v]
         ci = self._culled_in
-        for u in ids[far].tolist():
-            if u != p and u not in c:
-                c.add(u)
-                ci[u].add(v)
+        if len(far):
+            pid = self._nr_pid[v]
+            pc = self._pcull
+            for u, k in zip(ids[far].tolist(), far.tolist()):
+                if u != p and u not in c:
+                    c.add(u)
+                    ci[u].add(v)
+                    pc[pid[k]] = True
         keep = d2 <= r * r  # the kept parent edge is re-added to the bound when v changes parent
         self._nr_max[v] = math.sqrt(float(d2[keep].max())) if keep.any() else 0.0
 
@@ -500,9 +522,20 @@ class RRTX:
         self._parent[v] = p
         self._children[p].add(v)
         self._n0[v] = ids
+        m = len(ids)
+        k0 = self._npairs
+        if k0 + m > len(self._pa):
+            self._grow_pairs(k0 + m)
+        self._pa[k0:k0 + m] = v
+        self._pb[k0:k0 + m] = ids
+        self._off[v] = k0
+        self._n0len[v] = m
+        self._npairs = k0 + m
         nr = self._nr
-        for u in ids.tolist():
+        nrp = self._nr_pid
+        for u, k in zip(ids.tolist(), range(k0, k0 + m)):
             nr[u].append(v)
+            nrp[u].append(k)
         m = self._nr_max
         m[ids] = np.maximum(m[ids], d)
         self._index.add(v)
@@ -513,6 +546,31 @@ class RRTX:
             self._index.add(s)
             self._start_indexed = True
         return v
+
+    def _grow_pairs(self, need: int) -> None:
+        cap = max(need, 2 * len(self._pa))
+        for name in ("_pa", "_pb", "_pblk", "_pcull"):
+            old = getattr(self, name)
+            new = np.zeros(cap, dtype=old.dtype)
+            new[:self._npairs] = old[:self._npairs]
+            setattr(self, name, new)
+
+    def _pairs_of(self, nodes: np.ndarray) -> np.ndarray:
+        """Ids of the pairs (undirected edges of the graph) with an end point in ``nodes``, unique."""
+        nodes = np.asarray(nodes, dtype=np.intp)
+        if not len(nodes):
+            return np.zeros(0, dtype=np.intp)
+        cnt = self._n0len[nodes]
+        tot = int(cnt.sum())
+        if tot:
+            start = self._off[nodes]
+            csum = np.cumsum(cnt)
+            own = np.arange(tot, dtype=np.intp) + np.repeat(start - (csum - cnt), cnt)
+        else:
+            own = np.zeros(0, dtype=np.intp)
+        nrp = self._nr_pid
+        other = np.fromiter(itertools.chain.from_iterable([nrp[v] for v in nodes.tolist()]), dtype=np.intp)
+        return np.unique(np.concatenate([own, other]))
 
     # ================================================================== Algorithm 1/2 main loop
     def _next_sample(self) -> tuple[int, float, float]:
@@ -603,39 +661,31 @@ class RRTX:
         return drawn
 
     # ================================================================== obstacles
-    def _edges_near(self, obstacles) -> tuple[np.ndarray, np.ndarray]:
-        """Undirected graph edges (a < b) with an endpoint close enough to hit one of ``obstacles``."""
+    def _edges_near(self, obstacles) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Graph edges ``{a, b}`` (as pairs: a newer than b, and the pair id) with an end point
+        close enough to hit one of ``obstacles``."""
         half = 0.5 * self.delta
-        nodes: set[int] = set()
+        parts = []
         for o in obstacles:
             c, R = o.bounding_circle
             ids, _ = self._index.near(float(c[0]), float(c[1]), R + half + 1e-9)
-            nodes.update(ids.tolist())
-        A, B = [], []
-        for a in nodes:
-            nb = np.concatenate([self.out_neighbors(a), self.in_neighbors(a)])
-            if len(nb):
-                A.append(np.full(len(nb), a, dtype=np.intp))
-                B.append(nb)
-        if not A:
-            return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
-        a = np.concatenate(A)
-        b = np.concatenate(B)
-        lo = np.minimum(a, b)
-        hi = np.maximum(a, b)
-        pairs = np.unique(lo * (self.n + 1) + hi)
-        return pairs // (self.n + 1), pairs % (self.n + 1)
+            parts.append(ids)
+        nodes = np.unique(np.concatenate(parts)) if parts else np.zeros(0, dtype=np.intp)
+        pid = self._pairs_of(nodes)
+        return self._pa[pid], self._pb[pid], pid
 
-    def _block_edge(self, a: int, b: int) -> None:
+    def _block_edge(self, a: int, b: int, k: int) -> None:
         if b not in self._blocked[a]:
             self._blocked[a].add(b)
             self._blocked[b].add(a)
+            self._pblk[k] = True
             self._n_blocked += 1
 
-    def _unblock_edge(self, a: int, b: int) -> None:
+    def _unblock_edge(self, a: int, b: int, k: int) -> None:
         if b in self._blocked[a]:
             self._blocked[a].discard(b)
             self._blocked[b].discard(a)
+            self._pblk[k] = False
             self._n_blocked -= 1
 
     def _verify_orphan(self, v: int) -> None:
@@ -649,16 +699,18 @@ class RRTX:
         """Algorithm 12: block the edges that meet ``obs``; orphan nodes whose parent edge is cut."""
         if not in_set:
             self.obstacles.add(obs)
-        a, b = self._edges_near([obs])
+        a, b, pid = self._edges_near([obs])
         if len(a):
             hit = obs.segments_hit(self._X[a], self._X[b])
+            a, b, pid = a[hit], b[hit], pid[hit]
+            new = ~self._pblk[pid]
+            for u, w, k in zip(a[new].tolist(), b[new].tolist(), pid[new].tolist()):
+                self._block_edge(u, w, k)
             parent = self._parent
-            for u, w in zip(a[hit].tolist(), b[hit].tolist()):
-                self._block_edge(u, w)
-                if parent[u] == w:
-                    self._verify_orphan(u)
-                if parent[w] == u:
-                    self._verify_orphan(w)
+            for u in a[parent[a] == b].tolist():
+                self._verify_orphan(u)
+            for w in b[parent[b] == a].tolist():
+                self._verify_orphan(w)
         if self._robot is not None and not self._at_node:
             if obs.segments_hit(self._robot, self._X[self._bot])[0]:
                 self._bot_edge_valid = False
@@ -674,22 +726,20 @@ class RRTX:
             self.obstacles.add(replacement)
         if not self._n_blocked:
             return
-        a, b = self._edges_near([obs])
+        a, b, pid = self._edges_near([obs])
         if not len(a):
             return
-        m = np.array([w in self._blocked[u] for u, w in zip(a.tolist(), b.tolist())], dtype=bool)
-        a, b = a[m], b[m]
+        m = self._pblk[pid]
+        a, b, pid = a[m], b[m], pid[m]
         if not len(a):
             return
         hit_o = obs.segments_hit(self._X[a], self._X[b])
-        a, b = a[hit_o], b[hit_o]
+        a, b, pid = a[hit_o], b[hit_o], pid[hit_o]
         still = self.obstacles.segments_hit(self._X[a], self._X[b])
-        touched = set()
-        for u, w in zip(a[~still].tolist(), b[~still].tolist()):
-            self._unblock_edge(u, w)
-            touched.add(u)
-            touched.add(w)
-        for v in sorted(touched):
+        for u, w, k in zip(a[~still].tolist(), b[~still].tolist(), pid[~still].tolist()):
+            self._unblock_edge(u, w, k)
+        touched = np.unique(np.concatenate([a[~still], b[~still]]))
+        for v in touched.tolist():
             self._update_lmc(v)
             if self._lmc[v] != self._g[v]:
                 self._verify_queue(v)
@@ -697,7 +747,16 @@ class RRTX:
                 self._touch(v)
 
     def _propagate_descendants(self) -> None:
-        """Algorithm 9: orphan every descendant of an orphan; re-queue their out-neighbours."""
+        """Algorithm 9: orphan every descendant of an orphan; re-queue their out-neighbours.
+
+        With ``batch_repair`` (the default) the orphaned region is closed over descendants by
+        pointer doubling on the parent array and then re-attached in one batch, see
+        :meth:`_repair_orphans`; otherwise as in the paper (the queue does the repair).
+        """
+        if self.batch_repair:
+            if self._orphans:
+                self._repair_orphans()
+            return
         orphans = self._orphans
         oset = self._orphan_set
         k = 0
@@ -729,6 +788,111 @@ class RRTX:
             self._parent[v] = -1
         orphans.clear()
         oset.clear()
+
+    def _repair_orphans(self) -> None:
+        """Algorithm 9 and the repair of the orphaned region V^c_T in one batch.
+
+        1. V^c_T <- all descendants of the orphans (pointer doubling on ``p+``); orphans leave Q.
+        2. Every orphan's g, lmc <- infinity and p+ <- none (lines 4-7 of Algorithm 9).
+        3. The queue-based repair that follows in the paper (the boundary nodes
+           ``(N+(v) U {p+(v)})`` minus V^c_T get g = infinity and are queued; each pop rewires its
+           in-neighbours, and so on through V^c_T in key order) is a Dijkstra search over the
+           orphans seeded with the boundary nodes' lmc.  It is run as one
+           ``scipy.sparse.csgraph.dijkstra`` on the subgraph of the orphans' out-edges
+           ``v -> u`` (u in N+(v), current d_pi), plus one super source joined to each boundary
+           node u by an edge of weight lmc(u).  Each reached orphan v gets
+           ``lmc(v) = min_{u in N+(v)} d_pi(v, u) + lmc(u)`` with the minimiser as p+(v) and
+           ``g(v) = lmc(v)`` (what popping it would set), so it is consistent; the boundary nodes
+           are left as they were (re-queueing them only re-offers their unchanged lmc).  With
+           epsilon = 0 this is the fixed point the queue reaches (up to ties); with epsilon > 0
+           every orphan is exactly consistent, and every other node is untouched.
+        4. An orphan that was in Q (a decrease of its lmc not yet passed on to its in-neighbours)
+           is put back on Q with g = infinity, so its pop rewires its in-neighbours as the
+           queue-based repair would.
+        No edge is culled here (culling is lazy; the exported graph is what is used).
+        """
+        n = self.n
+        par = self._parent[:n]
+        om = np.zeros(n, dtype=bool)
+        om[self._orphans] = True
+        # 1. descendants: om[v] |= om[ancestor], doubling the reach each round
+        anc = np.where(par >= 0, par, np.arange(n))
+        while True:
+            om |= om[anc]
+            nxt = anc[anc]
+            if np.array_equal(nxt, anc):
+                break
+            anc = nxt
+        om[GOAL] = False
+        O = _nz(om)
+        Q = self._Q
+        requeue = []
+        for v in Q.items():
+            if om[v]:
+                Q.remove(v)
+                requeue.append(v)
+        X = self._X
+        g, lmc = self._g, self._lmc
+        # old parent edges: the cull bound must cover them again (see _make_parent_of)
+        op = par[O]
+        has = op >= 0
+        Oh, oph = O[has], op[has]
+        dx = X[Oh, 0] - X[oph, 0]
+        dy = X[Oh, 1] - X[oph, 1]
+        self._nr_max[Oh] = np.maximum(self._nr_max[Oh], np.sqrt(dx * dx + dy * dy))
+        children = self._children
+        for v, p in zip(Oh.tolist(), oph.tolist()):
+            if not om[p]:
+                children[p].discard(v)
+        for v in O.tolist():
+            children[v] = set()
+        # 2.
+        g[O] = INF
+        lmc[O] = INF
+        par[O] = -1
+        # 3. the orphans' out-edges with their current costs
+        pid = self._pairs_of(O)
+        pid = pid[~self._pblk[pid]]
+        a, b = self._pa[pid], self._pb[pid]
+        m1 = om[a]                                # b in N0+(a)
+        m2 = om[b] & ~self._pcull[pid]            # a in Nr+(b)
+        frm = np.concatenate([a[m1], b[m2]])      # orphan v
+        to = np.concatenate([b[m1], a[m2]])       # u in N+(v)
+        ok = om[to] | (lmc[to] < INF)
+        frm, to = frm[ok], to[ok]
+        dx = X[to, 0] - X[frm, 0]
+        dy = X[to, 1] - X[frm, 1]
+        w = np.sqrt(dx * dx + dy * dy)
+        bnd = np.unique(to[~om[to]])
+        K, B = len(O), len(bnd)
+        if B:
+            loc = np.empty(n, dtype=np.intp)
+            loc[O] = np.arange(K)
+            loc[bnd] = np.arange(K, K + B)
+            S = K + B
+            rows = np.concatenate([loc[to], np.full(B, S, dtype=np.intp)])
+            cols = np.concatenate([loc[frm], np.arange(K, K + B)])
+            data = np.concatenate([w, lmc[bnd]])
+            G = csr_matrix((data, (rows, cols)), shape=(S + 1, S + 1))
+            dist, pred = dijkstra(G, directed=True, indices=S, return_predecessors=True)
+            dist = dist[:K]
+            pred = pred[:K]
+            reach = _nz(pred >= 0)
+            glob = np.concatenate([O, bnd])
+            v_r = O[reach]
+            p_r = glob[pred[reach]]
+            lmc[v_r] = dist[reach]
+            g[v_r] = dist[reach]
+            par[v_r] = p_r
+            for v, p in zip(v_r.tolist(), p_r.tolist()):
+                children[p].add(v)
+        # 4.
+        for v in requeue:
+            if lmc[v] < INF:
+                g[v] = INF
+                Q.push(v, self._key(v))
+        self._orphans.clear()
+        self._orphan_set.clear()
 
     def update_obstacles(self, add: Iterable = (), remove: Iterable = (), replace: Iterable = ()) -> None:
         """Algorithm 8: apply vanished obstacles, then appeared ones, and repair the tree.
