@@ -570,7 +570,10 @@ class RRTX:
             own = np.zeros(0, dtype=np.intp)
         nrp = self._nr_pid
         other = np.fromiter(itertools.chain.from_iterable([nrp[v] for v in nodes.tolist()]), dtype=np.intp)
-        return np.unique(np.concatenate([own, other]))
+        mask = np.zeros(self._npairs, dtype=bool)
+        mask[own] = True
+        mask[other] = True
+        return _nz(mask)
 
     # ================================================================== Algorithm 1/2 main loop
     def _next_sample(self) -> tuple[int, float, float]:
@@ -670,7 +673,7 @@ class RRTX:
             c, R = o.bounding_circle
             ids, _ = self._index.near(float(c[0]), float(c[1]), R + half + 1e-9)
             parts.append(ids)
-        nodes = np.unique(np.concatenate(parts)) if parts else np.zeros(0, dtype=np.intp)
+        nodes = _unique_ids(np.concatenate(parts), self.n) if parts else np.zeros(0, dtype=np.intp)
         pid = self._pairs_of(nodes)
         return self._pa[pid], self._pb[pid], pid
 
@@ -738,7 +741,7 @@ class RRTX:
         still = self.obstacles.segments_hit(self._X[a], self._X[b])
         for u, w, k in zip(a[~still].tolist(), b[~still].tolist(), pid[~still].tolist()):
             self._unblock_edge(u, w, k)
-        touched = np.unique(np.concatenate([a[~still], b[~still]]))
+        touched = _unique_ids(np.concatenate([a[~still], b[~still]]), self.n)
         for v in touched.tolist():
             self._update_lmc(v)
             if self._lmc[v] != self._g[v]:
@@ -851,8 +854,14 @@ class RRTX:
         lmc[O] = INF
         par[O] = -1
         # 3. the orphans' out-edges with their current costs
-        pid = self._pairs_of(O)
-        pid = pid[~self._pblk[pid]]
+        if 8 * len(O) > n:   # a large region: one pass over all pairs beats gathering per node
+            npairs = self._npairs
+            a, b = self._pa[:npairs], self._pb[:npairs]
+            sel = (om[a] | om[b]) & ~self._pblk[:npairs]
+            pid = _nz(sel)
+        else:
+            pid = self._pairs_of(O)
+            pid = pid[~self._pblk[pid]]
         a, b = self._pa[pid], self._pb[pid]
         m1 = om[a]                                # b in N0+(a)
         m2 = om[b] & ~self._pcull[pid]            # a in Nr+(b)
@@ -863,7 +872,7 @@ class RRTX:
         dx = X[to, 0] - X[frm, 0]
         dy = X[to, 1] - X[frm, 1]
         w = np.sqrt(dx * dx + dy * dy)
-        bnd = np.unique(to[~om[to]])
+        bnd = _unique_ids(to[~om[to]], n)
         K, B = len(O), len(bnd)
         if B:
             loc = np.empty(n, dtype=np.intp)
@@ -1221,3 +1230,10 @@ _EMPTY_IDS = np.zeros(0, dtype=np.intp)
 
 def _nz(mask):
     return mask.nonzero()[0]
+
+
+def _unique_ids(ids: np.ndarray, n: int) -> np.ndarray:
+    """Sorted unique values of an array of ids in [0, n) (a mask, faster than np.unique)."""
+    mask = np.zeros(n, dtype=bool)
+    mask[ids] = True
+    return _nz(mask)
