@@ -63,7 +63,6 @@ planning with quick replanning", IJRR 35(7), 2016.  The paper's Algorithm 2 and 
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Iterable
 
@@ -161,7 +160,7 @@ class RRTX:
         self._blocked: list[set] = []
         self._n_blocked = 0
         # flat pair store: pair k is the undirected edge {a, b}, b in N0(a), a newer than b;
-        # N0(a) occupies pairs _off[a] .. _off[a] + len(N0(a)); _nr_pid[b] parallels _nr[b].
+        # N0(a) occupies pairs _off[a] .. _off[a] + len(N0(a)).
         pcap = 8 * cap
         self._pa = np.zeros(pcap, dtype=np.intp)
         self._pb = np.zeros(pcap, dtype=np.intp)
@@ -170,7 +169,6 @@ class RRTX:
         self._npairs = 0
         self._off = np.zeros(cap, dtype=np.intp)
         self._n0len = np.zeros(cap, dtype=np.intp)
-        self._nr_pid: list[list] = []
         self.batch_repair = True
         self.n = 0
         self._index = NeighborIndex(self._X, leaf_size=128)
@@ -234,7 +232,6 @@ class RRTX:
         self._children.append(set())
         self._n0.append(_EMPTY_IDS)
         self._nr.append([])
-        self._nr_pid.append([])
         self._culled_out.append(set())
         self._culled_in.append(set())
         self._blocked.append(set())
@@ -376,13 +373,14 @@ class RRTX:
         c = self._culled_out[v]
         ci = self._culled_in
         if len(far):
-            pid = self._nr_pid[v]
             pc = self._pcull
-            for u, k in zip(ids[far].tolist(), far.tolist()):
+            off = self._off
+            n0 = self._n0
+            for u in ids[far].tolist():
                 if u != p and u not in c:
                     c.add(u)
                     ci[u].add(v)
-                    pc[pid[k]] = True
+                    pc[off[u] + int(_nz(n0[u] == v)[0])] = True  # the pair {u, v}, v in N0(u)
         keep = d2 <= r * r  # the kept parent edge is re-added to the bound when v changes parent
         self._nr_max[v] = math.sqrt(float(d2[keep].max())) if keep.any() else 0.0
 
@@ -532,10 +530,8 @@ class RRTX:
         self._n0len[v] = m
         self._npairs = k0 + m
         nr = self._nr
-        nrp = self._nr_pid
-        for u, k in zip(ids.tolist(), range(k0, k0 + m)):
+        for u in ids.tolist():
             nr[u].append(v)
-            nrp[u].append(k)
         m = self._nr_max
         m[ids] = np.maximum(m[ids], d)
         self._index.add(v)
@@ -556,24 +552,14 @@ class RRTX:
             setattr(self, name, new)
 
     def _pairs_of(self, nodes: np.ndarray) -> np.ndarray:
-        """Ids of the pairs (undirected edges of the graph) with an end point in ``nodes``, unique."""
-        nodes = np.asarray(nodes, dtype=np.intp)
-        if not len(nodes):
-            return np.zeros(0, dtype=np.intp)
-        cnt = self._n0len[nodes]
-        tot = int(cnt.sum())
-        if tot:
-            start = self._off[nodes]
-            csum = np.cumsum(cnt)
-            own = np.arange(tot, dtype=np.intp) + np.repeat(start - (csum - cnt), cnt)
-        else:
-            own = np.zeros(0, dtype=np.intp)
-        nrp = self._nr_pid
-        other = np.fromiter(itertools.chain.from_iterable([nrp[v] for v in nodes.tolist()]), dtype=np.intp)
-        mask = np.zeros(self._npairs, dtype=bool)
-        mask[own] = True
-        mask[other] = True
-        return _nz(mask)
+        """Ids of the pairs (undirected edges of the graph) with an end point in ``nodes``, sorted.
+
+        One vectorised pass over the pair store (an event-time query, not on the growth path).
+        """
+        mask = np.zeros(self.n, dtype=bool)
+        mask[np.asarray(nodes, dtype=np.intp)] = True
+        k = self._npairs
+        return _nz(mask[self._pa[:k]] | mask[self._pb[:k]])
 
     # ================================================================== Algorithm 1/2 main loop
     def _next_sample(self) -> tuple[int, float, float]:
@@ -854,15 +840,10 @@ class RRTX:
         lmc[O] = INF
         par[O] = -1
         # 3. the orphans' out-edges with their current costs
-        if 8 * len(O) > n:   # a large region: one pass over all pairs beats gathering per node
-            npairs = self._npairs
-            a, b = self._pa[:npairs], self._pb[:npairs]
-            sel = (om[a] | om[b]) & ~self._pblk[:npairs]
-            pid = _nz(sel)
-        else:
-            pid = self._pairs_of(O)
-            pid = pid[~self._pblk[pid]]
-        a, b = self._pa[pid], self._pb[pid]
+        npairs = self._npairs
+        a, b = self._pa[:npairs], self._pb[:npairs]
+        pid = _nz((om[a] | om[b]) & ~self._pblk[:npairs])
+        a, b = a[pid], b[pid]
         m1 = om[a]                                # b in N0+(a)
         m2 = om[b] & ~self._pcull[pid]            # a in Nr+(b)
         frm = np.concatenate([a[m1], b[m2]])      # orphan v
