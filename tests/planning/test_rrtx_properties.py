@@ -180,3 +180,40 @@ def test_minkowski_growth_only_rechecks_nearby_edges():
     assert not P.invariant_report()
     P.reduce_inconsistency(full=True)  # the robot's early stop leaves nodes queued; drain to compare all
     check_all(P, "after growth")
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenario())
+def test_queue_repair_path_still_exact(sc):
+    """The paper's queue-based repair (``batch_repair = False``) keeps g = Dijkstra and I1-I9,
+    as the default batch repair of the orphaned region does (test above)."""
+    obs, ops, seed, n0 = sc
+    P = RRTX(BOUNDS, GOAL, None, delta=1.5, epsilon=0.0, ball_constant=6.0,
+             rng=np.random.default_rng(seed), obstacles=obs, block_size=32)
+    P.batch_repair = False
+    P.grow(n0)
+    apply_ops(P, ops, lambda op: check_all(P, f"after {op[0]}"))
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenario(max_ops=3), st.integers(0, 2**31 - 1), st.sampled_from([0.0, 0.3]))
+def test_batch_repair_with_robot_and_pending_queue(sc, walk_seed, eps):
+    """Batch repair while the robot's early stop leaves nodes on Q: invariants, epsilon-consistency
+    off the queue, and after a full drain (epsilon = 0) g = Dijkstra again."""
+    obs, ops, seed, n0 = sc
+    P = RRTX(BOUNDS, GOAL, START, delta=1.5, epsilon=eps, ball_constant=6.0,
+             rng=np.random.default_rng(seed), obstacles=obs, block_size=32)
+    P.grow(n0 + 60)
+
+    def chk(op):
+        errs = P.invariant_report()
+        assert not errs, errs[:5]
+        g, lmc, inq = P.g, P.lmc, set(P._Q.items())
+        for v in range(P.n):
+            if v not in inq:
+                assert not (g[v] > lmc[v] + eps * (1 + 1e-12)), (v, g[v], lmc[v])
+
+    apply_ops(P, ops, chk)
+    if eps == 0.0:
+        P.reduce_inconsistency(full=True)
+        check_all(P, "after full drain")
