@@ -21,6 +21,17 @@ Neighbour bookkeeping (I7).
     sets ``_culled_out[v]`` (removed from Nr+(v)) and ``_culled_in[v]`` (its mirror).  The mirror makes rewireNeighbors never give a
     node a parent that is not one of its out-neighbours, so the tree is a subgraph of the
     exported graph and g equals a Dijkstra distance on it exactly (I3, I4).
+Batch repair of the orphaned region (``batch_repair = True``, the default).
+    After addNewObstacle, ``propagateDescendants`` collects V^c_T (all descendants of the
+    nodes whose parent edge was cut) and re-attaches it in one Dijkstra search
+    (``scipy.sparse.csgraph.dijkstra``) over the orphans' out-edges, seeded with the lmc of the
+    surviving boundary nodes; see :meth:`RRTX._repair_orphans` for why this is the queue-based
+    repair's fixed point (epsilon = 0) and keeps every epsilon-invariant (epsilon > 0).  The
+    paper's queue-based route stays available with ``batch_repair = False`` and is tested.
+    The search reads the graph from a flat *pair store*: pair k is the undirected edge
+    ``{a, b}`` with ``b in N0(a)`` (a newer), N0(a) being the contiguous pairs
+    ``_off[a] .. _off[a] + |N0(a)|``, with flags ``_pblk`` (blocked) and ``_pcull`` (a culled
+    from Nr+(b)) mirroring the sets; ``invariant_report`` checks the mirror.
 Culling length.
     ``cullNeighbors`` compares the *geometric* edge length with r, not the current d_pi
     (which is infinite while blocked).  Otte's code culls blocked edges; we keep them so that
@@ -1191,6 +1202,20 @@ class RRTX:
                     errs.append(f"blocked: {v}-{u} not symmetric")
         if cnt != 2 * self._n_blocked:
             errs.append(f"blocked: count {self._n_blocked} != {cnt // 2}")
+        # the flat pair store (used by the batch repair) mirrors N0, the blocked and culled sets
+        for a in range(n):
+            o, m = int(self._off[a]), int(self._n0len[a])
+            if m != len(self._n0[a]) or (m and (np.any(self._pa[o:o + m] != a)
+                                                or np.any(self._pb[o:o + m] != self._n0[a]))):
+                errs.append(f"pairs: N0({a}) does not match the pair store")
+        for k in range(self._npairs):
+            a, b = int(self._pa[k]), int(self._pb[k])
+            if bool(self._pblk[k]) != (b in self._blocked[a]):
+                errs.append(f"pairs: blocked flag of {a}-{b} disagrees with the blocked sets")
+            if bool(self._pcull[k]) != (a in self._culled_out[b]):
+                errs.append(f"pairs: cull flag of {a} in Nr+({b}) disagrees with the culled sets")
+        if self._npairs != sum(len(x) for x in self._n0[:n]):
+            errs.append("pairs: count differs from the sum of |N0|")
         if check_edges and n > 1:
             s, d, c = self.edges()
             hit = self.obstacles.segments_hit(self._X[s], self._X[d]) if len(s) else np.zeros(0, bool)
