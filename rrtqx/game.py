@@ -138,7 +138,7 @@ class GameRun:
 
 def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed: int = 0,
              weight_stride: float = 0.01, start_spread: float | None = None, explore_time: str = "odd",
-             explore_t_lo: float = 0.3, **options: Any) -> GameRun:
+             explore_t_lo: float = 0.1, compiled: bool = True, **options: Any) -> GameRun:
     """Run the game of a scenario's ``[game]`` table with a learner, for one or more episodes.
 
     Each episode starts at ``x0 - x_r`` at t = 0 and runs to T; the learner's weights carry over
@@ -156,6 +156,9 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
         Seed of the weights, the probing signal and random disturbances.
     weight_stride : float
         Spacing of the weight/gain history (seconds).
+    compiled : bool
+        Run the paper's learner in the compiled closed loop of :mod:`rrtqx.closed_loop`
+        (default; same numbers as the Python loop, about ten times faster).
     start_spread : float, optional
         Exploring starts: every episode but the last starts at ``xbar0 + spread * |xbar0| * N(0, I)/sqrt(n)``
         (default 0 for the paper's learner, 1 for the consistent learner, whose critic needs
@@ -220,19 +223,31 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
                 iw += 1
 
             snap(0.0)
-        for k in range(k0, N):
-            tk = k * dt
-            u = lrn.control()
-            dk = dist(tk)
-            x = plant.step(x, u, dk)
-            ev = lrn.observe(x, u, dk)
+        if learner == "paper" and compiled:
+            from rrtqx.closed_loop import run_paper_episode
+
+            Dk = np.stack([dist(k * dt) for k in range(k0, N)]) if N > k0 else np.zeros((0, 1, p.q))
+            out = run_paper_episode(lrn, plant, x, Dk, t0=t_start, keep_history=last,
+                                    snapshot=(lambda tk: snap(tk)) if last else None, stride=stride)
+            x = out["x"]
             if last:
-                X[k + 1] = x[0]; Uh[k] = u[0]; Dh[k] = dk[0]
-                gap[k] = lrn.gap[0]; thr[k] = lrn.threshold[0]
-                if ev[0]:
-                    ev_t.append((k + 1) * dt)
-                if (k + 1) % stride == 0:
-                    snap((k + 1) * dt)
+                X[:] = out["X"]; Uh[:] = out["U"]; Dh[:] = Dk[:, 0, :]
+                gap[:] = out["gap"]; thr[:] = out["threshold"]
+                ev_t = list((np.nonzero(out["events"])[0] + 1) * dt)
+        else:
+            for k in range(k0, N):
+                tk = k * dt
+                u = lrn.control()
+                dk = dist(tk)
+                x = plant.step(x, u, dk)
+                ev = lrn.observe(x, u, dk)
+                if last:
+                    X[k + 1] = x[0]; Uh[k] = u[0]; Dh[k] = dk[0]
+                    gap[k] = lrn.gap[0]; thr[k] = lrn.threshold[0]
+                    if ev[0]:
+                        ev_t.append((k + 1) * dt)
+                    if (k + 1) % stride == 0:
+                        snap((k + 1) * dt)
         lrn.end_episode() if hasattr(lrn, "end_episode") else None
         cost = float(lrn.C[0] + 0.5 * x[0] @ cfg.P_T @ x[0])
         run["costs"].append(cost)

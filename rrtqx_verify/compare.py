@@ -83,7 +83,8 @@ def projection_floor(G_star: np.ndarray, t: np.ndarray, basis_spec: str, T: floa
     return gain_errors((b @ W).reshape(G_star.shape), G_star)
 
 
-def fixed_point_residuals(run: GameRun, sol: RiccatiSolution) -> dict[str, Any]:
+def fixed_point_residuals(run: GameRun, sol: RiccatiSolution, actor_sign: float = 1.0,
+                          disturbance_sign: float = 1.0) -> dict[str, Any]:
     """Each update law of the paper's learner evaluated with the ground truth plugged in.
 
     Along the recorded last episode (x, u, d), with the weights set to the truth (critic kernel
@@ -106,6 +107,9 @@ def fixed_point_residuals(run: GameRun, sol: RiccatiSolution) -> dict[str, Any]:
         A recorded game (uses t, x, u, d).
     sol : RiccatiSolution
         The ground truth on [0, T].
+    actor_sign, disturbance_sign : float
+        Sign of the target term of e_a and e_d (+1 as printed). A test flips one to show the
+        check can fail.
     """
     p = sol.problem
     n, m = p.n, p.m
@@ -142,8 +146,10 @@ def fixed_point_residuals(run: GameRun, sol: RiccatiSolution) -> dict[str, Any]:
     du = uc - u
     eb = first + np.einsum("si,si->s", dQdx, xdot) + dQdt - 0.5 * np.einsum("si,ij,sj->s", du, p.R, du)
     # actors with the truth: e_a = -K* x + R^-1 Q*_ux x, e_d = L* x + Q_dd^-1 Q*_dx x
-    ea = -np.einsum("smn,sn->sm", Kt, xs) + np.einsum("ij,sjk,sk->si", np.linalg.inv(p.R), Q[:, n:n + m, :n], xs)
-    ed = np.einsum("sqn,sn->sq", sol.L_at(tt), xs) - np.einsum("sqn,sn->sq", Q[:, n + m:, :n], xs) / p.gamma**2
+    ea = -np.einsum("smn,sn->sm", Kt, xs) + actor_sign * np.einsum("ij,sjk,sk->si", np.linalg.inv(p.R),
+                                                                    Q[:, n:n + m, :n], xs)
+    ed = (np.einsum("sqn,sn->sq", sol.L_at(tt), xs)
+          - disturbance_sign * np.einsum("sqn,sn->sq", Q[:, n + m:, :n], xs) / p.gamma**2)
     rms = lambda v: float(np.sqrt(np.mean(np.square(v))))  # noqa: E731
     return {
         "critic_e_c1": rms(e1) / max(ref1, 1e-300),

@@ -237,6 +237,26 @@ class PaperLearner:
         self.k, self.t = k, t
         return self.event_mask
 
+    def kernel_args(self):
+        """(constants, state) tuples in the order of :func:`rrtqx.learning._kernels.paper_observe`.
+
+        Used by :mod:`rrtqx.closed_loop` to run whole episodes in compiled code; the learner state
+        is shared (the arrays are mutated in place).
+        """
+        cfg = self.cfg
+        consts = (self.M, self.R, self.R_inv, self.P_T, self.D, self.gamma2,
+                  self.feat.i, self.feat.j, self.feat.feature_scale, self.feat.weight_scale,
+                  cfg.alpha_c, cfg.alpha_a, cfg.alpha_d, self.e2_sign, self.use_e2,
+                  cfg.critic_disturbance == "measured", cfg.blocks == "known",
+                  self.trig.lmin_M, self.trig.lmin_R, self.trig.denominator, self.trig.one_minus_beta2,
+                  self.trig.upper_bar, self.w, self.rank_target)
+        state = (self.Wc, self.Wa, self.Wd, self.C, self.ring_Phi, self.ring_C, self.ring_x,
+                 self.xhat, self.u_hold, self.d_hat,
+                 self.buf_omega, self.buf_const, self.buf_norm, self.buf_count, self.recording,
+                 self.events, self.last_event_t, self.min_iet, self.sum_iet,
+                 self.gap, self.threshold, self.event_mask)
+        return consts, state
+
     def weights(self, index: int = 0):
         """Flattened (W_c, W_a, W_d) of one run of the batch (for the weight plots)."""
         return self.Wc[index].ravel(), self.Wa[index].ravel(), self.Wd[index].ravel()
