@@ -64,7 +64,11 @@ class LearnerConfig:
     probe_amplitude : float
         Amplitude of the probing signal added to u while data are recorded.
     init_scale : float
-        Standard deviation of the random initial weights.
+        Standard deviation of the random initial weights (the paper says only "randomly
+        initialized"). Default 0.01: with the printed constants, scales of 0.3 and more make the
+        disturbance actor's d_hat so large that the threshold of (41) is negative and an event
+        fires at every sample (measured on paper-vi-a: 12,000-14,000 events at 0.3-1.0, about
+        105 at 0.01; see the closing note of the learner issue and ``rrtqx-verify learn``).
     episodes : int
         Number of episodes (consistent learner: data from several episodes).
     """
@@ -95,7 +99,7 @@ class LearnerConfig:
     rank_target: str = "n+m+q"
     record_every: float = 0.05
     probe_amplitude: float = 1.0
-    init_scale: float = 1.0
+    init_scale: float = 0.01
     episodes: int = 1
     extra: dict = field(default_factory=dict)
 
