@@ -2,9 +2,9 @@
 
 Reported (median of repeats, after a warm-up that compiles the numba kernel):
 
-* one 10 s episode of the paper's learner at dt = 1e-3 (the closed loop: plant + learner), and
-  its real-time factor (simulated seconds per wall second);
-* a batch of 256 games stepping together (the Figure 5 sweep's mode), in game-seconds per wall second;
+* one 10 s episode of the paper's learner at dt = 1e-3 (the closed loop: plant + learner, compiled,
+  and stepped from Python), and its real-time factor (simulated seconds per wall second);
+* a batch of 256 games stepping together in the compiled loop (the Figure 5 sweep's mode);
 * ``rrtqx-verify learn paper-vi-b-game --learner consistent --episodes 8`` (one run).
 
 The last line is ``RATIO episode_realtime_factor=...`` (10 s over the episode's wall time).
@@ -20,6 +20,7 @@ import time
 
 import numpy as np
 
+from rrtqx.closed_loop import run_paper_episode
 from rrtqx.disturbance import Disturbance
 from rrtqx.game import learner_config, run_game
 from rrtqx.learning.paper import PaperLearner
@@ -27,8 +28,22 @@ from rrtqx.plant import LinearPlant
 from rrtqx.scenario import load_scenario
 
 
+def episode_compiled(sc, batch: int, seed: int) -> float:
+    """Wall time of one episode of ``batch`` games in the compiled closed loop (no histories)."""
+    cfg = learner_config(sc)
+    p = sc.problem
+    plant = LinearPlant(p.A, p.B, p.F, cfg.dt)
+    lrn = PaperLearner(cfg, batch=batch, rng=np.random.default_rng(seed))
+    dist = Disturbance.from_spec(sc.disturbance, p.q, batch)
+    x = np.tile(sc.game.x0 - sc.game.x_r, (batch, 1))
+    t0 = time.perf_counter()
+    D = np.stack([dist(k * cfg.dt) for k in range(cfg.steps)])
+    run_paper_episode(lrn, plant, x, D, keep_history=False)
+    return time.perf_counter() - t0
+
+
 def episode(sc, batch: int, seed: int) -> float:
-    """Wall time of one episode of ``batch`` games (no histories kept)."""
+    """Wall time of one episode of ``batch`` games, stepped from Python (no histories kept)."""
     cfg = learner_config(sc)
     p = sc.problem
     plant = LinearPlant(p.A, p.B, p.F, cfg.dt)
@@ -51,15 +66,18 @@ def main() -> None:
     args = ap.parse_args()
     sc = load_scenario("paper-vi-b-game")
     episode(sc, 1, 0)  # warm-up (numba compile / cache load)
-    one = statistics.median(episode(sc, 1, s) for s in range(args.repeats))
+    episode_compiled(sc, 1, 0)
+    one = statistics.median(episode_compiled(sc, 1, s) for s in range(args.repeats))
+    one_py = statistics.median(episode(sc, 1, s) for s in range(args.repeats))
     hist = statistics.median(run_game(sc, "paper", 1, seed=s).wall_time_s for s in range(args.repeats))
-    batch = statistics.median(episode(sc, 256, s) for s in range(max(1, args.repeats // 2)))
+    batch = statistics.median(episode_compiled(sc, 256, s) for s in range(max(1, args.repeats // 2)))
     t0 = time.perf_counter()
     run_game(sc, "consistent", 8, seed=0)
     cons = time.perf_counter() - t0
     T = sc.problem.T
     print(f"{'case':58s} {'wall [s]':>9s} {'sim s / wall s':>15s}")
-    print(f"{'paper learner, one 10 s episode (closed loop)':58s} {one:9.3f} {T / one:15.1f}")
+    print(f"{'paper learner, one 10 s episode (compiled closed loop)':58s} {one:9.3f} {T / one:15.1f}")
+    print(f"{'paper learner, one 10 s episode (stepped from Python)':58s} {one_py:9.3f} {T / one_py:15.1f}")
     print(f"{'paper learner, one episode with Figure 2 histories':58s} {hist:9.3f} {T / hist:15.1f}")
     print(f"{'paper learner, 256 games in one batch':58s} {batch:9.3f} {256 * T / batch:15.1f}")
     print(f"{'consistent learner, 8 episodes (learn + solve)':58s} {cons:9.3f} {8 * T / cons:15.1f}")

@@ -156,6 +156,11 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
         Seed of the weights, the probing signal and random disturbances.
     weight_stride : float
         Spacing of the weight/gain history (seconds).
+    explore_time : {"odd", "all"}
+        Which exploring episodes also start at a random time in ``[explore_t_lo, 0.95] T``
+        (every second one by default), so that the data hold large states near T.
+    explore_t_lo : float
+        Lower end of that start-time range, as a fraction of T.
     compiled : bool
         Run the paper's learner in the compiled closed loop of :mod:`rrtqx.closed_loop`
         (default; same numbers as the Python loop, about ten times faster).

@@ -25,7 +25,7 @@ Newton's method on (11)). ``P(T) = P_T`` is imposed exactly as an equality const
 
 **Time basis.** ``vech(P(t))``, K(t) and L(t) are expanded on Legendre polynomials of degree
 < ``K`` in ``2t/T - 1`` (``time_basis = "legendre:K"``, default K = 11: the projection floor of the
-gain on paper-vi-b-game is then about 7e-4; L(t) uses the first 5, since only the measured d
+gain on paper-vi-b-game is then about 7e-4; L(t) uses the first 6, since only the measured d
 excites it, see ``rrtqx-verify learn``).
 
 **Data and solver.** The replay buffer keeps every sample of every episode; windows of
@@ -62,7 +62,7 @@ __all__ = ["ConsistentLearner"]
 DEFAULT_BASIS = "legendre:11"
 DEFAULT_WINDOW = 0.02
 DEFAULT_PROBE = 100.0
-DEFAULT_DISTURBANCE_BASIS = 5
+DEFAULT_DISTURBANCE_BASIS = 6
 PI_ITERATIONS = 12
 PI_TOL = 1e-6
 #: Tikhonov weight (relative to the mean eigenvalue of the scaled normal matrix).
