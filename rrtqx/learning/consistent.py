@@ -64,6 +64,7 @@ DEFAULT_WINDOW = 0.02
 DEFAULT_PROBE = 100.0
 DEFAULT_DISTURBANCE_BASIS = 6
 PI_ITERATIONS = 12
+EARLY_PI_ITERATIONS = 12  # capping it changes the fixed point reached in the weak directions (rank-deficient data)
 PI_TOL = 1e-6
 #: Tikhonov weight (relative to the mean eigenvalue of the scaled normal matrix).
 RIDGE = 1e-12
@@ -257,11 +258,21 @@ class ConsistentLearner:
         return self.event_mask
 
     def end_episode(self) -> None:
-        """Store the episode in the replay buffer and solve the critic (policy iteration)."""
+        """Store the episode in the replay buffer and solve the critic (policy iteration).
+
+        The critic is solved after every episode but the last of a multi-episode run (the last one
+        evaluates the learned actor without probing). Intermediate solves warm-start from the previous
+        critic and stop after ``EARLY_PI_ITERATIONS``; the one before the evaluation episode iterates to
+        convergence.
+        """
         self.data.append(self._window_moments(self._X[: self.k + 1], self._U[: self.k], self._D[: self.k], self.t0))
         self.episodes_seen += 1
         self.buf_count[0] = sum(dm["S"].shape[0] for dm in self.data)
-        self.solve()
+        E = self.cfg.episodes
+        if E > 1 and self.episodes_seen >= E:
+            return
+        final = self.episodes_seen >= E - 1
+        self.solve(PI_ITERATIONS if final else EARLY_PI_ITERATIONS, diagnostics=final)
 
     # -- the critic -------------------------------------------------------------------
     def _window_moments(self, X: np.ndarray, U: np.ndarray, D: np.ndarray, t0: float = 0.0) -> dict[str, np.ndarray]:
@@ -292,8 +303,16 @@ class ConsistentLearner:
         mx = np.einsum("ij,wij->w", self.M, S.reshape(W, self.K, self.n, self.K, self.n)[:, 0, :, 0, :])  # b_0 = 1
         return {"S": S, "Ux": Ux, "Dx": Dx, "Prow": Prow.reshape(W, -1), "Mx": mx}
 
-    def solve(self) -> None:
-        """Simultaneous policy iteration on the replay buffer (see the module docstring)."""
+    def solve(self, max_iterations: int = 12, diagnostics: bool = True) -> None:
+        """Simultaneous policy iteration on the replay buffer (see the module docstring).
+
+        Parameters
+        ----------
+        max_iterations : int
+            Cap on the policy-iteration steps (each one a least-squares solve).
+        diagnostics : bool
+            Compute the rank and condition number of the last normal matrix.
+        """
         K, n, m, q = self.K, self.n, self.m, self.q
         S = np.concatenate([dm["S"] for dm in self.data])
         Ux = np.concatenate([dm["Ux"] for dm in self.data])
@@ -313,7 +332,7 @@ class ConsistentLearner:
         Sflat = S.reshape(Wn, -1)
         it = 0
         self.pi_changes = []
-        for it in range(1, PI_ITERATIONS + 1):
+        for it in range(1, max_iterations + 1):
             # v = u + K_i x, w = d - L_i x:  int b_k v x' = Ux_k + sum_l K_l S_kl
             KS = (S2 @ WK.transpose(0, 2, 1).reshape(K * n, m)).reshape(Wn, K, n, m).transpose(0, 1, 3, 2)
             LS = (S2 @ WL.transpose(0, 2, 1).reshape(K * n, q)).reshape(Wn, K, n, q).transpose(0, 1, 3, 2)
@@ -349,9 +368,10 @@ class ConsistentLearner:
             self.WP = np.stack([self._unvech(vP[kk]) for kk in range(K)])
             if change < PI_TOL:
                 break
-        ev = np.linalg.eigvalsh(G)
-        self._last_rank = int(np.sum(ev > 1e-12 * ev[-1]))
-        self.cond = float(np.sqrt(ev[-1] / max(ev[0], 1e-300)))
+        if diagnostics:
+            ev = np.linalg.eigvalsh(G)
+            self._last_rank = int(np.sum(ev > 1e-12 * ev[-1]))
+            self.cond = float(np.sqrt(ev[-1] / max(ev[0], 1e-300)))
         self.pi_iterations_last = it
         self.WK, self.WL = WK, WL
         self.solved = True
