@@ -94,6 +94,43 @@ def _cmd_learn(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_gains(args: argparse.Namespace) -> int:
+    import dataclasses
+    import tomllib
+
+    from rrtqx.scenario import parse_scenario
+    from rrtqx_verify.conditions import check_conditions, suggest_constants, suggestion_toml
+
+    sc = load_scenario(args.scenario)
+    out: dict = {"scenario": sc.name, "eta": args.eta, "alpha_d_reading": args.alpha_d_reading}
+    target = sc
+    if args.suggest:
+        sug = suggest_constants(sc, eta=args.eta, beta_fixed=not args.free_beta)
+        snippet = suggestion_toml(sug)
+        out["suggested"] = sug
+        out["toml"] = snippet
+        new = tomllib.loads(snippet)
+        lr = dataclasses.replace(sc.learning, **new["learning"])
+        tr = dataclasses.replace(sc.trigger, **new["trigger"])
+        target = dataclasses.replace(sc, learning=lr, trigger=tr)
+    conds = check_conditions(target, eta=args.eta, alpha_d_reading=args.alpha_d_reading)
+    out["conditions"] = [c.as_dict() for c in conds]
+    out["all_hold"] = all(c.holds for c in conds)
+    if args.json:
+        print_json(out)
+    else:
+        w = sys.stdout.write
+        w(f"conditions of Theorems 2-3 for {sc.name}{' (suggested constants)' if args.suggest else ''}\n")
+        for c in conds:
+            lhs = "-" if c.lhs is None else f"{c.lhs:.6g}"
+            rhs = "-" if c.rhs is None else f"{c.rhs:.6g}"
+            mg = "-" if c.margin is None else f"{c.margin:+.3g}"
+            w(f"  {'holds ' if c.holds else 'FAILS '} {c.id:16s} {c.reference:16s} lhs {lhs:>12s}  rhs {rhs:>12s}  margin {mg:>8s}  {c.claim}\n")
+        if args.suggest:
+            w("\n# paste into the scenario:\n" + out["toml"])
+    return EXIT_OK if out["all_hold"] else EXIT_FINDING
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from rrtqx_verify.report import run_report
 
@@ -118,6 +155,15 @@ def build_parser() -> OneLineParser:
     g.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
     g.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     g.set_defaults(func=_cmd_gamma)
+
+    ga = sub.add_parser("gains", help="check the conditions (41)-(43), Fact 1 and the gamma bounds; --suggest constants")
+    ga.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
+    ga.add_argument("--suggest", action="store_true", help="solve for L1, alpha_a, alpha_d, alpha_c (cvxpy + Clarabel)")
+    ga.add_argument("--free-beta", action="store_true", help="with --suggest, let beta vary too")
+    ga.add_argument("--eta", type=float, default=1.0, help="the unity-order constant of (56) (default 1)")
+    ga.add_argument("--alpha-d-reading", choices=("magnitude", "as_printed"), default="magnitude")
+    ga.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    ga.set_defaults(func=_cmd_gains)
 
     le = sub.add_parser("learn", help="learn one game online and compare it with the ground truth (Figure 2)")
     le.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
