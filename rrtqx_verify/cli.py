@@ -131,6 +131,24 @@ def _cmd_gains(args: argparse.Namespace) -> int:
     return EXIT_OK if out["all_hold"] else EXIT_FINDING
 
 
+def _cmd_proofs(args: argparse.Namespace) -> int:
+    from proofs_checks.registry import REGISTRY, run_all
+
+    if args.scenario is not None:
+        load_scenario(args.scenario)
+    results, timing = run_all(args.scenario, seed=args.seed)
+    out = {"checks": [r.as_dict() for r in results], "registered": [e.id for e in REGISTRY],
+           "summary": {v: sum(r.verdict == v for r in results) for v in ("PASS", "WARN", "FAIL")},
+           "timing": timing}
+    if args.json:
+        print_json(out)
+    else:
+        for r in results:
+            sys.stdout.write(f"{r.verdict:5s} {r.id:30s} {r.reference:28s} {r.evidence}\n")
+        sys.stdout.write(f"{out['summary']}\n")
+    return EXIT_OK if out["summary"]["FAIL"] == 0 else EXIT_FINDING
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from rrtqx_verify.report import run_report
 
@@ -173,6 +191,12 @@ def build_parser() -> OneLineParser:
     le.add_argument("--plot", default=None, help="write Figure 2 (a)-(g) to this PNG")
     le.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     le.set_defaults(func=_cmd_learn)
+
+    pr = sub.add_parser("proofs", help="run every registered numerical check of the paper's lemmas and theorems")
+    pr.add_argument("--scenario", default=None, help="the game to check on (default paper-vi-b-game)")
+    pr.add_argument("--seed", type=int, default=0)
+    pr.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    pr.set_defaults(func=_cmd_proofs)
 
     rep = sub.add_parser("report", help="run the verification and write report.md, report.json, JUnit XML")
     mode = rep.add_mutually_exclusive_group()
