@@ -14,7 +14,10 @@ of ``report.json``, so the same seed gives the same file byte for byte outside i
 
 from __future__ import annotations
 
+import os
+import shutil
 import sys
+import tempfile
 import time
 import xml.etree.ElementTree as ET
 from dataclasses import asdict, dataclass, field
@@ -87,7 +90,7 @@ def _ground_truth_section(rep: Report, name: str) -> None:
     rep.timing[f"ground_truth.{name}"] = time.perf_counter() - t0
     ric.pop("timing", None)
     gam.pop("timing", None)
-    rep.sections[name] = {"reference": sc.reference, "riccati": ric, "gamma": gam}
+    rep.sections.setdefault("ground_truth", {})[name] = {"reference": sc.reference, "riccati": ric, "gamma": gam}
 
     g = gam["gamma"]
     if gam["saddle_point_exists"]:
@@ -138,12 +141,114 @@ def _ground_truth_section(rep: Report, name: str) -> None:
         evidence="gamma_T > gamma* can happen when P_T lies above the stabilizing GARE solution"))
 
 
-def build_report(mode: str = "quick", seed: int = 0, scenarios: list[str] | None = None) -> Report:
-    """Run every section of the report and collect its claims and checks."""
+def _conditions_section(rep: Report, name: str) -> None:
+    from rrtqx_verify.conditions import check_conditions
+
+    sc = load_scenario(name)
+    t0 = time.perf_counter()
+    conds = check_conditions(sc)
+    printed = check_conditions(sc, alpha_d_reading="as_printed")
+    rep.timing[f"conditions.{name}"] = time.perf_counter() - t0
+    rep.sections.setdefault("conditions", {})[name] = [c.as_dict() for c in conds]
+    gains = [c for c in conds if c.id.startswith(("eq42", "eq43"))]
+    bad = [c.id for c in gains if not c.holds]
+    rep.claims.append(Claim(
+        id=f"{name}.gains_theorem3", reference=f"{sc.reference}; (42), (43)",
+        claim="the printed alphas and L1 satisfy the conditions (42)-(43) of Theorem 3 (\"according to Theorem 3, we select...\")",
+        paper=f"alpha_c={sc.learning.alpha_c:g}, alpha_a={sc.learning.alpha_a:g}, alpha_d={sc.learning.alpha_d:g}, L1={sc.trigger.L1:g}",
+        reproduced="all hold" if not bad else "fails: " + ", ".join(bad),
+        verdict="CONSISTENT" if not bad else "INCONSISTENT",
+        evidence="; ".join(f"{c.id}: lhs {c.lhs:.4g} vs rhs {c.rhs:.4g}" for c in gains if c.lhs is not None and c.rhs is not None)
+        + ("; with the alpha_d bound read as printed (lambda_max of xi Q_dd^-1 < 0) eq42.alpha_d "
+           + ("holds" if {c.id: c.holds for c in printed}["eq42.alpha_d"] else "can never hold"))))
+
+
+def _learning_section(rep: Report, out_dir: Path | None, seed: int, mode: str) -> None:
+    from rrtqx_verify.learn import PAPER_FIGURE2, learn_summary
+
+    t0 = time.perf_counter()
+    fig_a = str(out_dir / "figure2_paper-vi-a.png") if out_dir is not None else None
+    a = learn_summary(load_scenario("paper-vi-a"), "paper", 1, seed, plot=fig_a)
+    fig_b = str(out_dir / "figure2_paper-vi-b-game.png") if out_dir is not None else None
+    b = learn_summary(load_scenario("paper-vi-b-game"), "paper", 1, seed, plot=fig_b)
+    fig_c = str(out_dir / "figure2_paper-vi-b-game_consistent.png") if out_dir is not None else None
+    c = learn_summary(load_scenario("paper-vi-b-game"), "consistent", 8, seed, plot=fig_c)
+    rep.timing["learning"] = time.perf_counter() - t0
+    for d in (a, b, c):
+        d.pop("timing", None)
+    rep.sections["learning"] = {"paper-vi-a": a, "paper-vi-b-game": b, "paper-vi-b-game.consistent": c,
+                                "figures": [Path(f).name for f in (fig_a, fig_b, fig_c) if f]}
+    rep.claims.append(Claim(
+        id="figure2.events", reference="Section VI-A, Figure 2 (c), (d)",
+        claim="the intermittent control is updated 61 times, with inter-event times min 0.11 s and mean 0.24 s",
+        paper=f"{PAPER_FIGURE2['events']}, {PAPER_FIGURE2['min_inter_event_time']} s, {PAPER_FIGURE2['mean_inter_event_time']} s",
+        reproduced=f"{a['events']}, {a['min_inter_event_time']:.3g} s, {a['mean_inter_event_time']:.3g} s",
+        verdict=("REPRODUCED" if abs(a["events"] - 61) <= 6 else "SAME ORDER" if 30 <= a["events"] <= 122 else "NOT REPRODUCED"),
+        evidence=("paper-vi-a as printed, the paper's learner, initial weights N(0, 0.01^2) (the scale is not printed; with "
+                  "N(0, 1) the threshold (41) turns negative and an event fires at every sample); note that gamma = 0.1 "
+                  "admits no saddle point, so there is nothing to converge to")))
+    rep.claims.append(Claim(
+        id="figure2.convergence", reference="Section VI-A, Figure 2 (e)-(g); Theorem 3",
+        claim="the critic, control actor and disturbance actor weights converge (to the saddle point)",
+        paper="converge", reproduced=(f"paper's learner on paper-vi-b-game: gain error {b['gain_error']:.3g} "
+                                      f"(projection floor {b['projection_floor']:.3g}), cost {b['cost']:.4g} vs saddle value "
+                                      f"{b['saddle_value']:.4g}"),
+        verdict="NOT REPRODUCED" if b["gain_error"] > 0.1 else "REPRODUCED",
+        evidence=("the critic law's fixed-point residuals at the truth are non-zero (e_c1 %.3g, e_c2 %.3g): (35) cannot converge "
+                  "to the saddle point; the consistent off-policy learner reaches gain error %.3g (integrated %.3g), "
+                  "disturbance gain error %.3g after 8 episodes" % (b["fixed_point_residuals"]["critic_e_c1"],
+                                                                  b["fixed_point_residuals"]["critic_e_c2"],
+                                                                  c["gain_error"], c["gain_error_integrated"],
+                                                                  c["disturbance_gain_error"]))))
+    rep.checks.append(Check(
+        id="learning.consistent_converges", reference="Section IV (our consistent learner)",
+        claim="the consistent learner learns the saddle-point gains (gain error <= 0.10, integrated <= 0.05, disturbance <= 0.20)",
+        measured=[c["gain_error"], c["gain_error_integrated"], c["disturbance_gain_error"]], threshold=[0.10, 0.05, 0.20],
+        verdict="PASS" if (c["gain_error"] <= 0.10 and c["gain_error_integrated"] <= 0.05 and c["disturbance_gain_error"] <= 0.20)
+        else "FAIL", evidence="rrtqx-verify learn paper-vi-b-game --learner consistent --episodes 8"))
+
+
+def _proofs_section(rep: Report, seed: int) -> None:
+    from proofs_checks import fixedpoint
+    from proofs_checks.registry import run_all
+
+    t0 = time.perf_counter()
+    results, timing = run_all(seed=seed)
+    rep.timing["proofs"] = time.perf_counter() - t0
+    rep.sections["proofs"] = [r.as_dict() for r in results]
+    broken = fixedpoint.check_control_actor(seed=seed, actor_sign=-1.0)
+    rep.checks.append(Check(
+        id="proofs.can_fail", reference="(36)",
+        claim="the fixed-point check FAILs on a deliberately broken control actor law (flipped sign)",
+        measured=broken.verdict, threshold="FAIL", verdict="PASS" if broken.verdict == "FAIL" else "FAIL",
+        evidence=broken.evidence))
+
+
+def build_report(mode: str = "quick", seed: int = 0, scenarios: list[str] | None = None,
+                 out_dir: Path | None = None) -> Report:
+    """Run every section of the report and collect its claims and checks.
+
+    Parameters
+    ----------
+    mode : {"quick", "full"}
+        The full report adds the long experiments.
+    seed : int
+        Seed of every random choice.
+    scenarios : list of str, optional
+        Restrict the ground-truth section to these scenarios.
+    out_dir : pathlib.Path, optional
+        Where the figures go (none are drawn without it).
+    """
     rep = Report(mode=mode, seed=seed)
     t0 = time.perf_counter()
-    for name in scenarios or REPORT_SCENARIOS:
+    names = scenarios or REPORT_SCENARIOS
+    for name in names:
         _ground_truth_section(rep, name)
+    if scenarios is None:
+        for name in REPORT_SCENARIOS:
+            _conditions_section(rep, name)
+        _learning_section(rep, out_dir, seed, mode)
+        _proofs_section(rep, seed)
     rep.timing["total"] = time.perf_counter() - t0
     return rep
 
@@ -190,8 +295,45 @@ def render_markdown(rep: Report) -> str:
     for c in rep.checks:
         L.append(f"| `{c.id}` | {c.reference} | {c.claim} | {_fmt(c.measured)} | {_fmt(c.threshold)} | **{c.verdict}** |")
     L.append("")
+    if "proofs" in rep.sections:
+        L.append("## Numerical checks of the paper's lemmas and theorems")
+        L.append("")
+        L.append("A FAIL here is a finding about the claim as printed, not a failure of the toolbox.")
+        L.append("")
+        L.append("| id | reference | verdict | evidence |")
+        L.append("|---|---|---|---|")
+        for r in rep.sections["proofs"]:
+            L.append(f"| `{r['id']}` | {r['reference']} | **{r['verdict']}** | {r['evidence']} |")
+        L.append("")
+    if "conditions" in rep.sections:
+        L.append("## Conditions of Theorems 2 and 3 (`rrtqx-verify gains`)")
+        L.append("")
+        L.append("| scenario | id | reference | lhs | rhs | margin | holds |")
+        L.append("|---|---|---|---|---|---|---|")
+        for name, conds in rep.sections["conditions"].items():
+            for c in conds:
+                L.append(f"| {name} | `{c['id']}` | {c['reference']} | {_fmt(c['lhs'])} | {_fmt(c['rhs'])} | "
+                         f"{_fmt(c['margin'])} | {'yes' if c['holds'] else '**no**'} |")
+        L.append("")
+    if "learning" in rep.sections:
+        lr = rep.sections["learning"]
+        L.append("## Learning a single game (Figure 2)")
+        L.append("")
+        L.append("| run | events | min / mean inter-event time [s] | cost | saddle value | gain error (integrated) | "
+                 "disturbance gain error | projection floor |")
+        L.append("|---|---|---|---|---|---|---|---|")
+        for key in ("paper-vi-a", "paper-vi-b-game", "paper-vi-b-game.consistent"):
+            d = lr[key]
+            ge = "—" if d["gain_error"] is None else f"{d['gain_error']:.3g} ({d['gain_error_integrated']:.3g})"
+            L.append(f"| {key} ({d['learner']}, {d['episodes']} ep.) | {d['events']} | {_fmt(d['min_inter_event_time'])} / "
+                     f"{_fmt(d['mean_inter_event_time'])} | {_fmt(d['cost'])} | {_fmt(d['saddle_value'])} | {ge} | "
+                     f"{_fmt(d['disturbance_gain_error'])} | {_fmt(d['projection_floor'])} |")
+        L.append("")
+        for f in lr["figures"]:
+            L.append(f"![{f}]({f})")
+            L.append("")
     L.append("## Ground truth per scenario")
-    for name, sec in rep.sections.items():
+    for name, sec in rep.sections.get("ground_truth", {}).items():
         ric, gam = sec["riccati"], sec["gamma"]
         L.append("")
         L.append(f"### `{name}` ({sec['reference']})")
@@ -259,14 +401,25 @@ def run_report(out_dir: str, junit: str | None = None, seed: int = 0, mode: str 
         for s in scenarios:
             if s not in known and not Path(s).exists():
                 load_scenario(s)  # raises ScenarioError with the message
-    rep = build_report(mode=mode, seed=seed, scenarios=scenarios)
     out = Path(out_dir)
-    md = render_markdown(rep)
-    js = dumps_json(report_json(rep)) + "\n"
-    xml = render_junit(rep)
-    atomic_write_text(out / "report.json", js)
-    atomic_write_text(Path(junit) if junit else out / "junit.xml", xml)
-    atomic_write_text(out / "report.md", md)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        rep = build_report(mode=mode, seed=seed, scenarios=scenarios, out_dir=stage)
+        atomic_write_text(stage / "report.json", dumps_json(report_json(rep)) + "\n")
+        atomic_write_text(stage / "junit.xml", render_junit(rep))
+        atomic_write_text(stage / "report.md", render_markdown(rep))
+        out.mkdir(parents=True, exist_ok=True)
+        # figures first, the report last: a reader never sees a report whose figures are missing
+        names = sorted(p.name for p in stage.iterdir())
+        for nm in sorted(names, key=lambda x: x == "report.md"):
+            if nm == "junit.xml" and junit:
+                Path(junit).parent.mkdir(parents=True, exist_ok=True)
+                os.replace(stage / nm, junit)
+            else:
+                os.replace(stage / nm, out / nm)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
     print(f"rrtqx-verify report: {len(rep.checks)} checks, {len(rep.failed)} failed; "
           f"{sum(c.verdict in ('INCONSISTENT', 'NOT REPRODUCED') for c in rep.claims)} findings about the paper; "
           f"written to {out}/report.md", file=sys.stderr)

@@ -66,6 +66,7 @@ def test_human_output(capsys):
     assert "NO saddle point" in out and "gamma_T" in out
 
 
+@pytest.mark.slow
 def test_report_writes_and_is_deterministic(tmp_path, capsys):
     a, b = tmp_path / "a", tmp_path / "b"
     assert main(["report", "--quick", "--out", str(a), "--seed", "3"]) == 0
@@ -75,13 +76,17 @@ def test_report_writes_and_is_deterministic(tmp_path, capsys):
     assert ja.pop("timing") and jb.pop("timing")
     assert json.dumps(ja) == json.dumps(jb)
     assert ja["summary"]["failed"] == 0 and ja["summary"]["findings"] >= 1
+    assert {"ground_truth", "conditions", "learning", "proofs"} <= set(ja["sections"])
     md = (a / "report.md").read_text()
     assert "INCONSISTENT" in md and "paper-vi-a" in md
     root = ET.parse(a / "junit.xml").getroot()
     assert root.tag == "testsuite" and int(root.get("tests")) == len(ja["checks"])
     assert (tmp_path / "j.xml").exists()
     # nothing else left behind (atomic writes leave no temporary files)
-    assert sorted(p.name for p in a.iterdir()) == ["junit.xml", "report.json", "report.md"]
+    names = sorted(p.name for p in a.iterdir())
+    assert {"junit.xml", "report.json", "report.md"} <= set(names)
+    assert all(n.endswith(".png") for n in set(names) - {"junit.xml", "report.json", "report.md"})
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging directory left
 
 
 def test_report_bad_scenario(capsys, tmp_path):

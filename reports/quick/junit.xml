@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="utf-8"?>
-<testsuite name="rrtqx-verify" tests="7" failures="0" errors="0" skipped="0">
+<testsuite name="rrtqx-verify" tests="9" failures="0" errors="0" skipped="0">
   <testcase classname="gamma_star" name="gamma_star.sdp_vs_hamiltonian.paper-vi-a" />
   <testcase classname="gamma_star" name="gamma_star.certificate.paper-vi-a" />
   <testcase classname="gamma_T" name="gamma_T.below_gamma_star.paper-vi-a" />
@@ -7,4 +7,6 @@
   <testcase classname="gamma_star" name="gamma_star.sdp_vs_hamiltonian.paper-vi-b" />
   <testcase classname="gamma_star" name="gamma_star.certificate.paper-vi-b" />
   <testcase classname="gamma_T" name="gamma_T.below_gamma_star.paper-vi-b" />
+  <testcase classname="learning" name="learning.consistent_converges" />
+  <testcase classname="proofs" name="proofs.can_fail" />
 </testsuite>
