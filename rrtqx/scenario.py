@@ -20,7 +20,27 @@ A scenario holds the game of the paper and everything a run needs around it. The
     and ``upper_bar`` (the fraction of the threshold that fires an event; 0.95 in VI-A).
 ``[navigation]``
     ``start``, ``goal`` (length-n states), the admissible window ``rho`` in (0, 1) and the
-    ``perception_radius``.
+    ``perception_radius``; the simulation of Algorithm 1 (:mod:`rrtqx.navigation`): ``dt``
+    (plant and learner step, default 0.01 s), ``max_time`` (simulated seconds before a run is
+    declared failed, default 600), ``init_scale`` (std of the random initial weights drawn per
+    BVP, default 0.1), ``keep_weights`` (carry the weights over from one BVP to the next instead
+    of fresh random ones; default false), ``dynamics`` (``"error"``: the paper's (1) per BVP,
+    default; ``"absolute"``: ``x' = A x + B u + F d``), ``perception_period`` (seconds between
+    perception updates, default 0.1).
+``[world]``
+    The random forest of :mod:`rrtqx.world`: ``bounds`` (2x2), ``trees`` (number of convex
+    polygons), ``tree_radius`` ``[lo, hi]``, ``tree_vertices`` ``[lo, hi]``, ``min_gap`` (free
+    distance between trees), ``clear_radius`` (no tree this close to start or goal),
+    ``endpoint_jitter`` (Monte-Carlo trials move start and goal by up to this much),
+    ``dynamic`` (``"static"``, ``"vanish"`` or ``"move"``), ``dynamic_fraction``,
+    ``mean_present``, ``mean_absent`` (mean holding times of the random schedules, seconds)
+    and ``move_distance``.
+``[planner]``
+    RRT^X and the augmentation (8): ``delta``, ``epsilon``, ``initial_nodes`` (grown before the
+    rover moves), ``samples_per_second`` (samples drawn per simulated second while moving),
+    ``p_kin`` (vertices of the polygon that replaces the disc of (8)), ``augmentation_step``
+    (the augmentation radius is D_rob^kin rounded up to a multiple of this) and
+    ``augmentation_margin`` (added to the radius; 0 is the paper's (8)).
 
 Every unknown key is an error naming it, every missing required key is an error naming it,
 and every value is checked for type, shape and range (:class:`rrtqx.errors.ScenarioError`,
@@ -49,6 +69,8 @@ __all__ = [
     "LearningSpec",
     "TriggerSpec",
     "NavigationSpec",
+    "WorldSpec",
+    "PlannerSpec",
     "load_scenario",
     "parse_scenario",
     "list_presets",
@@ -129,6 +151,36 @@ def _choice(*options: str) -> Callable[[Any], str]:
     return parse
 
 
+def _integer(lo: int = 0) -> Callable[[Any], int]:
+    def parse(value: Any) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise _Bad(f"expected an integer >= {lo}; found {_typename(value)} {value!r}")
+        if value < lo:
+            raise _Bad(f"expected an integer >= {lo}; found {value}")
+        return int(value)
+    return parse
+
+
+def _boolean(value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise _Bad(f"expected true or false; found {_typename(value)} {value!r}")
+    return value
+
+
+def _range(integer: bool = False, lo: float = 0.0) -> Callable[[Any], tuple]:
+    def parse(value: Any) -> tuple:
+        if not isinstance(value, list) or len(value) != 2:
+            raise _Bad(f"expected a pair [lo, hi]; found {_typename(value)} {value!r}")
+        for v in value:
+            if not _is_number(v) or (integer and not isinstance(v, int)) or not math.isfinite(v):
+                raise _Bad(f"expected {'integers' if integer else 'real numbers'}; found {v!r}")
+        a, b = value
+        if a < lo or b < a:
+            raise _Bad(f"expected {lo:g} <= lo <= hi; found [{a:g}, {b:g}]")
+        return (int(a), int(b)) if integer else (float(a), float(b))
+    return parse
+
+
 def _text(value: Any) -> str:
     if not isinstance(value, str):
         raise _Bad(f"expected a string; found {_typename(value)}")
@@ -181,6 +233,35 @@ _SCHEMA: dict[str, dict[str, tuple[Callable[[Any], Any], Any]]] = {
         "goal": (_vector, _REQUIRED),
         "rho": (_real(0.0, 1.0, lo_open=True, hi_open=True, what="a number"), _REQUIRED),
         "perception_radius": (_POSITIVE, _REQUIRED),
+        "dt": (_POSITIVE, 0.01),
+        "max_time": (_POSITIVE, 600.0),
+        "init_scale": (_NONNEG, 0.1),
+        "keep_weights": (_boolean, False),
+        "dynamics": (_choice("error", "absolute"), "error"),
+        "perception_period": (_POSITIVE, 0.1),
+    },
+    "world": {
+        "bounds": (_matrix, [[-50.0, 50.0], [-50.0, 50.0]]),
+        "trees": (_integer(0), 40),
+        "tree_radius": (_range(lo=0.1), (1.5, 3.5)),
+        "tree_vertices": (_range(integer=True, lo=3), (5, 8)),
+        "min_gap": (_NONNEG, 3.0),
+        "clear_radius": (_NONNEG, 6.0),
+        "endpoint_jitter": (_NONNEG, 5.0),
+        "dynamic": (_choice("static", "vanish", "move"), "static"),
+        "dynamic_fraction": (_real(0.0, 1.0, what="a fraction"), 0.3),
+        "mean_present": (_POSITIVE, 15.0),
+        "mean_absent": (_POSITIVE, 10.0),
+        "move_distance": (_NONNEG, 8.0),
+    },
+    "planner": {
+        "delta": (_POSITIVE, 5.0),
+        "epsilon": (_NONNEG, 0.5),
+        "initial_nodes": (_integer(2), 2500),
+        "samples_per_second": (_NONNEG, 20.0),
+        "p_kin": (_integer(3), 8),
+        "augmentation_step": (_POSITIVE, 0.25),
+        "augmentation_margin": (_NONNEG, 0.0),
     },
 }
 _TOP_LEVEL = {"name": _text, "description": _text, "reference": _text}
@@ -235,12 +316,53 @@ class TriggerSpec:
 
 @dataclass(frozen=True, eq=False)
 class NavigationSpec:
-    """Navigation task of Section VI-B: start and goal states, rho, perception radius."""
+    """Navigation task of Section VI-B: start and goal states, rho, perception radius.
+
+    The remaining fields configure the simulation of Algorithm 1 (see the module docstring
+    and :mod:`rrtqx.navigation`).
+    """
 
     start: np.ndarray
     goal: np.ndarray
     rho: float
     perception_radius: float
+    dt: float = 0.01
+    max_time: float = 600.0
+    init_scale: float = 0.1
+    keep_weights: bool = False
+    dynamics: str = "error"
+    perception_period: float = 0.1
+
+
+@dataclass(frozen=True, eq=False)
+class WorldSpec:
+    """The random forest (:mod:`rrtqx.world`); defaults when ``[world]`` is absent."""
+
+    bounds: np.ndarray = field(default_factory=lambda: np.array([[-50.0, 50.0], [-50.0, 50.0]]))
+    trees: int = 40
+    tree_radius: tuple = (1.5, 3.5)
+    tree_vertices: tuple = (5, 8)
+    min_gap: float = 3.0
+    clear_radius: float = 6.0
+    endpoint_jitter: float = 5.0
+    dynamic: str = "static"
+    dynamic_fraction: float = 0.3
+    mean_present: float = 15.0
+    mean_absent: float = 10.0
+    move_distance: float = 8.0
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    """RRT^X and augmentation (8) settings (:mod:`rrtqx.navigation`); defaults when absent."""
+
+    delta: float = 5.0
+    epsilon: float = 0.5
+    initial_nodes: int = 2500
+    samples_per_second: float = 20.0
+    p_kin: int = 8
+    augmentation_step: float = 0.25
+    augmentation_margin: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -255,6 +377,8 @@ class Scenario:
         The game (1), (3).
     game, learning, trigger, navigation : optional specs
         ``None`` when the table is absent.
+    world, planner : WorldSpec, PlannerSpec
+        Defaults when the table is absent.
     disturbance : DisturbanceSpec
         Zero when the table is absent.
     source : str
@@ -268,6 +392,8 @@ class Scenario:
     learning: LearningSpec | None = None
     trigger: TriggerSpec | None = None
     navigation: NavigationSpec | None = None
+    world: WorldSpec = field(default_factory=WorldSpec)
+    planner: PlannerSpec = field(default_factory=PlannerSpec)
     description: str = ""
     reference: str = ""
     source: str = ""
@@ -418,9 +544,22 @@ def parse_scenario(raw: Mapping[str, Any], origin: str = "scenario", name: str =
     navigation = None
     if "navigation" in parsed:
         nv = parsed["navigation"]
+        rest = {k: v for k, v in nv.items() if k not in ("start", "goal")}
         navigation = NavigationSpec(start=state_vector("navigation", "start"),
-                                    goal=state_vector("navigation", "goal"), rho=nv["rho"],
-                                    perception_radius=nv["perception_radius"])
+                                    goal=state_vector("navigation", "goal"), **rest)
+        if n < 2:
+            raise fail("navigation", f"expected a state with planar positions (n >= 2); found n = {n}")
+        if nv["dt"] > problem.T:
+            raise fail("navigation.dt", f"expected a step no longer than the horizon {problem.T:g}; found {nv['dt']:g}")
+    world = WorldSpec()
+    if "world" in parsed:
+        w = dict(parsed["world"])
+        b = np.asarray(w["bounds"], float)
+        if b.shape != (2, 2) or not np.all(b[:, 1] > b[:, 0]):
+            raise fail("world.bounds", f"expected [[xmin, xmax], [ymin, ymax]] with min < max; found {b.tolist()}")
+        w["bounds"] = b
+        world = WorldSpec(**w)
+    planner = PlannerSpec(**parsed["planner"]) if "planner" in parsed else PlannerSpec()
     disturbance = DisturbanceSpec(**parsed["disturbance"]) if "disturbance" in parsed else DisturbanceSpec()
     learning = LearningSpec(**parsed["learning"]) if "learning" in parsed else None
     trigger = TriggerSpec(**parsed["trigger"]) if "trigger" in parsed else None
@@ -428,6 +567,6 @@ def parse_scenario(raw: Mapping[str, Any], origin: str = "scenario", name: str =
         raise fail("learning.bellman_window",
                    f"expected a window shorter than the horizon {problem.T:g}; found {learning.bellman_window:g}")
     return Scenario(name=top.get("name", name), problem=problem, disturbance=disturbance, game=game,
-                    learning=learning, trigger=trigger, navigation=navigation,
-                    description=top.get("description", ""), reference=top.get("reference", ""),
+                    learning=learning, trigger=trigger, navigation=navigation, world=world,
+                    planner=planner, description=top.get("description", ""), reference=top.get("reference", ""),
                     source=source)
