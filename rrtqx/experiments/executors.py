@@ -1,0 +1,113 @@
+"""Run independent tasks serially, on a local process pool, or on a Dask cluster.
+
+Every task carries its own :class:`numpy.random.SeedSequence` child (spawned per trial or per
+sweep chunk from one root), and results come back in task order, so the three executors give
+the same results, bit for bit; only wall-clock measurements differ (the callers keep them under
+a ``timing`` key).
+
+``serial``
+    A plain loop in this process.
+``process`` (default)
+    :class:`concurrent.futures.ProcessPoolExecutor` with the ``spawn`` start method (no fork of
+    a process that holds threads or compiled state).
+``dask``
+    :mod:`dask.distributed` (the optional extra ``dask``): a :class:`~dask.distributed.Client` on
+    ``scheduler`` when given, else on a fresh :class:`~dask.distributed.LocalCluster` with
+    ``workers`` single-threaded worker processes, closed afterwards.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Any
+
+from rrtqx.errors import ParameterError
+
+__all__ = ["EXECUTORS", "map_tasks"]
+
+EXECUTORS = ("serial", "process", "dask")
+
+
+def map_tasks(fn: Callable[[Any], Any], tasks: Sequence[Any], *, executor: str = "process", workers: int = 2,
+              scheduler: str | None = None, progress: Callable[[int], None] | None = None) -> list:
+    """``[fn(t) for t in tasks]`` on the chosen executor, in task order.
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function (picklable).
+    tasks : sequence
+        Its arguments, one per task (picklable).
+    executor : {"serial", "process", "dask"}
+    workers : int
+        Worker processes (process pool or LocalCluster), >= 1.
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://host:8786``); only with ``"dask"``.
+    progress : callable, optional
+        Called with 1 every time a task finishes.
+
+    Returns
+    -------
+    list
+        The results, in the order of ``tasks``.
+
+    Raises
+    ------
+    ParameterError
+        Unknown executor, ``workers < 1``, a scheduler without ``"dask"``, or Dask not installed.
+    """
+    if executor not in EXECUTORS:
+        raise ParameterError(f"--executor: expected one of {', '.join(EXECUTORS)}; found {executor!r}")
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ParameterError(f"--workers: expected a positive integer; found {workers!r}")
+    if scheduler is not None and executor != "dask":
+        raise ParameterError("--scheduler: only with --executor dask")
+    tasks = list(tasks)
+    tick = progress if progress is not None else (lambda _n: None)
+    if executor == "serial" or (executor == "process" and (workers == 1 or len(tasks) <= 1)):
+        out = []
+        for t in tasks:
+            out.append(fn(t))
+            tick(1)
+        return out
+    if executor == "process":
+        results: list = [None] * len(tasks)
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=ctx) as pool:
+            futs = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
+            for f in as_completed(futs):
+                results[futs[f]] = f.result()
+                tick(1)
+        return results
+    return _map_dask(fn, tasks, workers, scheduler, tick)
+
+
+def _map_dask(fn, tasks, workers, scheduler, tick) -> list:
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed as d_as_completed
+    except ImportError:  # pragma: no cover - the extra is installed in the dev venv
+        raise ParameterError("--executor dask: dask.distributed is not installed (pip install 'rrtqx[dask]')") from None
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=40)
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(scheduler, timeout=30)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ParameterError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+    try:
+        futs = client.map(fn, tasks, pure=False)
+        index = {f.key: i for i, f in enumerate(futs)}
+        results: list = [None] * len(tasks)
+        for f in d_as_completed(futs):
+            results[index[f.key]] = f.result()
+            tick(1)
+        return results
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

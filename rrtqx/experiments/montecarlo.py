@@ -1,0 +1,119 @@
+"""Monte-Carlo trials of Section VI-B: N navigations in different forests with different endpoints.
+
+Trial i runs :func:`rrtqx.navigation.navigate` with the i-th child of
+``numpy.random.SeedSequence(seed).spawn(N)``: its own forest (and obstacle schedules), its own
+start and goal (the scenario's, moved by up to ``[world] endpoint_jitter``), RRT^X samples,
+learner weights and disturbance draws. Results are gathered in trial order, so every executor
+(:mod:`rrtqx.experiments.executors`) gives the same JSON outside ``timing``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from rrtqx.errors import ParameterError
+from rrtqx.experiments.executors import map_tasks
+from rrtqx.navigation import navigate
+from rrtqx.scenario import Scenario
+
+__all__ = ["run_trial", "run_montecarlo", "with_dynamic"]
+
+#: Fields of a navigation summary kept in a trial row.
+ROW_FIELDS = ("reached_goal", "collisions", "collision_steps", "min_clearance", "time_to_goal", "replans",
+              "control_updates", "mean_inter_event_time", "max_kinodynamic_distance", "augmentation_radius",
+              "bvps", "bvp_timeouts", "final_distance_to_goal", "obstacles_perceived", "world_changes",
+              "world_deferred", "start", "goal")
+
+
+def with_dynamic(scenario: Scenario, dynamic: str | None) -> Scenario:
+    """The scenario with ``[world] dynamic`` replaced (None keeps it)."""
+    if dynamic is None:
+        return scenario
+    if dynamic not in ("static", "vanish", "move"):
+        raise ParameterError(f"--dynamic: expected static, vanish or move; found {dynamic!r}")
+    return dataclasses.replace(scenario, world=dataclasses.replace(scenario.world, dynamic=dynamic))
+
+
+def run_trial(task: tuple) -> dict:
+    """One trial: ``task = (scenario, index, seed_sequence, keep_history)``; returns a row.
+
+    The row holds the navigation summary fields, the trial's wall time under ``timing`` and,
+    with ``keep_history``, the clearance history (``t``, ``clearance``, every 0.5 s) for Figure 4.
+    """
+    scenario, index, ss, keep = task
+    r = navigate(scenario, ss, vary_endpoints=True, record=keep)
+    s = r.summary()
+    row: dict[str, Any] = {"trial": index}
+    row.update({k: s[k] for k in ROW_FIELDS})
+    row["timing"] = s["timing"]
+    if keep:
+        h = r.history
+        stride = max(1, int(round(0.5 / 0.05)))
+        row["history"] = {"t": h["t"][::stride].tolist(), "clearance": h["clearance"][::stride].tolist()}
+    return row
+
+
+def run_montecarlo(scenario: Scenario, trials: int, seed: int = 0, *, executor: str = "process", workers: int = 2,
+                   scheduler: str | None = None, keep_history: bool = False,
+                   progress: Callable[[int], None] | None = None) -> dict:
+    """Run ``trials`` navigations and gather per-trial rows and totals.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    trials : int
+        Number of trials (>= 1).
+    seed : int
+        Root seed; trial i uses ``SeedSequence(seed).spawn(trials)[i]``.
+    executor, workers, scheduler
+        See :func:`rrtqx.experiments.executors.map_tasks`.
+    keep_history : bool
+        Keep each trial's clearance history (for Figure 4) in ``histories``.
+    progress : callable, optional
+        Called with 1 per finished trial.
+
+    Returns
+    -------
+    dict
+        ``trials`` (rows), ``totals`` (``trials``, ``collision_free``, ``reached_goal``,
+        ``min_clearance``, ...), ``timing``; ``histories`` when kept.
+    """
+    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
+        raise ParameterError(f"--trials: expected a positive integer; found {trials!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ParameterError(f"--seed: expected a non-negative integer; found {seed!r}")
+    wall0 = time.perf_counter()
+    children = np.random.SeedSequence(seed).spawn(trials)
+    tasks = [(scenario, i, children[i], keep_history) for i in range(trials)]
+    rows = map_tasks(run_trial, tasks, executor=executor, workers=workers, scheduler=scheduler, progress=progress)
+    trial_timing = [r.pop("timing") for r in rows]
+    histories = [r.pop("history") for r in rows] if keep_history else None
+    clear = [r["min_clearance"] for r in rows]
+    ttg = [r["time_to_goal"] for r in rows if r["time_to_goal"] is not None]
+    totals = {
+        "trials": trials,
+        "collision_free": sum(1 for r in rows if r["collisions"] == 0),
+        "reached_goal": sum(1 for r in rows if r["reached_goal"]),
+        "min_clearance": float(min(clear)),
+        "mean_min_clearance": float(np.mean(clear)),
+        "mean_time_to_goal": float(np.mean(ttg)) if ttg else None,
+        "max_kinodynamic_distance": float(max(r["max_kinodynamic_distance"] for r in rows)),
+        "control_updates": int(sum(r["control_updates"] for r in rows)),
+        "bvp_timeouts": int(sum(r["bvp_timeouts"] for r in rows)),
+        "world_changes": int(sum(r["world_changes"] for r in rows)),
+    }
+    wall = time.perf_counter() - wall0
+    sim = sum(r["time_to_goal"] or 0.0 for r in rows)
+    out = {"scenario": scenario.name, "seed": seed, "dynamic": scenario.world.dynamic, "totals": totals,
+           "trials": rows,
+           "timing": {"wall_time_s": wall, "executor": executor, "workers": workers,
+                      "trial_wall_time_s": [t["wall_time_s"] for t in trial_timing],
+                      "trial_real_time_factor": [t["real_time_factor"] for t in trial_timing],
+                      "simulated_s_per_wall_s": sim / wall if wall > 0 else None}}
+    if histories is not None:
+        out["histories"] = histories
+    return out
