@@ -16,7 +16,7 @@ from rrtqx._cli import OneLineParser, run_main
 __all__ = ["main", "build_parser"]
 
 #: Modules that contribute subcommands, in the order they appear in ``--help``.
-SUBCOMMAND_MODULES: tuple[str, ...] = ("rrtqx.planning.cli",)
+SUBCOMMAND_MODULES: tuple[str, ...] = ("rrtqx.planning.cli", "rrtqx.experiments.cli")
 
 
 def build_parser() -> OneLineParser:

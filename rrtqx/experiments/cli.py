@@ -1,0 +1,179 @@
+"""``rrtqx navigate``, ``rrtqx montecarlo`` and ``rrtqx sweep``: the experiments of Section VI.
+
+::
+
+    rrtqx navigate SCENARIO [--seed S] [--dynamics error|absolute] [--plot FIG3.png] [--json]
+    rrtqx montecarlo SCENARIO --trials N [--workers K] [--executor serial|process|dask]
+                     [--scheduler ADDRESS] [--dynamic static|vanish|move] [--seed S] [--plot FIG4.png] [--json]
+    rrtqx sweep fig5 [--scenario paper-vi-b] [--theta-steps 72] [--beta-steps 40] [--chunks 8]
+                [--weights per-run|common] [--workers K] [--executor ...] [--seed S] [--plot FIG5.png] [--json]
+
+Progress bars (tqdm) go to stderr; with ``--json`` stdout holds one JSON object only. Bad input
+(scenario, numbers, executor) exits 2 with one line.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from rrtqx._cli import EXIT_OK, print_json
+from rrtqx.errors import ParameterError
+from rrtqx.experiments.executors import EXECUTORS
+from rrtqx.scenario import load_scenario
+
+__all__ = ["register"]
+
+
+def _bar(total, unit, desc):
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit=unit, desc=desc, file=sys.stderr, leave=False, dynamic_ncols=True,
+                disable=None)
+
+
+def _pos_int(name, v):
+    if v < 1:
+        raise ParameterError(f"{name}: expected a positive integer; found {v}")
+
+
+def register(subparsers) -> None:
+    """Add ``navigate``, ``montecarlo`` and ``sweep`` to the ``rrtqx`` parser.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+    """
+    p = subparsers.add_parser("navigate", help="one navigation of Algorithm 1 (Figure 3)",
+                              description="Run RRT-Q-infinity-X once in a seeded random forest.")
+    p.add_argument("scenario", metavar="SCENARIO", help="preset name or TOML file")
+    p.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    p.add_argument("--dynamics", choices=("error", "absolute"), default=None,
+                   help="plant across BVPs (default: the scenario's, 'error')")
+    p.add_argument("--dynamic", choices=("static", "vanish", "move"), default=None,
+                   help="override [world] dynamic")
+    p.add_argument("--plot", metavar="FIG3.png", help="write the Figure 3 plot")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(func=run_navigate)
+
+    m = subparsers.add_parser("montecarlo", help="Monte-Carlo navigation trials (Figure 4)",
+                              description="N navigations in different forests with different start/goal pairs.")
+    m.add_argument("scenario", metavar="SCENARIO")
+    m.add_argument("--trials", type=int, required=True, metavar="N")
+    m.add_argument("--workers", type=int, default=2, metavar="K")
+    m.add_argument("--executor", choices=EXECUTORS, default="process")
+    m.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler (default: a LocalCluster)")
+    m.add_argument("--dynamic", choices=("static", "vanish", "move"), default=None, help="override [world] dynamic")
+    m.add_argument("--seed", type=int, default=0)
+    m.add_argument("--plot", metavar="FIG4.png", help="write the Figure 4 plot")
+    m.add_argument("--json", action="store_true")
+    m.set_defaults(func=run_montecarlo_cmd)
+
+    s = subparsers.add_parser("sweep", help="the Figure 5 sweep of D_rob^kin over (theta, beta)",
+                              description="Single-BVP runs over orientation and bandwidth (Section VI-C).")
+    s.add_argument("which", choices=("fig5",), metavar="fig5")
+    s.add_argument("--scenario", default="paper-vi-b", help="scenario for the constants (default paper-vi-b)")
+    s.add_argument("--theta-steps", type=int, default=72)
+    s.add_argument("--beta-steps", type=int, default=40)
+    s.add_argument("--chunks", type=int, default=8, help="batched chunks (the result depends on it)")
+    s.add_argument("--weights", choices=("per-run", "common"), default="per-run")
+    s.add_argument("--until", choices=("window", "horizon"), default="window")
+    s.add_argument("--dt", type=float, default=None)
+    s.add_argument("--workers", type=int, default=2)
+    s.add_argument("--executor", choices=EXECUTORS, default="process")
+    s.add_argument("--scheduler", default=None)
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--plot", metavar="FIG5.png")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=run_sweep_cmd)
+
+
+def _check_seed(seed):
+    if seed < 0:
+        raise ParameterError(f"--seed: expected a non-negative integer; found {seed}")
+
+
+def run_navigate(args) -> int:
+    """``rrtqx navigate``."""
+    from rrtqx.experiments.montecarlo import with_dynamic
+    from rrtqx.navigation import navigate
+
+    _check_seed(args.seed)
+    sc = with_dynamic(load_scenario(args.scenario), args.dynamic)
+    bar = _bar(None, "sim s", "navigate")
+    try:
+        r = navigate(sc, args.seed, dynamics=args.dynamics, record=bool(args.plot), progress=bar.update)
+    finally:
+        bar.close()
+    out = {"scenario": sc.name, "seed": args.seed}
+    out.update(r.summary())
+    if args.plot:
+        from rrtqx.experiments.plots import save_figure3
+
+        save_figure3(r, args.plot)
+    if args.json:
+        print_json(out)
+    else:
+        t = out["timing"]
+        print(f"{sc.name} seed {args.seed}: reached_goal={out['reached_goal']} collisions={out['collisions']} "
+              f"min_clearance={out['min_clearance']:.3f} time_to_goal={out['time_to_goal']} "
+              f"replans={out['replans']} control_updates={out['control_updates']} "
+              f"D_rob^kin={out['max_kinodynamic_distance']:.3f} wall={t['wall_time_s']:.2f}s "
+              f"real_time_factor={t['real_time_factor']:.1f}")
+    return EXIT_OK
+
+
+def run_montecarlo_cmd(args) -> int:
+    """``rrtqx montecarlo``."""
+    from rrtqx.experiments.montecarlo import run_montecarlo, with_dynamic
+
+    _check_seed(args.seed)
+    _pos_int("--trials", args.trials)
+    _pos_int("--workers", args.workers)
+    sc = with_dynamic(load_scenario(args.scenario), args.dynamic)
+    bar = _bar(args.trials, "trial", "montecarlo")
+    try:
+        out = run_montecarlo(sc, args.trials, args.seed, executor=args.executor, workers=args.workers,
+                             scheduler=args.scheduler, keep_history=bool(args.plot), progress=bar.update)
+    finally:
+        bar.close()
+    hist = out.pop("histories", None)
+    if args.plot:
+        from rrtqx.experiments.plots import save_figure4
+
+        save_figure4(hist, args.plot, title=f"{sc.name}: {args.trials} trials ({sc.world.dynamic})")
+    if args.json:
+        print_json(out)
+    else:
+        tt = out["totals"]
+        print(f"{sc.name}: {tt['trials']} trials, reached_goal {tt['reached_goal']}, collision_free "
+              f"{tt['collision_free']}, min_clearance {tt['min_clearance']:.3f}, wall {out['timing']['wall_time_s']:.1f}s")
+    return EXIT_OK
+
+
+def run_sweep_cmd(args) -> int:
+    """``rrtqx sweep fig5``."""
+    from rrtqx.experiments.sweep import run_sweep
+
+    _check_seed(args.seed)
+    for name in ("theta_steps", "beta_steps", "chunks", "workers"):
+        _pos_int("--" + name.replace("_", "-"), getattr(args, name))
+    sc = load_scenario(args.scenario)
+    bar = _bar(min(args.chunks, args.theta_steps * args.beta_steps), "chunk", "sweep")
+    try:
+        out = run_sweep(sc, args.theta_steps, args.beta_steps, args.seed, executor=args.executor,
+                        workers=args.workers, scheduler=args.scheduler, chunks=args.chunks, dt=args.dt,
+                        until=args.until, weights=args.weights, progress=bar.update)
+    finally:
+        bar.close()
+    if args.plot:
+        from rrtqx.experiments.plots import save_figure5
+
+        save_figure5(out, args.plot)
+    if args.json:
+        print_json(out)
+    else:
+        a = out["analysis"]
+        print(f"fig5: {out['settings']['runs']} runs in {out['timing']['wall_time_s']:.1f}s; spearman(beta, mean "
+              f"D_kin) = {a['spearman_beta_vs_mean']}; top/bottom quarter ratio = "
+              f"{a['ratio_top_to_bottom_quarter_beta']}")
+    return EXIT_OK

@@ -1,0 +1,124 @@
+"""Figures 3, 4 and 5 of the paper, rendered in memory (Agg) and written atomically.
+
+Figure 3: the RRT^X tree (black), the planned path (white: at the start, faint: the later
+replans), the driven trajectory (red), the true trees (blue) with their augmentation (8)
+(magenta outline) and the perception circle (red dashed) at the final position.
+Figure 4: the true clearance (distance to the nearest true obstacle) over time, every trial.
+Figure 5: D_rob^kin over (theta, beta) as a colormap.
+"""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+
+from rrtqx.io import atomic_write_bytes
+
+__all__ = ["save_figure3", "save_figure4", "save_figure5"]
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path) -> None:
+    plt = _plt()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def save_figure3(result, path) -> None:
+    """Figure 3 from a :class:`rrtqx.navigation.NavigationResult` recorded with ``record=True``.
+
+    Parameters
+    ----------
+    result : NavigationResult
+    path : str or path-like
+        PNG destination.
+    """
+    plt = _plt()
+    from matplotlib.patches import Circle as MCircle, Polygon as MPolygon
+
+    from rrtqx.navigation import augment
+    from rrtqx.planning.plot import plot_planner
+
+    fig, ax = plt.subplots(figsize=(8, 8), dpi=110)
+    plot_planner(result.planner, ax=ax, title="")
+    for p in list(ax.patches):  # the planner draws its (augmented) obstacles: redraw them ourselves
+        p.remove()
+    h = result.history
+    r_aug, p_kin = h["aug_radius"], h["p_kin"]
+    for o in result.world.present.values():
+        ax.add_patch(MPolygon(o.vertices, closed=True, facecolor="#1f3b8c", edgecolor="#0b1740", zorder=2))
+    for o in result.known.values():
+        a = augment(o, r_aug, p_kin)
+        ax.add_patch(MPolygon(a.vertices, closed=True, fill=False, edgecolor="magenta", linewidth=1.0, zorder=2))
+    for _, pth in h["paths"][1:]:
+        ax.plot(pth[:, 0], pth[:, 1], color="white", alpha=0.25, linewidth=0.8, zorder=3)
+    if h.get("initial_path") is not None:
+        ip = h["initial_path"]
+        ax.plot(ip[:, 0], ip[:, 1], color="white", linewidth=1.6, zorder=3, label="RRT^X path (start)")
+    ax.plot(h["x"], h["y"], color="red", linewidth=1.8, zorder=4, label="driven trajectory")
+    if len(h["x"]):
+        ax.add_patch(MCircle((h["x"][-1], h["y"][-1]), h["perception_radius"], fill=False, edgecolor="red",
+                             linestyle="--", linewidth=1.2, zorder=4))
+    s = result.summary()
+    ax.set_title(f"RRT-Q-inf-X: reached={s['reached_goal']} collisions={s['collisions']} "
+                 f"min clearance={s['min_clearance']:.2f}\nD_rob^kin={s['max_kinodynamic_distance']:.2f} "
+                 f"(augmentation {r_aug:.2f}, {p_kin}-gon), t={s['sim_time']:.1f}s, replans={s['replans']}",
+                 fontsize=9)
+    ax.legend(loc="lower left", fontsize=8)
+    _save(fig, path)
+
+
+def save_figure4(histories, path, title: str = "") -> None:
+    """Figure 4: clearance over time of every trial.
+
+    Parameters
+    ----------
+    histories : list of dict
+        Per trial ``{"t": [...], "clearance": [...]}``.
+    path : str or path-like
+    title : str
+    """
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
+    lo = np.inf
+    for h in histories:
+        c = np.asarray(h["clearance"], float)
+        ax.plot(h["t"], c, linewidth=0.7)
+        if c.size:
+            lo = min(lo, float(c.min()))
+    ax.axhline(0.0, color="black", linewidth=0.8)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("distance to the nearest obstacle")
+    ax.set_title(f"{title}; minimum {lo:.3f}", fontsize=9)
+    ax.set_ylim(bottom=min(0.0, lo) - 0.2)
+    _save(fig, path)
+
+
+def save_figure5(sweep, path) -> None:
+    """Figure 5: D_rob^kin over (theta, beta) from :func:`rrtqx.experiments.sweep.run_sweep` output."""
+    plt = _plt()
+    th = np.asarray(sweep["theta_deg"])
+    be = np.asarray(sweep["beta"])
+    D = np.asarray(sweep["max_kinodynamic_distance"], float)
+    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
+    dth = th[1] - th[0] if len(th) > 1 else 5.0
+    dbe = be[1] - be[0] if len(be) > 1 else 0.025
+    im = ax.imshow(D, origin="lower", aspect="auto", cmap="viridis",
+                   extent=(th[0] - dth / 2, th[-1] + dth / 2, be[0] - dbe / 2, be[-1] + dbe / 2))
+    fig.colorbar(im, ax=ax, label="D_rob^kin")
+    ax.set_xlabel("theta [deg]")
+    ax.set_ylabel("beta")
+    st = sweep.get("settings", {})
+    ax.set_title(f"Figure 5: {st.get('runs', D.size)} single-BVP runs, weights {st.get('weights', '?')}", fontsize=9)
+    _save(fig, path)
