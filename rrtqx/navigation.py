@@ -464,6 +464,8 @@ def navigate(scenario: Scenario, seed=0, *, vary_endpoints: bool = False, start=
                 else:
                     _advance_waypoint(planner, x_r[:2], robot_xy())
                     sync_target(force=True)
+                    if t_bvp > 0.0:  # no path to proceed on: a new BVP to the same waypoint
+                        start_bvp(x_r[:2].copy(), keep_d0=True)
         if progress is not None:
             prog_acc += dt
             if prog_acc >= 1.0:
