@@ -26,7 +26,9 @@ def small_toml(dynamic: str = "static", extra_nav: str = "") -> str:
     text = resources.files("rrtqx.presets").joinpath("paper-vi-b.toml").read_text()
     text = text.replace("start = [-40.0, 40.0, 0.0, 0.0]", "start = [-15.0, 15.0, 0.0, 0.0]")
     text = text.replace("goal = [0.0, -40.0, 0.0, 0.0]", "goal = [12.0, -12.0, 0.0, 0.0]")
-    text = text.replace("perception_radius = 20.0", "perception_radius = 10.0\nmax_time = 200.0" + extra_nav)
+    text = text[:text.index("\n[world]")] + "\n"  # the small forest's own [world] and [planner] below
+    text = text.replace("perception_radius = 20.0", "perception_radius = 10.0" + extra_nav)
+    text = text.replace("max_time = 600.0", "max_time = 200.0")
     dyn = f'dynamic = "{dynamic}"\nmean_present = 6.0\nmean_absent = 4.0\ndynamic_fraction = 0.5'
     return text + SMALL_TABLES.format(dynamic=dyn)
 

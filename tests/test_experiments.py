@@ -140,7 +140,16 @@ def test_malformed_world_tables_exit_2(tmp_path, capsys, table, line, needle):
 
     text = resources.files("rrtqx.presets").joinpath("paper-vi-b.toml").read_text()
     f = tmp_path / "bad.toml"
-    f.write_text(text + f"\n[{table}]\n{line}\n")
+    import re
+
+    key = line.split("=")[0].strip()
+    head = text.index(f"[{table}]")
+    body = text[head:]
+    if re.search(rf"^{key} =", body, flags=re.M):
+        body = re.sub(rf"^{key} =.*$", line, body, count=1, flags=re.M)
+    else:
+        body = body.replace(f"[{table}]", f"[{table}]\n{line}", 1)
+    f.write_text(text[:head] + body)
     assert main(["navigate", str(f)]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and needle in err

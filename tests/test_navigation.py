@@ -120,7 +120,7 @@ def test_small_navigation_reaches_goal_without_collision(tmp_path):
 
 def test_collisions_are_recorded_not_hidden(tmp_path):
     # a tree planted on the straight start-goal line that the rover can never perceive
-    sc, _ = small_scenario(tmp_path, extra_nav="\nperception_period = 0.1")
+    sc, _ = small_scenario(tmp_path)
     import dataclasses
 
     sc = dataclasses.replace(sc, navigation=dataclasses.replace(sc.navigation, perception_radius=1e-6,
