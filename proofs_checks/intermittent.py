@@ -1,6 +1,7 @@
 """The model-based intermittent closed loop of Section III, shared by the Theorem 2 and Zeno checks.
 
-``u = -K(t) xhat`` (14) with ``K = R^-1 B'P``, the worst-case ``d* = L(t) x`` (13), and an event
+``u = -K(t) xhat`` (14) with ``K = R^-1 B'P`` at the current t (the state is sampled, the gain is not),
+the worst-case ``d* = L(t) x`` (13), and an event
 whenever the gap reaches the bound of Theorem 2 / (47) with L(t) = ||R^-1 B'P(t)||. Exact
 zero-order-hold stepping at dt for the held control; d* is re-evaluated every step.
 """
@@ -31,9 +32,11 @@ def run_intermittent(sol, x0, beta: float, dt: float = 1e-3):
     xh = x.copy()
     X = np.empty((N + 1, n)); X[0] = x
     V = np.empty(N + 1); Vd = np.empty(N + 1)
+    holds = np.ones(N + 1, dtype=bool)  # (47) holds at the sample (after any event there)
     events = [0.0]
     ud = -Ks[0] @ xh
     for k in range(N + 1):
+        ud = -Ks[k] @ xh
         d = Ls[k] @ x
         V[k] = 0.5 * x @ Ps[k] @ x
         Vd[k] = 0.5 * x @ Pd[k] @ x + (Ps[k] @ x) @ (p.A @ x + p.B @ ud + p.F @ d)
@@ -49,4 +52,5 @@ def run_intermittent(sol, x0, beta: float, dt: float = 1e-3):
             xh = x.copy()
             ud = -Ks[k + 1] @ xh
             events.append(t[k + 1])
-    return {"t": t, "x": X, "V": V, "Vdot": Vd, "events": np.array(events), "lmin_M": lM, "R_eigs": wR}
+            holds[k + 1] = bound >= 0.0
+    return {"t": t, "x": X, "V": V, "Vdot": Vd, "events": np.array(events), "lmin_M": lM, "R_eigs": wR, "holds": holds}
