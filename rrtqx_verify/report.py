@@ -3,7 +3,8 @@
 Two kinds of rows:
 
 * **claims** of the paper, each beside the reproduced value, with a verdict ``CONSISTENT``,
-  ``REPRODUCED``, ``INCONSISTENT`` or ``NOT REPRODUCED``. An inconsistent claim is a finding about
+  ``REPRODUCED``, ``SAME ORDER``, ``WEAK``, ``INCONSISTENT`` or ``NOT REPRODUCED`` (all but the first two
+  are listed as findings). An inconsistent claim is a finding about
   the paper (ARCHITECTURE.md, wall 4), not a failure of this toolbox;
 * **checks** of the toolbox itself (backends agree, a certificate confirms a solver), each
   ``PASS``, ``FAIL`` or ``WARN``. The command exits with 1 when a check fails, so CI can gate on it.
@@ -224,6 +225,95 @@ def _proofs_section(rep: Report, seed: int) -> None:
         evidence=broken.evidence))
 
 
+#: Sizes of the navigation experiments: (Monte-Carlo trials, theta steps, beta steps) per mode.
+NAVIGATION_SIZES = {"quick": (4, 24, 10), "full": (30, 72, 40)}
+
+
+def _navigation_section(rep: Report, out_dir: Path | None, seed: int, mode: str) -> None:
+    from rrtqx.experiments.montecarlo import run_montecarlo, with_dynamic
+    from rrtqx.experiments.plots import save_figure3, save_figure4, save_figure5
+    from rrtqx.experiments.sweep import run_sweep
+    from rrtqx.navigation import navigate
+
+    trials, nth, nbe = NAVIGATION_SIZES[mode]
+    sc = load_scenario("paper-vi-b")
+    t0 = time.perf_counter()
+    nav = navigate(sc, seed=seed, record=True)
+    rep.timing["navigation.single"] = time.perf_counter() - t0
+    real_time_factor = nav.sim_time / max(nav.timing.get("wall_time_s", 1e-9), 1e-9)
+    figs = []
+    if out_dir is not None:
+        save_figure3(nav, out_dir / "figure3.png")
+        figs.append("figure3.png")
+    t0 = time.perf_counter()
+    mc = run_montecarlo(sc, trials, seed=seed, executor="process", workers=2, keep_history=out_dir is not None)
+    rep.timing["navigation.montecarlo"] = time.perf_counter() - t0
+    hist = mc.pop("histories", None)
+    if out_dir is not None and hist is not None:
+        save_figure4(hist, out_dir / "figure4.png", title=f"{trials} Monte-Carlo trials, d = 0.3 sin t")
+        figs.append("figure4.png")
+    t0 = time.perf_counter()
+    mcv = run_montecarlo(with_dynamic(sc, "vanish"), trials, seed=seed, executor="process", workers=2)
+    rep.timing["navigation.montecarlo_vanish"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    sw = run_sweep(sc, theta_steps=nth, beta_steps=nbe, seed=seed, executor="process", workers=2)
+    rep.timing["navigation.sweep"] = time.perf_counter() - t0
+    if out_dir is not None:
+        save_figure5(sw, out_dir / "figure5.png")
+        figs.append("figure5.png")
+    for d in (mc, mcv, sw):
+        d.pop("timing", None)
+    an = sw.get("analysis", {})
+    single = {k: getattr(nav, k) for k in ("reached_goal", "collisions", "min_clearance", "time_to_goal", "replans",
+                                             "control_updates", "mean_inter_event_time", "max_kinodynamic_distance")}
+    rep.sections["navigation"] = {"single": single, "montecarlo": mc["totals"], "montecarlo_vanish": mcv["totals"],
+                                  "sweep": {"theta_steps": nth, "beta_steps": nbe, "analysis": an}, "figures": figs}
+    rep.timing["navigation.real_time_factor"] = real_time_factor
+    T, V = mc["totals"], mcv["totals"]
+    rep.claims.append(Claim(
+        id="figure4.collision_free", reference="Section VI-B, Figures 3 and 4",
+        claim="all Monte-Carlo trials are collision-free with d = 0.3 sin t (30 of 30)", paper="30 / 30",
+        reproduced=(f"{T['collision_free']} / {T['trials']} collision-free, {T['reached_goal']} reached; with vanishing "
+                    f"trees {V['collision_free']} / {V['trials']}, {V['reached_goal']} reached; min clearance "
+                    f"{min(T['min_clearance'], V['min_clearance']):.3g}"),
+        verdict=("REPRODUCED" if T["collision_free"] == T["trials"] == T["reached_goal"] and V["collision_free"] == V["trials"]
+                 else "NOT REPRODUCED"),
+        evidence=(f"rrtqx montecarlo paper-vi-b --trials {trials} (and --dynamic vanish); the plant runs in the error "
+                  f"coordinates of (1) per BVP (with the absolute dynamics the rover cannot hold a waypoint away from the "
+                  f"origin: u = -B^+ A x_r is 20 per unit of position); A is Hurwitz, so the error decays even with u = 0")))
+    sp = an.get("spearman_beta_vs_mean")
+    ratio = an.get("ratio_top_to_bottom_quarter_beta")
+    rep.claims.append(Claim(
+        id="figure5.beta", reference="Section VI-C, Figure 5; Remark 6",
+        claim="D_rob^kin decreases as beta approaches 1", paper="decreases",
+        reproduced=f"Spearman(beta, mean over theta) = {_fmt(sp)}, top/bottom quarter ratio {_fmt(ratio)} ({nth} x {nbe} runs)",
+        verdict=("REPRODUCED" if (sp is not None and sp <= -0.5 and ratio is not None and ratio < 0.8)
+                 else "WEAK" if (sp is not None and sp < 0) else "NOT REPRODUCED"),
+        evidence="rrtqx sweep fig5 (fresh random weights per run, as in VI-B)"))
+    harm = an.get("theta_harmonic_power_share") or {}
+    low = sum(v for k, v in harm.items() if k in ("1", "2") and v is not None)
+    rep.claims.append(Claim(
+        id="figure5.theta", reference="Section VI-C, Figure 5",
+        claim="D_rob^kin changes periodically with theta", paper="periodic",
+        reproduced=f"share of the theta-variance in harmonics 1-2: {low:.2f}; corr. with a 180-degree shift "
+                   f"{_fmt(an.get('corr_with_180deg_shift_beta_mean_profile'))}",
+        verdict="REPRODUCED" if low > 0.5 else "NOT REPRODUCED",
+        evidence="with per-run random weights the weight noise dominates the theta profile; with common weights "
+                 "(rrtqx sweep fig5 --weights common) harmonics 1 and 2 carry most of it"))
+    rep.claims.append(Claim(
+        id="table1.rrtqx", reference="Table I",
+        claim="RRT-Q∞^X: approximate energy optimality, real-time, intermittent feedback, model-free, bounded "
+              "disturbances, dynamic environments, relaxed PE",
+        paper="all", reproduced=(f"model-free by construction (import wall tested); intermittent ({nav.control_updates} updates "
+                                 f"in {nav.sim_time:.0f} s); real time: see timing.navigation.real_time_factor; collision-free under d = 0.3 sin t "
+                                 f"and vanishing trees; relaxed PE: see remark5; optimality: see figure2.convergence"),
+        verdict="INCONSISTENT" if any(c.id == "figure2.convergence" and c.verdict == "NOT REPRODUCED" for c in rep.claims)
+        else "CONSISTENT",
+        evidence="the learner of Section IV does not converge to the saddle point (fixed-point residuals), and the "
+                 "buffer rank of Remark 5 leaves Lambda singular, so 'approximate energy optimality' and 'relaxed PE' "
+                 "do not hold for the printed learner; the rest of the row is reproduced"))
+
+
 def build_report(mode: str = "quick", seed: int = 0, scenarios: list[str] | None = None,
                  out_dir: Path | None = None) -> Report:
     """Run every section of the report and collect its claims and checks.
@@ -249,6 +339,7 @@ def build_report(mode: str = "quick", seed: int = 0, scenarios: list[str] | None
             _conditions_section(rep, name)
         _learning_section(rep, out_dir, seed, mode)
         _proofs_section(rep, seed)
+        _navigation_section(rep, out_dir, seed, mode)
     rep.timing["total"] = time.perf_counter() - t0
     return rep
 
@@ -272,10 +363,10 @@ def render_markdown(rep: Report) -> str:
              f"`rrtqx-verify report --{rep.mode} --seed {rep.seed} --out DIR`.")
     L.append("")
     n_fail = len(rep.failed)
-    n_inc = sum(c.verdict in ("INCONSISTENT", "NOT REPRODUCED") for c in rep.claims)
+    n_inc = sum(c.verdict not in ("CONSISTENT", "REPRODUCED") for c in rep.claims)
     L.append(f"**{len(rep.checks)} checks: {sum(c.verdict == 'PASS' for c in rep.checks)} pass, "
              f"{n_fail} fail, {sum(c.verdict == 'WARN' for c in rep.checks)} warn. "
-             f"{len(rep.claims)} claims of the paper: {n_inc} inconsistent or not reproduced.**")
+             f"{len(rep.claims)} claims of the paper: {n_inc} not consistent or not (fully) reproduced.**")
     L.append("")
     L.append("## The paper's claims")
     L.append("")
@@ -285,8 +376,8 @@ def render_markdown(rep: Report) -> str:
         L.append(f"| {c.claim} | {c.reference} | {_fmt(c.paper)} | {_fmt(c.reproduced)} | **{c.verdict}** |")
     L.append("")
     for c in rep.claims:
-        if c.verdict in ("INCONSISTENT", "NOT REPRODUCED"):
-            L.append(f"- *Finding* (`{c.id}`): {c.evidence}.")
+        if c.verdict not in ("CONSISTENT", "REPRODUCED"):
+            L.append(f"- *Finding* (`{c.id}`, {c.verdict}): {c.evidence}.")
     L.append("")
     L.append("## Checks of the toolbox")
     L.append("")
@@ -330,6 +421,21 @@ def render_markdown(rep: Report) -> str:
                      f"{_fmt(d['disturbance_gain_error'])} | {_fmt(d['projection_floor'])} |")
         L.append("")
         for f in lr["figures"]:
+            L.append(f"![{f}]({f})")
+            L.append("")
+    if "navigation" in rep.sections:
+        nv = rep.sections["navigation"]
+        L.append("## Navigation (Figures 3, 4, 5)")
+        L.append("")
+        L.append(f"- One navigation of `paper-vi-b`: {nv['single']}.")
+        L.append(f"- Monte-Carlo: {nv['montecarlo']}.")
+        L.append(f"- Monte-Carlo, trees vanish and reappear: {nv['montecarlo_vanish']}.")
+        a = nv["sweep"]["analysis"]
+        L.append(f"- Figure 5 sweep ({nv['sweep']['theta_steps']} x {nv['sweep']['beta_steps']}): Spearman(beta, mean D_kin) "
+                 f"{_fmt(a.get('spearman_beta_vs_mean'))}, top/bottom quarter {_fmt(a.get('ratio_top_to_bottom_quarter_beta'))}, "
+                 f"theta harmonics {a.get('theta_harmonic_power_share')}.")
+        L.append("")
+        for f in nv["figures"]:
             L.append(f"![{f}]({f})")
             L.append("")
     L.append("## Ground truth per scenario")
@@ -378,7 +484,7 @@ def report_json(rep: Report) -> dict[str, Any]:
             "failed": len(rep.failed),
             "warned": sum(c.verdict == "WARN" for c in rep.checks),
             "claims": len(rep.claims),
-            "findings": sum(c.verdict in ("INCONSISTENT", "NOT REPRODUCED") for c in rep.claims),
+            "findings": sum(c.verdict not in ("CONSISTENT", "REPRODUCED") for c in rep.claims),
         },
         "claims": [asdict(c) for c in rep.claims],
         "checks": [asdict(c) for c in rep.checks],
@@ -421,6 +527,6 @@ def run_report(out_dir: str, junit: str | None = None, seed: int = 0, mode: str 
     finally:
         shutil.rmtree(stage, ignore_errors=True)
     print(f"rrtqx-verify report: {len(rep.checks)} checks, {len(rep.failed)} failed; "
-          f"{sum(c.verdict in ('INCONSISTENT', 'NOT REPRODUCED') for c in rep.claims)} findings about the paper; "
+          f"{sum(c.verdict not in ('CONSISTENT', 'REPRODUCED') for c in rep.claims)} findings about the paper; "
           f"written to {out}/report.md", file=sys.stderr)
     return EXIT_FINDING if rep.failed else EXIT_OK
