@@ -41,9 +41,15 @@ def check(scenario_name: str = DEFAULT_GAME, seed: int = 0) -> CheckResult:
     rise = float(np.max(Lyap[1:] - np.minimum.accumulate(Lyap)[:-1]))  # largest rise above the running minimum
     rel = rise / max(Lyap[0], 1e-300)
     conds = {c.id: c.holds for c in check_conditions(sc) if c.id.startswith(("eq42", "eq43"))}
+    # L1 bounds the actor's error ||W_a~' mu(t)|| (proof of Theorem 3): check it against the learned actor
+    actor_err = float(max(np.linalg.norm(Ka[i], 2) for i in range(len(t))))
+    L1 = sc.trigger.L1
     ok = rel <= 1e-6
     return CheckResult(ID, REFERENCE, CLAIM, measured={"max_rise_over_L0": rel, "L0": float(Lyap[0]), "L_T": float(Lyap[-1]),
-                                                       "conditions_42_43": conds},
+                                                       "conditions_42_43": conds,
+                                                       "max_t ||W_a~' mu||": actor_err, "L1": L1},
                        threshold=0.0, verdict="PASS" if ok else "FAIL",
                        evidence=(f"along the paper's learner on {sc.name}: L rises by up to {rel:.3g} L(0) above its running "
-                                 f"minimum (L(0) = {Lyap[0]:.4g}, L(T) = {Lyap[-1]:.4g}); (42)-(43) hold: {all(conds.values())}"))
+                                 f"minimum (L(0) = {Lyap[0]:.4g}, L(T) = {Lyap[-1]:.4g}); (42)-(43) hold: {all(conds.values())}; "
+                                 f"the learned actor's error max_t ||W_a~' mu|| = {actor_err:.3g} against L1 = {L1:g} "
+                                 f"({'within' if actor_err <= L1 else 'ABOVE'} the Lipschitz bound the proof assumes)"))
