@@ -25,6 +25,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from proofs_checks.common import CheckResult as Check
 from rrtqx._cli import EXIT_FINDING, EXIT_OK
 from rrtqx.io import atomic_write_text, dumps_json, to_jsonable
 from rrtqx.scenario import list_presets, load_scenario
@@ -37,19 +38,6 @@ REPORT_SCENARIOS = ("paper-vi-a", "paper-vi-b")
 #: Thresholds of the checks.
 BACKEND_RTOL = 1e-7
 GAMMA_STAR_RTOL = 1e-5
-
-
-@dataclass
-class Check:
-    """A check of the toolbox: id, paper reference, claim, measured value, threshold, verdict."""
-
-    id: str
-    reference: str
-    claim: str
-    measured: Any
-    threshold: Any
-    verdict: str
-    evidence: str = ""
 
 
 @dataclass
