@@ -253,7 +253,8 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
                         ev_t.append((k + 1) * dt)
                     if (k + 1) % stride == 0:
                         snap((k + 1) * dt)
-        lrn.end_episode() if hasattr(lrn, "end_episode") else None
+        if hasattr(lrn, "end_episode"):  # the consistent learner solves its critic between episodes
+            lrn.end_episode()
         cost = float(lrn.C[0] + 0.5 * x[0] @ cfg.P_T @ x[0])
         run["costs"].append(cost)
         run["events"].append(int(lrn.events[0]))
