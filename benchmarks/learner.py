@@ -28,14 +28,20 @@ from rrtqx.plant import LinearPlant
 from rrtqx.scenario import load_scenario
 
 
-def episode_compiled(sc, batch: int, seed: int) -> float:
-    """Wall time of one episode of ``batch`` games in the compiled closed loop (no histories)."""
+def _setup(sc, batch: int, seed: int):
+    """The pieces of one episode: config, plant, learner, disturbance, initial states."""
     cfg = learner_config(sc)
     p = sc.problem
     plant = LinearPlant(p.A, p.B, p.F, cfg.dt)
     lrn = PaperLearner(cfg, batch=batch, rng=np.random.default_rng(seed))
     dist = Disturbance.from_spec(sc.disturbance, p.q, batch)
     x = np.tile(sc.game.x0 - sc.game.x_r, (batch, 1))
+    return cfg, plant, lrn, dist, x
+
+
+def episode_compiled(sc, batch: int, seed: int) -> float:
+    """Wall time of one episode of ``batch`` games in the compiled closed loop (no histories)."""
+    cfg, plant, lrn, dist, x = _setup(sc, batch, seed)
     t0 = time.perf_counter()
     D = np.stack([dist(k * cfg.dt) for k in range(cfg.steps)])
     run_paper_episode(lrn, plant, x, D, keep_history=False)
@@ -44,12 +50,7 @@ def episode_compiled(sc, batch: int, seed: int) -> float:
 
 def episode(sc, batch: int, seed: int) -> float:
     """Wall time of one episode of ``batch`` games, stepped from Python (no histories kept)."""
-    cfg = learner_config(sc)
-    p = sc.problem
-    plant = LinearPlant(p.A, p.B, p.F, cfg.dt)
-    lrn = PaperLearner(cfg, batch=batch, rng=np.random.default_rng(seed))
-    dist = Disturbance.from_spec(sc.disturbance, p.q, batch)
-    x = np.tile(sc.game.x0 - sc.game.x_r, (batch, 1))
+    cfg, plant, lrn, dist, x = _setup(sc, batch, seed)
     t0 = time.perf_counter()
     lrn.reset(x.copy())
     for k in range(cfg.steps):
