@@ -83,7 +83,9 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         w(f"{out['learner']} learner on {sc.name}, {out['episodes']} episode(s)\n")
         w(f"  events {out['events']}, inter-event time min {out['min_inter_event_time']}, mean {out['mean_inter_event_time']}\n")
         if "paper" in out:
-            w(f"  paper (Figure 2): events {out['paper']['events']}, min 0.11 s, mean 0.24 s\n")
+            pp = out["paper"]
+            w(f"  paper (Figure 2): events {pp['events']}, min {pp['min_inter_event_time']} s, "
+              f"mean {pp['mean_inter_event_time']} s\n")
         w(f"  cost {out['cost']:.6g} (saddle value {out['saddle_value']})\n")
         if out.get("note"):
             w(f"  note: {out['note']}\n")
