@@ -39,21 +39,26 @@ def check(scenario_name: str = DEFAULT_GAME, seed: int = 0, seeds: int = 8) -> C
 
     # run in 10-sample chunks and track the kinodynamic distance (7) of the positions
     from rrtqx.closed_loop import _episode
+    from rrtqx.timegrid import step_lengths
 
     lrn.reset(x0.copy())
-    tt = np.arange(cfg.steps + 1) * cfg.dt
+    tt = cfg.sample_times()
+    hs = step_lengths(cfg.T, cfg.dt)
+    AdL, BdL, FdL = plant.matrices(hs[-1])
     b_tab = np.ascontiguousarray(lrn.basis(tt))
     db_tab = np.ascontiguousarray(lrn.basis.derivative(tt))
     c, s = lrn.kernel_args()
     x = x0.copy()
+    bounds, div = np.full(B, np.inf), np.full(B, np.nan)
     stride = 10
     dummyX = np.zeros((stride + 1, p.n)); dummyU = np.zeros((stride, p.m))
     dg = np.zeros(stride); dth = np.zeros(stride); dev = np.zeros(stride, dtype=np.bool_)
     for k in range(0, cfg.steps, stride):
         nk = min(stride, cfg.steps - k)
-        x = _episode(plant.Ad, plant.Bd, plant.Fd, x, np.ascontiguousarray(D[k:k + nk]), k, k * cfg.dt, cfg.dt, nk,
+        x = _episode(plant.Ad, plant.Bd, plant.Fd, AdL, BdL, FdL, x, np.ascontiguousarray(D[k:k + nk]), k,
+                     float(tt[k]), cfg.dt, hs[k:k + nk], lrn.w, nk,
                      b_tab[k:k + nk + 1], db_tab[k:k + nk + 1], lrn.record_stride, float(cfg.probe_amplitude),
-                     lrn.probe_w, lrn.probe_phi, c, s, dummyX, dummyU, dg, dth, dev, False)
+                     lrn.probe_w, lrn.probe_phi, c, s, dummyX, dummyU, dg, dth, dev, False, bounds, div)
         dk = np.abs(pos0[:, 0] * x[:, 1] - pos0[:, 1] * x[:, 0]) / D0
         dmax = np.maximum(dmax, dk)
     ev = lrn.events.reshape(len(BETAS), seeds).mean(axis=1)

@@ -35,18 +35,31 @@ class LinearPlant:
             raise DimensionError(f"plant: incompatible shapes A {A.shape}, B {B.shape}, F {F.shape}")
         if not (dt > 0 and np.isfinite(dt)):
             raise ParameterError(f"dt: expected a positive step; found {dt}")
-        m, q = B.shape[1], F.shape[1]
-        big = np.zeros((n + m + q, n + m + q))
-        big[:n, :n] = A
-        big[:n, n:n + m] = B
-        big[:n, n + m:] = F
-        E = sla.expm(big * dt)
         self.A, self.B, self.F, self.dt = A, B, F, float(dt)
-        self.Ad = E[:n, :n]
-        self.Bd = E[:n, n:n + m]
-        self.Fd = E[:n, n + m:]
-        self.n, self.m, self.q = n, m, q
+        self.n, self.m, self.q = n, B.shape[1], F.shape[1]
+        self._zoh: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self.Ad, self.Bd, self.Fd = self.matrices(self.dt)
 
-    def step(self, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """``x_{k+1}`` for states (B, n), inputs (B, m) and disturbances (B, q) held over one step."""
-        return x @ self.Ad.T + u @ self.Bd.T + d @ self.Fd.T
+    def matrices(self, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(Ad, Bd, Fd)`` of a zero-order-hold step of length ``h`` (cached per length)."""
+        h = float(h)
+        if h not in self._zoh:
+            if not (h > 0 and np.isfinite(h)):
+                raise ParameterError(f"step: expected a positive length; found {h}")
+            n, m, q = self.n, self.m, self.q
+            big = np.zeros((n + m + q, n + m + q))
+            big[:n, :n] = self.A
+            big[:n, n:n + m] = self.B
+            big[:n, n + m:] = self.F
+            E = sla.expm(big * h)
+            self._zoh[h] = (E[:n, :n].copy(), E[:n, n:n + m].copy(), E[:n, n + m:].copy())
+        return self._zoh[h]
+
+    def step(self, x: np.ndarray, u: np.ndarray, d: np.ndarray, h: float | None = None) -> np.ndarray:
+        """``x_{k+1}`` for states (B, n), inputs (B, m) and disturbances (B, q) held over one step.
+
+        ``h`` is the step length (default ``dt``; the last step of a horizon that is not a
+        multiple of dt is shorter, see :mod:`rrtqx.timegrid`).
+        """
+        Ad, Bd, Fd = (self.Ad, self.Bd, self.Fd) if h is None or h == self.dt else self.matrices(h)
+        return x @ Ad.T + u @ Bd.T + d @ Fd.T

@@ -68,32 +68,61 @@ def _cmd_gamma(args: argparse.Namespace) -> int:
 
 def _cmd_learn(args: argparse.Namespace) -> int:
     from rrtqx.errors import ParameterError
-    from rrtqx_verify.learn import learn_summary
+    from rrtqx_verify.learn import Thresholds, learn_summary, verdict_line
 
     if args.episodes < 1:
         raise ParameterError(f"--episodes: expected a positive integer; found {args.episodes}")
+    for flag, v in (("--dwell", args.dwell), ("--max-gain-error", args.max_gain_error),
+                    ("--max-integrated-error", args.max_integrated_error),
+                    ("--max-disturbance-error", args.max_disturbance_error)):
+        if v is not None and not (np.isfinite(v) and v >= 0):
+            raise ParameterError(f"{flag}: expected a non-negative number; found {v}")
     sc = load_scenario(args.scenario)
     if sc.game is None or sc.learning is None or sc.trigger is None:
         raise ParameterError(f"{args.scenario}: learn needs the [game], [learning] and [trigger] tables")
-    out = learn_summary(sc, learner=args.learner, episodes=args.episodes, seed=args.seed, plot=args.plot)
+    th = Thresholds(args.max_gain_error, args.max_integrated_error, args.max_disturbance_error)
+    opts = {} if args.dwell is None else {"dwell": args.dwell}
+    out = learn_summary(sc, learner=args.learner, episodes=args.episodes, seed=args.seed, plot=args.plot,
+                        protocol=args.protocol, thresholds=th, **opts)
+    line = verdict_line(out)
     if args.json:
         print_json(out)
+        if not out["verdict"]["converged"]:
+            sys.stderr.write(line + "\n")
     else:
-        w = sys.stdout.write
-        w(f"{out['learner']} learner on {sc.name}, {out['episodes']} episode(s)\n")
-        w(f"  events {out['events']}, inter-event time min {out['min_inter_event_time']}, mean {out['mean_inter_event_time']}\n")
-        if "paper" in out:
-            pp = out["paper"]
-            w(f"  paper (Figure 2): events {pp['events']}, min {pp['min_inter_event_time']} s, "
-              f"mean {pp['mean_inter_event_time']} s\n")
-        w(f"  cost {out['cost']:.6g} (saddle value {out['saddle_value']})\n")
-        if out.get("note"):
-            w(f"  note: {out['note']}\n")
-        else:
-            w(f"  gain error {out['gain_error']:.4g} (integrated {out['gain_error_integrated']:.4g}); "
-              f"critic gain error {out['critic_gain_error']:.4g}; disturbance gain error {out['disturbance_gain_error']:.4g}\n")
-            w(f"  projection floor {out['projection_floor']:.4g}; fixed-point residuals {out['fixed_point_residuals']}\n")
-    return EXIT_OK
+        _print_learn(out, sc.name)
+        sys.stdout.write(line + "\n")
+    return EXIT_OK if out["verdict"]["converged"] else EXIT_FINDING
+
+
+def _print_learn(out: dict, name: str) -> None:
+    w = sys.stdout.write
+    fmt = lambda v: "-" if v is None else f"{v:.4g}"  # noqa: E731
+    w(f"{out['learner']} learner on {name}, {out['protocol']}, {out['episodes']} horizon(s)\n")
+    w(f"  events {out['events']}, inter-event time min {fmt(out['min_inter_event_time'])}, "
+      f"mean {fmt(out['mean_inter_event_time'])}; threshold (41) <= 0 at {out['threshold_nonpositive_samples']} "
+      f"of {out['samples_per_episode']} samples\n")
+    if "paper" in out:
+        pp = out["paper"]
+        w(f"  paper (Figure 2): events {pp['events']}, min {pp['min_inter_event_time']} s, "
+          f"mean {pp['mean_inter_event_time']} s\n")
+    w(f"  cost {fmt(out['cost'])} (saddle value {fmt(out['saddle_value'])})\n")
+    if "critic" in out:
+        c = out["critic"]
+        w(f"  critic {'solved' if c['solved'] else 'NOT solved: ' + str(c['reason'])}; replay buffer {c['rows']} "
+          f"windows, residual {fmt(c['residual'])}\n")
+        for g, d in c["groups"].items():
+            w(f"    {g}: rank {d['rank']}/{d['columns']}, condition {fmt(d['condition'])}, smallest scaled "
+              f"singular value {fmt(d['min_scaled_sv'])}, identifiable {'yes' if d['identifiable'] else 'NO: ' + d['reason']}\n")
+        w(f"  probe: {out['excitation']['reason']}\n")
+    if out.get("note"):
+        w(f"  note: {out['note']}\n")
+    if out["gain_error"] is not None:
+        w(f"  gain error {fmt(out['gain_error'])} (integrated {fmt(out['gain_error_integrated'])}); critic gain error "
+          f"{fmt(out['critic_gain_error'])}; disturbance gain error {fmt(out['disturbance_gain_error'])}\n")
+        w(f"  projection floor {fmt(out['projection_floor'])}\n")
+    if out.get("gain_error_per_horizon") is not None:
+        w("  gain error per horizon " + ", ".join(fmt(v) for v in out["gain_error_per_horizon"]) + "\n")
 
 
 def _cmd_gains(args: argparse.Namespace) -> int:
@@ -188,7 +217,13 @@ def build_parser() -> OneLineParser:
     le = sub.add_parser("learn", help="learn one game online and compare it with the ground truth (Figure 2)")
     le.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
     le.add_argument("--learner", choices=("paper", "consistent"), default="paper")
-    le.add_argument("--episodes", type=int, default=1)
+    le.add_argument("--episodes", type=int, default=1, help="horizons: episodes, or horizons of the online run")
+    le.add_argument("--protocol", choices=("episodes", "online"), default="episodes",
+                    help="episodes: every horizon restarts at x0; online: one continuous run, no resets")
+    le.add_argument("--dwell", type=float, default=None, help="trigger dwell in seconds (default: the scenario's, 0)")
+    le.add_argument("--max-gain-error", type=float, default=0.10)
+    le.add_argument("--max-integrated-error", type=float, default=0.05)
+    le.add_argument("--max-disturbance-error", type=float, default=0.20)
     le.add_argument("--seed", type=int, default=0)
     le.add_argument("--plot", default=None, help="write Figure 2 (a)-(g) to this PNG")
     le.add_argument("--json", action="store_true", help="print one JSON object on stdout")

@@ -1,9 +1,18 @@
-"""``rrtqx-verify learn``: one game learned online, measured against the ground truth (Figure 2)."""
+"""``rrtqx-verify learn``: one game learned online, measured against the ground truth (Figure 2).
+
+The summary compares the learned gains with the saddle point and ends in a ``verdict``: the
+learner converged when the control actor's gain error is within ``max_gain_error`` (time
+average) and ``max_integrated_error`` (integrated), and the disturbance actor's within
+``max_disturbance_error``. Everything that keeps a run from that is a finding listed in
+``verdict.failures`` with one line each: a threshold missed, a gain the data cannot identify, a
+critic not solved yet, a divergence, a game without saddle point.
+"""
 
 from __future__ import annotations
 
 import io
 import time
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
@@ -12,17 +21,102 @@ from rrtqx.errors import NoSaddlePoint
 from rrtqx.game import GameRun, learner_config, run_game
 from rrtqx.io import atomic_write_bytes
 from rrtqx.scenario import Scenario
-from rrtqx_verify.compare import compare_run
+from rrtqx_verify.compare import compare_run, gain_errors
 from rrtqx_verify.riccati import solve_riccati
 
-__all__ = ["learn_summary", "plot_figure2", "PAPER_FIGURE2"]
+__all__ = ["learn_summary", "plot_figure2", "PAPER_FIGURE2", "Thresholds", "verdict_line"]
 
 #: What Section VI-A prints for Figure 2.
 PAPER_FIGURE2 = {"events": 61, "min_inter_event_time": 0.11, "mean_inter_event_time": 0.24}
 
 
+@dataclass(frozen=True)
+class Thresholds:
+    """What counts as having learned the saddle point."""
+
+    max_gain_error: float = 0.10
+    max_integrated_error: float = 0.05
+    max_disturbance_error: float = 0.20
+
+
+def _run_record(run: GameRun, scenario: Scenario, learner: str, protocol: str) -> dict[str, Any]:
+    basis = run.learner_obj.basis
+    basis_spec = {"constant": "constant", "legendre": f"legendre:{basis.K}", "hat": f"hat:{basis.K - 1}"}[basis.kind]
+    ok = run.status == "ok"
+    out: dict[str, Any] = {
+        "scenario": scenario.name, "learner": learner, "protocol": protocol, "episodes": int(run.episodes),
+        "status": run.status, "failure": run.failure,
+        "events": run.events[-1], "events_per_episode": run.events,
+        "min_inter_event_time": run.min_inter_event_time[-1], "mean_inter_event_time": run.mean_inter_event_time[-1],
+        "threshold_nonpositive_samples": run.threshold_nonpositive[-1],
+        "threshold_nonpositive_per_episode": run.threshold_nonpositive,
+        "samples_per_episode": int(run.t.size - 1),
+        "dwell": float(run.learner_obj.cfg.dwell),
+        "cost": run.costs[-1] if ok else None, "costs_per_episode": run.costs,
+        "time_basis": basis_spec, "buffer_rank": run.buffer_rank, "buffer_size": run.buffer_size,
+    }
+    if hasattr(run.learner_obj, "diagnostics"):
+        diag = run.learner_obj.diagnostics()
+        out["critic"] = diag["critic"]
+        out["excitation"] = diag["excitation"]
+        out["identifiable"] = {g: v["identifiable"] for g, v in diag["critic"]["groups"].items()}
+        out["buffer_columns"] = diag["buffer_columns"]
+    return out
+
+
+def _compare(run: GameRun, sol, out: dict[str, Any]) -> None:
+    keys = ("gain_error", "gain_error_integrated", "critic_gain_error", "critic_gain_error_integrated",
+            "disturbance_gain_error", "disturbance_gain_error_integrated", "critic_kernel_error", "projection_floor",
+            "projection_floor_integrated", "projection_floor_disturbance", "fixed_point_residuals")
+    if sol is None or run.status != "ok" or run.t_w.size == 0:
+        out.update({k: None for k in keys})
+        return
+    out.update(compare_run(run, sol, out["time_basis"]))
+    if out.get("identifiable", {}).get("L") is False:  # nothing was learned of L: do not print an error for it
+        out["disturbance_gain_error"] = out["disturbance_gain_error_integrated"] = None
+    if run.actor_gains:
+        Ks = sol.K_at(run.actor_gain_times)
+        out["gain_error_per_horizon"] = [gain_errors(G, Ks)[0] for G in run.actor_gains]
+
+
+def _verdict(out: dict[str, Any], th: Thresholds) -> dict[str, Any]:
+    fails: list[str] = []
+    if out.get("note"):
+        fails.append(out["note"])
+    if out["status"] != "ok":
+        fails.append(out["failure"])
+    crit = out.get("critic")
+    if crit is not None and not crit["solved"]:
+        fails.append(f"the critic is not solved: {crit['reason']}")
+    if out.get("identifiable", {}).get("L") is False:
+        fails.append("the disturbance gain is not identifiable from the data: " + crit["groups"]["L"]["reason"])
+    if not fails:
+        for key, lim in (("gain_error", th.max_gain_error), ("gain_error_integrated", th.max_integrated_error),
+                         ("disturbance_gain_error", th.max_disturbance_error)):
+            v = out.get(key)
+            if v is not None and v > lim:
+                fails.append(f"{key} {v:.3g} > {lim:g}")
+    res = {"converged": not fails, "failures": fails, "thresholds": asdict(th)}
+    per = out.get("gain_error_per_horizon")
+    if per is not None:
+        hits = [i + 1 for i, v in enumerate(per) if v <= th.max_gain_error]
+        res["first_horizon_within_gain_threshold"] = hits[0] if hits else None
+    return res
+
+
+def verdict_line(out: dict[str, Any]) -> str:
+    """One line saying whether the learner learned the saddle point, and if not, why."""
+    head = f"{out['learner']} learner on {out['scenario']} ({out['protocol']}, {out['episodes']} horizon(s))"
+    v = out["verdict"]
+    if v["converged"]:
+        return (f"{head}: learned the saddle point (gain error {out['gain_error']:.3g}, integrated "
+                f"{out['gain_error_integrated']:.3g}, disturbance {out['disturbance_gain_error']:.3g})")
+    return f"{head}: did not learn the saddle point: " + "; ".join(v["failures"])
+
+
 def learn_summary(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed: int = 0,
-                  plot: str | None = None) -> dict[str, Any]:
+                  plot: str | None = None, protocol: str = "episodes", thresholds: Thresholds | None = None,
+                  **options: Any) -> dict[str, Any]:
     """Run the learner on the scenario's game and compare it with the truth.
 
     Parameters
@@ -32,50 +126,40 @@ def learn_summary(scenario: Scenario, learner: str = "paper", episodes: int = 1,
     learner : {"paper", "consistent"}
         Which learner.
     episodes : int
-        Number of episodes (weights carried over).
+        Number of horizons (episodes, or horizons of the online run).
     seed : int
         Seed of every random choice.
     plot : str, optional
         Write Figure 2 (a)-(g) to this PNG file.
+    protocol : {"episodes", "online"}
+        See :mod:`rrtqx.game`.
+    thresholds : Thresholds, optional
+        What counts as converged (default :class:`Thresholds`).
+    **options
+        :class:`~rrtqx.learning.config.LearnerConfig` fields to override (``dwell``, ...).
     """
+    th = thresholds or Thresholds()
     t0 = time.perf_counter()
-    run = run_game(scenario, learner=learner, episodes=episodes, seed=seed)
+    run = run_game(scenario, learner=learner, episodes=episodes, seed=seed, protocol=protocol, **options)
     t_learn = time.perf_counter() - t0
     cfg = learner_config(scenario)
-    basis = run.learner_obj.basis
-    basis_spec = "constant" if basis.kind == "constant" else f"legendre:{basis.K}"
-    out: dict[str, Any] = {
-        "scenario": scenario.name,
-        "learner": learner,
-        "episodes": int(episodes),
-        "events": run.events[-1],
-        "events_per_episode": run.events,
-        "min_inter_event_time": run.min_inter_event_time[-1],
-        "mean_inter_event_time": run.mean_inter_event_time[-1],
-        "cost": run.costs[-1],
-        "costs_per_episode": run.costs,
-        "time_basis": basis_spec,
-        "buffer_rank": run.buffer_rank,
-        "buffer_size": run.buffer_size,
-    }
+    out = _run_record(run, scenario, learner, protocol)
     if scenario.name == "paper-vi-a":
         out["paper"] = dict(PAPER_FIGURE2)
     sol = None
-    keys = ("gain_error", "gain_error_integrated", "critic_gain_error", "disturbance_gain_error",
-            "critic_kernel_error", "projection_floor", "fixed_point_residuals")
     try:
-        sol = solve_riccati(scenario.problem, np.linspace(0.0, scenario.problem.T, 2001))
+        sol = solve_riccati(scenario.problem, np.linspace(0.0, scenario.problem.T, 2001), backend="auto")
     except NoSaddlePoint as exc:
         out["saddle_value"] = None
-        for k in keys:
-            out[k] = None
+        _compare(run, None, out)
         out["note"] = (f"no ground truth: {exc}. The learner ran and its trigger statistics are reported; "
-                       f"there is no saddle point to converge to.")
+                       f"there is no saddle point to converge to")
     else:
         out["saddle_value"] = sol.value(scenario.game.x0 - scenario.game.x_r)
-        out.update(compare_run(run, sol, basis_spec))
+        _compare(run, sol, out)
+    out["verdict"] = _verdict(out, th)
     out["timing"] = {"wall_time_s": time.perf_counter() - t0, "learning_wall_time_s": t_learn,
-                     "simulated_s_per_wall_s": episodes * cfg.T / max(t_learn, 1e-9)}
+                     "simulated_s_per_wall_s": run.episodes * cfg.T / max(t_learn, 1e-9)}
     if plot:
         plot_figure2(run, sol, plot, title=f"{scenario.name}, learner {learner}")
     return out
@@ -83,6 +167,9 @@ def learn_summary(scenario: Scenario, learner: str = "paper", episodes: int = 1,
 
 def plot_figure2(run: GameRun, sol, path: str, title: str = "") -> None:
     """Figure 2 (a)-(g): states, controls, error gap vs threshold, inter-event times, weights.
+
+    Samples where the threshold (41) is not positive are drawn as red ticks along the bottom of
+    panel (c) (and counted in its legend), never clipped onto the curve.
 
     Parameters
     ----------
@@ -107,8 +194,14 @@ def plot_figure2(run: GameRun, sol, path: str, title: str = "") -> None:
     ax[0].set_title("(a) states x - x_r")
     ax[1].plot(t[1:], run.u)
     ax[1].set_title("(b) controls u")
-    ax[2].semilogy(t[1:], np.maximum(run.gap, 1e-12), label="||e||^2 (2)")
-    ax[2].semilogy(t[1:], np.maximum(run.threshold, 1e-12), label="threshold (41)")
+    pos = run.threshold > 0
+    gap = np.where(run.gap > 0, run.gap, np.nan)
+    ax[2].semilogy(t[1:], gap, label="||e||^2 (2)")
+    ax[2].semilogy(t[1:], np.where(pos, run.threshold, np.nan), label="threshold (41)")
+    if (~pos).any():
+        lo = np.nanmin(np.concatenate([gap[np.isfinite(gap)], run.threshold[pos], [1.0]]))
+        ax[2].plot(t[1:][~pos], np.full(int((~pos).sum()), lo), "|", color="red", ms=8,
+                   label=f"threshold <= 0 ({int((~pos).sum())} samples)")
     ax[2].legend()
     ax[2].set_title("(c) error gap and threshold")
     ev = run.event_times
@@ -116,18 +209,18 @@ def plot_figure2(run: GameRun, sol, path: str, title: str = "") -> None:
         iet = np.diff(np.concatenate([[0.0], ev]))
         ax[3].stem(ev, iet)
     ax[3].set_title(f"(d) inter-event times ({ev.size} events)")
-    ax[4].plot(run.t_w, run.Wc.reshape(len(run.t_w), -1), lw=0.7)
+    nw = len(run.t_w)
+    if nw:
+        ax[4].plot(run.t_w, run.Wc.reshape(nw, -1), lw=0.7)
+        ax[5].plot(run.t_w, run.K_actor.reshape(nw, -1), lw=0.9)
+        ax[6].plot(run.t_w, run.L_actor.reshape(nw, -1), lw=0.9)
+        ax[7].plot(run.t_w, run.Wa.reshape(nw, -1)[:, :64], lw=0.7)
+        if sol is not None:
+            ax[5].plot(run.t_w, sol.K_at(run.t_w).reshape(nw, -1), "k--", lw=0.8)
+            ax[6].plot(run.t_w, sol.L_at(run.t_w).reshape(nw, -1), "k--", lw=0.8)
     ax[4].set_title("(e) critic weights W_c")
-    kd = run.K_actor.reshape(len(run.t_w), -1)
-    ax[5].plot(run.t_w, kd, lw=0.9)
-    if sol is not None:
-        ax[5].plot(run.t_w, sol.K_at(run.t_w).reshape(len(run.t_w), -1), "k--", lw=0.8)
     ax[5].set_title("(f) control actor gain -W_a' mu (dashed: K*)")
-    ax[6].plot(run.t_w, run.L_actor.reshape(len(run.t_w), -1), lw=0.9)
-    if sol is not None:
-        ax[6].plot(run.t_w, sol.L_at(run.t_w).reshape(len(run.t_w), -1), "k--", lw=0.8)
     ax[6].set_title("(g) disturbance actor gain W_d' xi (dashed: L*)")
-    ax[7].plot(run.t_w, run.Wa.reshape(len(run.t_w), -1), lw=0.7)
     ax[7].set_title("control actor weights W_a")
     for a in ax:
         a.set_xlabel("t [s]")

@@ -173,48 +173,15 @@ def test_projection_floor_decreases_with_richer_basis(vib_run):
     assert f9 < 0.02 < 0.5 < f0
 
 
-def test_consistent_regression_holds_the_truth():
-    """The off-policy integral HJI of the consistent learner is satisfied by the truth on recorded data."""
-    import rrtqx.learning.consistent as C
-
-    sc = load_scenario("paper-vi-b-game")
-    sol = solve_riccati(sc.problem, np.linspace(0, 10, 2001))
-    run = run_game(sc, "consistent", 1, seed=0, time_basis="legendre:11")  # fit floor ~3e-4
-    lr = run.learner_obj
-    t = np.linspace(0, 10, 4001)
-    Bm = lr.basis(t)
-
-    def fit(G):
-        W = np.linalg.lstsq(Bm, G.reshape(len(t), -1), rcond=None)[0]
-        return W.reshape((lr.K,) + G.shape[1:])
-
-    WK, WL, WP = fit(sol.K_at(t)), fit(sol.L_at(t)), fit(sol.P_at(t))
-    dm = lr.data[0]
-    W_, K, n, m, q = len(dm["Mx"]), lr.K, 4, 2, 1
-    S = dm["S"]
-    S2 = S.reshape(W_ * K * n, K * n)
-    Vx = dm["Ux"] + (S2 @ WK.transpose(0, 2, 1).reshape(K * n, m)).reshape(W_, K, n, m).transpose(0, 1, 3, 2)
-    Wx = dm["Dx"] - (S2 @ WL.transpose(0, 2, 1).reshape(K * n, q)).reshape(W_, K, n, q).transpose(0, 1, 3, 2)
-    FK = -np.einsum("ab,wkbi->wkai", lr.R, Vx).reshape(W_, -1)
-    FL = -lr.gamma2 * Wx.reshape(W_, -1)
-    Gq = np.einsum("kmi,mr,lrj->kilj", WK, lr.R, WK) - lr.gamma2 * np.einsum("kqi,lqj->kilj", WL, WL)
-    y = -0.5 * (dm["Mx"] + S.reshape(W_, -1) @ Gq.ravel())
-    vP = np.stack([WP[k][lr.xfeat.i, lr.xfeat.j] for k in range(K)]).ravel()
-    A = np.hstack([dm["Prow"], FK, FL])
-    res = A @ np.concatenate([vP, WK.ravel(), WL.ravel()]) - y
-    assert np.linalg.norm(res) / np.linalg.norm(y) < 2e-3
-    # and a flipped sign on the K block breaks it
-    res_bad = A @ np.concatenate([vP, -WK.ravel(), WL.ravel()]) - y
-    assert np.linalg.norm(res_bad) / np.linalg.norm(y) > 0.1
-    assert C.DEFAULT_BASIS.startswith("legendre")
-
-
 def test_learn_cli_paper_vi_a(capsys):
     from rrtqx_verify.cli import main
 
     rc = main(["learn", "paper-vi-a", "--json"])
-    d = json.loads(capsys.readouterr().out)
-    assert rc == 0
+    cap = capsys.readouterr()
+    d = json.loads(cap.out)
+    assert rc == 1  # a finding: gamma = 0.1 has no saddle point to learn
+    assert "no ground truth" in cap.err and len(cap.err.strip().splitlines()) == 1
+    assert not d["verdict"]["converged"]
     for k in ("learner", "episodes", "events", "min_inter_event_time", "mean_inter_event_time", "cost",
               "saddle_value", "gain_error", "gain_error_integrated", "critic_gain_error", "disturbance_gain_error",
               "critic_kernel_error", "projection_floor", "fixed_point_residuals", "timing"):

@@ -36,6 +36,7 @@ from rrtqx.experiments.executors import map_tasks
 from rrtqx.game import learner_config, make_learner
 from rrtqx.navigation import kinodynamic_distance
 from rrtqx.plant import LinearPlant
+from rrtqx.timegrid import step_lengths
 from rrtqx.scenario import Scenario
 
 __all__ = ["sweep_grid", "sweep_chunk", "run_sweep", "analyse"]
@@ -91,10 +92,10 @@ def sweep_chunk(task: tuple) -> np.ndarray:
     d = np.zeros((B, p.q))
     dkin = np.zeros(B)
     active = np.ones(B, dtype=bool)
-    for _ in range(cfg.steps):
+    for h in step_lengths(cfg.T, cfg.dt):
         u = lrn.control()
-        xbar = plant.step(xbar, u, d)
-        lrn.observe(xbar, u, d)
+        xbar = plant.step(xbar, u, d, h)
+        lrn.observe(xbar, u, d, h)
         drob = kinodynamic_distance(xbar0, xbar)
         dkin = np.where(active, np.maximum(dkin, drob), dkin)
         if until == "window":

@@ -26,15 +26,20 @@ def _rank(Om, count):
 
 
 @njit(cache=True)
-def paper_observe(k, t, dt, x, u, d, x_prev, b, db, do_record,
+def paper_observe(k, t, dt, span, x, u, d, x_prev, b, db, do_record,
                   # constants
                   M, R, R_inv, P_T, D, gamma2, fi, fj, fscale, wscale,
                   alpha_c, alpha_a, alpha_d, e2_sign, use_e2, dist_measured, blocks_known,
-                  lminM, lminR, denom, one_minus_beta2, upper_bar, w, rank_target,
+                  lminM, lminR, denom, one_minus_beta2, upper_bar, dwell, w, rank_target,
                   # state (mutated)
                   Wc, Wa, Wd, C, ringPhi, ringC, ringX, xhat, u_hold, d_hat,
                   buf_omega, buf_const, buf_norm, buf_count, recording,
-                  events, last_event_t, min_iet, sum_iet, gap_out, thr_out, ev_out):
+                  events, last_event_t, min_iet, sum_iet, thr_nonpos, gap_out, thr_out, ev_out):
+    """One sample of the paper's learner for every game of the batch (Algorithms 3 and 4).
+
+    ``dt`` is the length of the step just taken, ``span`` the time covered by the Bellman window
+    (``w`` steps back), ``dwell`` the trigger's time regularisation (0: (41) as printed).
+    """
     B, n = x.shape
     m = u.shape[1]
     q = d.shape[1]
@@ -126,7 +131,7 @@ def paper_observe(k, t, dt, x, u, d, x_prev, b, db, do_record,
             if c < buf_omega.shape[1]:
                 dU = np.zeros(N)
                 for i in range(n):
-                    dU[i] = (x[bi, i] - ringX[old, bi, i]) / (w * dt)
+                    dU[i] = (x[bi, i] - ringX[old, bi, i]) / span
                 oo = 0.0
                 for kk in range(K):
                     for a in range(p):
@@ -192,9 +197,11 @@ def paper_observe(k, t, dt, x, u, d, x_prev, b, db, do_record,
         for j in range(q):
             dd += d_hat[bi, j] * d_hat[bi, j]
         thr = (one_minus_beta2[bi] * lminM * xx + lminR * uu - gamma2 * dd) / denom
+        if thr <= 0.0:
+            thr_nonpos[bi] += 1
         gap_out[bi] = gap
         thr_out[bi] = thr
-        ev = gap >= upper_bar * thr
+        ev = gap >= upper_bar * thr and (t - last_event_t[bi]) >= dwell * (1.0 - 1e-9)
         ev_out[bi] = ev
         if ev:
             # control actor jump (36)

@@ -15,7 +15,10 @@ normalisations of (35) differ.
 vector ``b(t)`` of K scalar functions; the critic is ``nu(t)' W_c = (b(t) (x) I_p)' W_c``, i.e.
 ``vech(Qbar(t))/2 = sum_k b_k(t) W_c[k]``; the actors alike with ``I_n``. ``"constant"`` (K = 1,
 ``b = 1``) is the square ``nu in R^{p x p} = I`` of the paper's printed dimensions;
-``"legendre:K"`` uses Legendre polynomials of degree < K in ``s = 2 t / T - 1``.
+``"legendre:K"`` uses Legendre polynomials of degree < K in ``s = 2 t / T - 1``; ``"hat:N"`` the
+piecewise-linear hat functions on N equal intervals of [0, T] (K = N + 1 nodes ``t_k = k T / N``,
+``b_k(t_k) = 1``): a local basis whose weights are the nodal values of the function, so it follows
+any continuous gain history to ``O((T/N)^2)`` (the consistent learner's actors use it).
 """
 
 from __future__ import annotations
@@ -85,7 +88,7 @@ class TimeBasis:
 
     Parameters
     ----------
-    kind : {"constant", "legendre"}
+    kind : {"constant", "legendre", "hat"}
         Family.
     K : int
         Number of functions.
@@ -102,14 +105,39 @@ class TimeBasis:
         t = np.asarray(t, dtype=float)
         if self.kind == "constant":
             return np.ones(t.shape + (1,))
+        if self.kind == "hat":
+            k, s = self.cell(t)
+            out = np.zeros(t.shape + (self.K,))
+            np.put_along_axis(out, k[..., None], (1.0 - s)[..., None], axis=-1)
+            np.put_along_axis(out, (k + 1)[..., None], s[..., None], axis=-1)
+            return out
         s = 2.0 * t / self.T - 1.0
         return np.polynomial.legendre.legvander(s.ravel(), self.K - 1).reshape(t.shape + (self.K,))
+
+    def cell(self, t) -> tuple[np.ndarray, np.ndarray]:
+        """Hat basis: the interval index k in [0, N - 1] and the position s in [0, 1] of each t."""
+        N = self.K - 1
+        u = np.clip(np.asarray(t, dtype=float) / self.T, 0.0, 1.0) * N
+        k = np.minimum(np.floor(u).astype(np.int64), N - 1)
+        return k, u - k
+
+    @property
+    def nodes(self) -> np.ndarray:
+        """Hat basis: the node times ``k T / N``."""
+        return np.linspace(0.0, self.T, self.K)
 
     def derivative(self, t) -> np.ndarray:
         """db/dt, shape ``t.shape + (K,)``."""
         t = np.asarray(t, dtype=float)
         if self.kind == "constant":
             return np.zeros(t.shape + (1,))
+        if self.kind == "hat":
+            k, _ = self.cell(t)
+            out = np.zeros(t.shape + (self.K,))
+            slope = (self.K - 1) / self.T
+            np.put_along_axis(out, k[..., None], np.full(k.shape + (1,), -slope), axis=-1)
+            np.put_along_axis(out, (k + 1)[..., None], np.full(k.shape + (1,), slope), axis=-1)
+            return out
         s = 2.0 * t / self.T - 1.0
         V = np.zeros(t.shape + (self.K,))
         for k in range(1, self.K):
@@ -120,7 +148,7 @@ class TimeBasis:
 
 
 def parse_time_basis(spec: str, T: float) -> TimeBasis:
-    """Parse ``"constant"`` or ``"legendre:K"`` into a :class:`TimeBasis`.
+    """Parse ``"constant"``, ``"legendre:K"`` or ``"hat:N"`` into a :class:`TimeBasis`.
 
     Parameters
     ----------
@@ -136,11 +164,12 @@ def parse_time_basis(spec: str, T: float) -> TimeBasis:
     """
     if spec == "constant":
         return TimeBasis("constant", 1, T)
-    if spec.startswith("legendre:"):
-        try:
-            K = int(spec.split(":", 1)[1])
-        except ValueError:
-            K = 0
-        if K >= 1:
-            return TimeBasis("legendre", K, T)
-    raise ParameterError(f"time_basis: expected 'constant' or 'legendre:K' with K >= 1; found {spec!r}")
+    for kind, lo in (("legendre", 1), ("hat", 1)):
+        if spec.startswith(kind + ":"):
+            try:
+                K = int(spec.split(":", 1)[1])
+            except ValueError:
+                K = 0
+            if K >= lo:
+                return TimeBasis(kind, K + 1 if kind == "hat" else K, T)
+    raise ParameterError(f"time_basis: expected 'constant', 'legendre:K' (K >= 1) or 'hat:N' (N >= 1); found {spec!r}")

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from rrtqx.errors import ParameterError
+from rrtqx.timegrid import sample_times, step_count
 
 __all__ = ["LearnerConfig", "PAPER_OPTIONS"]
 
@@ -53,6 +54,9 @@ class LearnerConfig:
         Trigger constants of (41).
     upper_bar : float
         Fraction of the threshold (41) at which an event fires (Section VI-A: 0.95).
+    dwell : float
+        Time regularisation of the trigger: no event fires less than ``dwell`` seconds after the
+        previous one (default 0: (41) as printed). See :mod:`rrtqx.learning.trigger`.
     bellman_window : float
         Delta t of (26) and (28), seconds.
     time_basis : str
@@ -89,6 +93,7 @@ class LearnerConfig:
     L: float
     L1: float
     upper_bar: float = 0.95
+    dwell: float = 0.0
     bellman_window: float = 0.01
     time_basis: str = "constant"
     doubling: str = "features"
@@ -114,6 +119,9 @@ class LearnerConfig:
         if self.bellman_window < self.dt:
             raise ParameterError(f"learning.bellman_window: expected at least one step dt = {self.dt:g}; "
                                  f"found {self.bellman_window:g}")
+        if not (np.isfinite(self.dwell) and self.dwell >= 0.0):
+            raise ParameterError(f"trigger.dwell: expected a non-negative number of seconds; found {self.dwell}")
+        step_count(self.T, self.dt)
         if self.episodes < 1:
             raise ParameterError(f"episodes: expected a positive integer; found {self.episodes}")
 
@@ -124,8 +132,12 @@ class LearnerConfig:
 
     @property
     def steps(self) -> int:
-        """Number of sampling steps in one episode."""
-        return int(round(self.T / self.dt))
+        """Number of sampling steps in one horizon (the last one shortened when T is not a multiple of dt)."""
+        return step_count(self.T, self.dt)
+
+    def sample_times(self, t0: float = 0.0) -> np.ndarray:
+        """Sample times of a horizon from ``t0`` to T (see :mod:`rrtqx.timegrid`)."""
+        return sample_times(self.T, self.dt, t0)
 
     @property
     def window_steps(self) -> int:

@@ -1,383 +1,374 @@
 """A consistent, off-policy learner of the finite-horizon game (``learner = "consistent"``).
 
-Our own contribution beside the paper's learner (:mod:`rrtqx.learning.paper`), keeping its
-event-triggered control actor, its flowing disturbance actor, its trigger (41) and its model-free
-wall; only the critic changes.
+Our own contribution beside the paper's learner (:mod:`rrtqx.learning.paper`): it keeps the
+paper's actor-critic structure (a critic of the Q-function (20), an event-triggered control actor,
+a flowing disturbance actor, the trigger (41), experience replay with a relaxed excitation
+condition) and its model-free wall, and replaces the critic's update law by one whose fixed point
+is the saddle point whatever the data.
 
 **Why the paper's critic cannot converge to the truth.** Its integral Bellman error e_c1 holds at
-the truth only along ``u = u*`` and ``d = d*`` (the residual is ``int (Q* - V*)`` plus the change
-of ``Q* - V* = 1/2|u - u*|_R^2 - 1/2 gamma^2 |d - d*|^2``), e_c2 forces ``Qhat(t) = 1/2 x'P(T)x`` at
-every t, and the buffer errors use ``dQ/dx`` in place of ``dV/dx``. See
-:func:`rrtqx_verify.compare.fixed_point_residuals`.
+the truth only along ``u = u*`` and ``d = d*``, e_c2 forces ``Qhat(t) = 1/2 x'P(T)x`` at every t, and
+the buffer errors use ``dQ/dx`` in place of ``dV/dx`` (see
+:func:`rrtqx_verify.compare.fixed_point_residuals`).
 
-**The off-policy integral HJI used here.** Along any trajectory of (1), whatever u and d are
-applied, with ``V_i = 1/2 x' P_i(t) x`` the value of the policies ``u = -K_i x``, ``d = L_i x``,
-and ``v = u + K_i x``, ``w = d - L_i x``:
+**Critic** (:mod:`rrtqx.learning.hamiltonian`). The replay buffer keeps, as normal equations, one
+integral equation per Bellman window (``bellman_window`` seconds, Delta t of (26)): the change of
+every quadratic form ``1/2 x'Ex`` over the window against the measured integrals of ``x (x) x``,
+``x (x) u`` and ``x (x) d``. Least squares gives the map ``E -> (EA + A'E, EB, EF)`` (the blocks of the
+kernel (20)) without forming A, B or F; the critic's ``P(t)`` is the learned game Riccati equation
+(11) integrated backward from ``P(T)``, and ``K(t) = R^-1 (P B)'``, ``L(t) = gamma^-2 (P F)'``. The
+identity holds for any applied u and measured d (off-policy), so data of every horizon, BVP and
+probing level pool into one buffer. The critic is solved every ``solve_every`` seconds (default
+T/4) while the probe is on or no critic has been learned yet, and at the end of every horizon.
+Until a solve succeeds the actors keep their initial (zero) gains and the output says
+``solved: false`` with the reason.
 
-    1/2 x'P_{i+1}x |_{t1}^{t2} - int (R v)' K_{i+1} x dt - gamma^2 int w' L_{i+1} x dt
-        = -1/2 int x'(M + K_i'R K_i - gamma^2 L_i'L_i) x dt,
+**Probing** (:mod:`rrtqx.learning.excitation`): a multisine on every input whose amplitude starts
+cost-balanced (``a0 = sqrt(x0'Mx0 / tr R)``) and adapts to the regression's own conditioning; it
+stops for good once the buffer is informative (the paper's relaxed PE). ``probe=False`` at a
+reset turns it off for that horizon (the evaluation episode of a multi-episode run).
 
-where ``K_{i+1} = R^-1 B'P_{i+1}`` and ``L_{i+1} = gamma^-2 F'P_{i+1}`` (derivation: write
-``x' = (A - BK_i + FL_i)x + Bv + Fw`` and use the Lyapunov ODE of the evaluated policies). It is
-linear in ``(P_{i+1}, K_{i+1}, L_{i+1})``, needs no A, B, F, holds for any applied u and measured d
-(off-policy), and its fixed point is the game Riccati solution (simultaneous policy iteration,
-Newton's method on (11)). ``P(T) = P_T`` is imposed exactly as an equality constraint.
+**Actors.** Both live on the hat basis ``mu(t) = xi(t)`` of ``hat:N`` (N = min(steps, 400) intervals
+unless ``time_basis = "hat:N"`` is given), whose weights are nodal gains, and start at zero (no
+prior knowledge). Their targets are the critic's nodal gains: ``W_a* = -K_hat(t_k)'`` and
+``W_d* = L_hat(t_k)'``. The control actor jumps only at events, by the gradient of
+``1/2 ||W_a - W_a*||^2`` over the whole horizon (rather than (36)'s error at the current state):
+``W_a+ = W_a - alpha_a (W_a - W_a*)``; between events the control *value* ``W_a' mu(r_j) xhat`` is
+held (intermittent control). The disturbance actor flows continuously,
+``dW_d/dt = -alpha_d (W_d - W_d*)`` (integrated exactly over each sample; cf. (37)). Both are kept
+lazily as ``W = W* + c (W0 - W*)`` with one scalar c per actor, so a sample costs O(n (m + q)).
 
-**Time basis.** ``vech(P(t))``, K(t) and L(t) are expanded on Legendre polynomials of degree
-< ``K`` in ``2t/T - 1`` (``time_basis = "legendre:K"``, default K = 11: the projection floor of the
-gain on paper-vi-b-game is then about 7e-4; L(t) uses the first 6, since only the measured d
-excites it, see ``rrtqx-verify learn``).
-
-**Data and solver.** The replay buffer keeps every sample of every episode; windows of
-``window`` seconds give one equation each. Per window the moments ``int b_k b_l x x'``,
-``int b_k u x'`` and ``int b_k d x'`` are computed once (midpoint rule over the samples, exact
-for the zero-order-hold inputs up to O(dt^2)), so each policy-iteration step is a small
-least-squares problem with scaled columns, solved through its KKT system with the terminal
-constraint. The critic is solved at the end of every episode.
-
-**Excitation.** B is small in (44) (0.025), so the probing signal is a sum of sinusoids of
-amplitude ``probe_amplitude`` (default 100, i.e. about 2.5 m/s^2 of acceleration) on every input,
-in every episode but the last of a multi-episode run.
-
-**Actors.** Both keep the structure of (36) and (37) with the error taken over the whole horizon
-instead of at the current state: at an event the control actor jumps by the gradient of
-``1/2 sum_k ||W_a[k] - W_a*[k]||^2`` (proportional to ``int ||W_a' mu(t) + K_hat(t)||_F^2 dt`` for the
-Legendre basis), ``W_a+ = W_a - alpha_a (W_a - W_a*)``; between events it is constant. The
-disturbance actor flows by ``dW_d/dt = -alpha_d (W_d - W_d*)``. The targets come from the critic,
-which is fixed during an episode.
+**Trigger** (41) as printed with the upper bar, on the previous sample's ``d_hat`` (Algorithm 3's
+order), and an optional dwell (``LearnerConfig.dwell``, :mod:`rrtqx.learning.trigger`). Samples
+where the threshold is not positive are counted (``threshold_nonpositive_samples``).
 """
 
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
 
-from rrtqx.errors import ParameterError, SolverFailure
+from rrtqx.errors import ParameterError
+from rrtqx.learning._consistent_kernel import actor_gain, consistent_observe, flush_windows, probe_into
 from rrtqx.learning.basis import QuadraticFeatures, TimeBasis, parse_time_basis
 from rrtqx.learning.config import LearnerConfig
+from rrtqx.learning.excitation import ExcitationRule, ProbeState, draw_probe
+from rrtqx.learning.hamiltonian import CriticSolution, RegressionLayout, solve_critic
 from rrtqx.learning.trigger import TriggerConstants
 
-__all__ = ["ConsistentLearner"]
+__all__ = ["ConsistentLearner", "MAX_ACTOR_INTERVALS"]
 
-DEFAULT_BASIS = "legendre:11"
-DEFAULT_WINDOW = 0.02
-DEFAULT_PROBE = 100.0
-DEFAULT_DISTURBANCE_BASIS = 6
-PI_ITERATIONS = 12
-EARLY_PI_ITERATIONS = 12  # capping it changes the fixed point reached in the weak directions (rank-deficient data)
-PI_TOL = 1e-6
-#: Tikhonov weight (relative to the mean eigenvalue of the scaled normal matrix).
-RIDGE = 1e-12
+#: Default number of hat intervals of the actors' time basis (fewer when the horizon has fewer steps).
+MAX_ACTOR_INTERVALS = 400
 
 
 class ConsistentLearner:
-    """Off-policy policy-iteration critic with the paper's event-triggered actors (batch of 1).
+    """Batch of B consistent learners (one replay buffer and critic per game).
 
     Parameters
     ----------
     config : LearnerConfig
-        Design constants. ``config.extra`` may set ``window`` (seconds), ``probe_amplitude``.
+        Design constants. ``config.extra`` may set ``solve_every`` (seconds) and ``excitation``
+        (an :class:`~rrtqx.learning.excitation.ExcitationRule`).
     batch : int
-        Must be 1.
+        Number of games stepping together.
     rng : numpy.random.Generator, optional
-        Random initial actor weights and probing phases.
-    beta : float, optional
-        Bandwidth parameter (default ``config.beta``).
+        Source of the probing signals.
+    beta : float or ndarray, optional
+        Per-game bandwidth parameters (default ``config.beta``).
     """
 
     name = "consistent"
 
     def __init__(self, config: LearnerConfig, batch: int = 1, rng: np.random.Generator | None = None, beta=None):
-        if batch != 1:
-            raise ParameterError(f"batch: the consistent learner runs one game at a time; found {batch}")
-        self.cfg = config
-        self.B = 1
-        self.rng = rng if rng is not None else np.random.default_rng(0)
         c = config
+        self.cfg = c
+        self.B = int(batch)
+        if self.B < 1:
+            raise ParameterError(f"batch: expected a positive integer; found {batch}")
+        self.rng = rng if rng is not None else np.random.default_rng(0)
         self.n, self.m, self.q, self.N = c.n, c.m, c.q, c.N
-        spec = c.time_basis if c.time_basis != "constant" else DEFAULT_BASIS
+        spec = c.time_basis if c.time_basis.startswith("hat:") else f"hat:{min(c.steps, MAX_ACTOR_INTERVALS)}"
         self.basis: TimeBasis = parse_time_basis(spec, c.T)
+        if self.basis.kind != "hat":
+            raise ParameterError(f"time_basis: the consistent learner's actors use 'hat:N'; found {c.time_basis!r}")
         self.K = self.basis.K
+        self.nodes = self.basis.nodes
         self.M, self.R = np.asarray(c.M, float), np.asarray(c.R, float)
-        self.R_inv = np.linalg.inv(self.R)
         self.P_T = np.asarray(c.P_T, float)
         self.gamma2 = float(c.gamma) ** 2
-        self.beta = float(c.beta if beta is None else beta)
+        self.beta = np.broadcast_to(np.asarray(c.beta if beta is None else beta, float), (self.B,)).copy()
+        if np.any(self.beta < 0) or np.any(self.beta >= 1):
+            raise ParameterError("beta: expected values in [0, 1)")
         self.trig = TriggerConstants(self.M, self.R, c.gamma, self.beta, c.L, c.L1, c.upper_bar)
-        self.window = float(c.extra.get("window", DEFAULT_WINDOW))
-        #: number of basis functions of L(t) (the disturbance gain is excited only by the measured d)
-        self.K_L = int(c.extra.get("disturbance_basis", DEFAULT_DISTURBANCE_BASIS))
-        self.probe_amplitude = float(c.extra.get("probe_amplitude", DEFAULT_PROBE))
-        self.dt = c.dt
-        self.xfeat = QuadraticFeatures(self.n, "features")
-        self.nP = self.xfeat.p
-        self.init_scale = c.init_scale
-        s = 0.1 * c.init_scale
-        self.Wa = s * self.rng.standard_normal((self.K, self.n, self.m))
-        self.Wd = s * self.rng.standard_normal((self.K, self.n, self.q))
-        # critic: P(t) = sum_k b_k P_k, K(t), L(t); start from zero gains
-        self.WP = np.zeros((self.K, self.n, self.n))
-        self.WP[0] = self.P_T
-        self.WK = np.zeros((self.K, self.m, self.n))
-        self.WL = np.zeros((self.K, self.q, self.n))
-        self.solved = False
-        self.episodes_seen = 0
-        self.data: list[dict[str, np.ndarray]] = []
-        self.probe_w = self.rng.uniform(0.3, 6.0, size=(self.m, 6))
-        self.probe_phi = self.rng.uniform(0.0, 2 * np.pi, size=(self.m, 6))
-        self.pi_iterations_last = 0
-        self.buf_count = np.zeros(1, dtype=np.int64)
+        self.layout = RegressionLayout(self.n, self.m, self.q)
+        self.feat = QuadraticFeatures(self.n, "features")
+        self.spw = c.window_steps
+        self.solve_every = float(c.extra.get("solve_every", c.T / 4.0))
+        if not self.solve_every > 0:
+            raise ParameterError(f"solve_every: expected a positive number of seconds; found {self.solve_every}")
+        self.rule = c.extra.get("excitation", ExcitationRule())
+        B, K, n, m, q, p, nP = self.B, self.K, self.n, self.m, self.q, self.layout.p, self.layout.nP
+        self.Wa0 = np.zeros((B, K, n, m)); self.WaT = np.zeros((B, K, n, m)); self.ca = np.ones(B)
+        self.Wd0 = np.zeros((B, K, n, q)); self.WdT = np.zeros((B, K, n, q)); self.cd = np.ones(B)
+        self.G = np.zeros((B, p, p)); self.Hs = np.zeros((B, p, nP)); self.Y = np.zeros((B, nP, nP))
+        self.rows = np.zeros(B, dtype=np.int64)
+        self.wtheta = np.zeros((B, p)); self.wxx = np.zeros(B); self.wxa = np.zeros((B, n))
+        self.wcount = np.zeros(B, dtype=np.int64)
+        self.probes = [ProbeState(self.rule) for _ in range(B)]
+        self.amp = np.zeros(B)
+        self.omega = np.ones((B, m, self.rule.components))
+        self.phase = np.zeros((B, m, self.rule.components))
+        self.solutions: list[CriticSolution | None] = [None] * B
+        self.solves = np.zeros(B, dtype=np.int64)
+        self.active = np.ones(B, dtype=bool)
+        self.thr_nonpos_total = np.zeros(B, dtype=np.int64)
+        self.horizons = 0
+        self.probe_on = True
+        self.t = 0.0
+        self._reset_stats(np.zeros((B, n)), 0.0)
 
-    # -- gains ------------------------------------------------------------------------
-    def gains(self, t: float):
-        """Actor gains ``W_a' mu(t)`` (1, m, n) and ``W_d' xi(t)`` (1, q, n)."""
+    # -- gains ----------------------------------------------------------------------------
+    def _actor(self, W0, WT, c, t):
         b = self.basis(t)
-        return (np.einsum("k,knm->mn", b, self.Wa)[None], np.einsum("k,knq->qn", b, self.Wd)[None])
+        W = WT + c[:, None, None, None] * (W0 - WT)
+        return np.einsum("k,bknm->bmn", b, W)
+
+    def gains(self, t: float):
+        """Actor gains ``W_a' mu(t)`` (B, m, n) and ``W_d' xi(t)`` (B, q, n)."""
+        return self._actor(self.Wa0, self.WaT, self.ca, t), self._actor(self.Wd0, self.WdT, self.cd, t)
+
+    def _critic_P(self, t: float, bi: int) -> np.ndarray | None:
+        sol = self.solutions[bi]
+        if sol is None or not sol.ok:
+            return None
+        v = sol.dense(np.clip(float(t), 0.0, self.cfg.T))
+        return v
 
     def critic_gains(self, t: float):
-        """The critic's ``K_hat(t)`` (u = -K x) and ``L_hat(t)`` (d = L x), each with a batch axis."""
-        b = self.basis(t)
-        return (np.einsum("k,kmn->mn", b, self.WK)[None], np.einsum("k,kqn->qn", b, self.WL)[None])
+        """The critic's ``K_hat(t)`` (u = -K x) and ``L_hat(t)`` (d = L x), shape (B, m, n), (B, q, n)."""
+        n, m, q, nP = self.n, self.m, self.q, self.layout.nP
+        Kc = np.zeros((self.B, m, n))
+        Lc = np.zeros((self.B, q, n))
+        R_inv = np.linalg.inv(self.R)
+        for bi in range(self.B):
+            v = self._critic_P(t, bi)
+            if v is None:
+                continue
+            Lm = self.solutions[bi].Lmap
+            Gu = (Lm[nP:nP + n * m] @ v).reshape(n, m)
+            Gd = (Lm[nP + n * m:] @ v).reshape(n, q)
+            Kc[bi] = R_inv @ Gu.T
+            Lc[bi] = Gd.T / self.gamma2
+        return Kc, Lc
 
     def value_matrix(self, t: float) -> np.ndarray:
-        """The critic's ``P_hat(t)``."""
-        return np.einsum("k,kij->ij", self.basis(t), self.WP)
+        """The critic's ``P_hat(t)`` (B, n, n); zero where no critic has been learned."""
+        P = np.zeros((self.B, self.n, self.n))
+        for bi in range(self.B):
+            v = self._critic_P(t, bi)
+            if v is not None:
+                P[bi, self.feat.i, self.feat.j] = v
+                P[bi, self.feat.j, self.feat.i] = v
+        return P
 
     def kernel(self, t: float) -> np.ndarray:
-        """The Q-function kernel (20) implied by ``(P_hat, K_hat, L_hat)``, shape (1, N, N).
+        """The Q-function kernel (20) of the critic, shape (B, N, N).
 
         ``Q_xx = P + K'RK - gamma^2 L'L``, ``Q_xu = K'R``, ``Q_xd = gamma^2 L'``, ``Q_uu = R``,
-        ``Q_dd = -gamma^2 I`` (the kernel of (20) rewritten with the Riccati equation).
+        ``Q_dd = -gamma^2 I`` ((20) with ``Pdot + M + PA + A'P`` replaced through (11)).
         """
         P = self.value_matrix(t)
-        Kh, Lh = (g[0] for g in self.critic_gains(t))
+        Kh, Lh = self.critic_gains(t)
         n, m = self.n, self.m
-        Q = np.zeros((self.N, self.N))
-        Q[:n, :n] = P + Kh.T @ self.R @ Kh - self.gamma2 * Lh.T @ Lh
-        Q[:n, n:n + m] = Kh.T @ self.R
-        Q[n:n + m, :n] = self.R @ Kh
-        Q[:n, n + m:] = self.gamma2 * Lh.T
-        Q[n + m:, :n] = self.gamma2 * Lh
-        Q[n:n + m, n:n + m] = self.R
-        Q[n + m:, n + m:] = -self.gamma2 * np.eye(self.q)
-        return Q[None]
+        Q = np.zeros((self.B, self.N, self.N))
+        Q[:, :n, :n] = P + np.swapaxes(Kh, 1, 2) @ self.R @ Kh - self.gamma2 * np.swapaxes(Lh, 1, 2) @ Lh
+        Q[:, :n, n:n + m] = np.swapaxes(Kh, 1, 2) @ self.R
+        Q[:, n:n + m, :n] = self.R @ Kh
+        Q[:, :n, n + m:] = self.gamma2 * np.swapaxes(Lh, 1, 2)
+        Q[:, n + m:, :n] = self.gamma2 * Lh
+        Q[:, n:n + m, n:n + m] = self.R
+        Q[:, n + m:, n + m:] = -self.gamma2 * np.eye(self.q)
+        return Q
 
     def weights(self, index: int = 0):
-        """Flattened critic (P_k, K_k, L_k), control actor and disturbance actor weights."""
-        Wc = np.concatenate([self.WP.ravel(), self.WK.ravel(), self.WL.ravel()])
-        return Wc, self.Wa.ravel(), self.Wd.ravel()
+        """Flattened critic (the learned map), control actor and disturbance actor weights of one game."""
+        sol = self.solutions[index]
+        Wc = sol.Lmap.ravel() if sol is not None and sol.Lmap is not None else np.zeros(self.layout.p * self.layout.nP)
+        c = self.ca[index]
+        Wa = self.WaT[index] + c * (self.Wa0[index] - self.WaT[index])
+        Wd = self.WdT[index] + self.cd[index] * (self.Wd0[index] - self.WdT[index])
+        return Wc, Wa.ravel(), Wd.ravel()
 
     def buffer_rank(self) -> np.ndarray:
-        """Rank of the last least-squares problem's regressor (one entry per batch element)."""
-        return np.array([getattr(self, "_last_rank", 0)])
+        """Numerical rank of each game's scaled regression (of ``p = nP + n m + n q`` columns)."""
+        out = np.zeros(self.B, dtype=int)
+        for bi in range(self.B):
+            d = np.sqrt(np.diag(self.G[bi]))
+            ok = d > 0
+            if ok.any():
+                Gs = self.G[bi][np.ix_(ok, ok)] / np.outer(d[ok], d[ok])
+                ev = np.linalg.eigvalsh(Gs)
+                out[bi] = int(np.sum(ev > 1e-13 * ev[-1]))
+        return out
 
-    # -- episode ----------------------------------------------------------------------
-    def reset(self, x0: np.ndarray, t0: float = 0.0) -> None:
-        """Start an episode at ``x0`` (1, n)."""
-        x0 = np.asarray(x0, float).reshape(1, self.n)
-        self.k, self.t = 0, float(t0)
+    @property
+    def buf_count(self) -> np.ndarray:
+        """Windows in each game's replay buffer."""
+        return self.rows
+
+    # -- horizon ------------------------------------------------------------------------
+    def _reset_stats(self, x0: np.ndarray, t0: float) -> None:
+        B = self.B
+        self.t = float(t0)
         self.xhat = x0.copy()
-        Ga, Gd = self.gains(self.t)
-        self.u_hold = Ga[0] @ x0[0]
-        self.u_hold = self.u_hold[None]
-        self.d_hat = (Gd[0] @ x0[0])[None]
-        steps = int(round((self.cfg.T - t0) / self.dt))
-        last = self.episodes_seen == self.cfg.episodes - 1 and self.cfg.episodes > 1
-        self.probing = not last
-        self._X = np.empty((steps + 1, self.n))
-        self._X[0] = x0[0]
-        self._U = np.empty((steps, self.m))
-        self._D = np.empty((steps, self.q))
-        self.C = np.zeros(1)
-        self.events = np.zeros(1, dtype=np.int64)
-        self.last_event_t = np.full(1, self.t)
-        self.min_iet = np.full(1, np.inf)
-        self.sum_iet = np.zeros(1)
-        self.gap = np.zeros(1)
-        self.threshold = np.zeros(1)
-        self.event_mask = np.zeros(1, dtype=bool)
         self.x_prev = x0.copy()
-        self.t0 = float(t0)
-        k_end = int(round((self.cfg.T - t0) / self.dt))
-        self.steps_left = k_end
-        tt = t0 + np.arange(k_end + 1) * self.dt
-        self._b = self.basis(tt)
-        self._bb = np.einsum("sk,sk->s", self._b, self._b)
-        self._Kc = np.einsum("sk,kmn->smn", self._b, self.WK)
-        self._Lc = np.einsum("sk,kqn->sqn", self._b, self.WL)
-        # actor targets in weight space: W_a'mu = -K_hat, W_d'xi = L_hat
-        self._Wa_target = -self.WK.transpose(0, 2, 1)
-        self._Wd_target = self.WL.transpose(0, 2, 1)
+        self.C = np.zeros(B)
+        self.events = np.zeros(B, dtype=np.int64)
+        self.last_event_t = np.full(B, self.t)
+        self.min_iet = np.full(B, np.inf)
+        self.sum_iet = np.zeros(B)
+        self.thr_nonpos = np.zeros(B, dtype=np.int64)
+        self.gap = np.zeros(B)
+        self.threshold = np.zeros(B)
+        self.event_mask = np.zeros(B, dtype=bool)
+        self.next_solve = self.t + self.solve_every
+
+    def reset(self, x0: np.ndarray, t0: float = 0.0, probe: bool = True) -> None:
+        """Start a horizon (a game, a BVP) at state ``x0`` (B, n) and game time ``t0``.
+
+        The sampled state and the held control are set (r_0 = t0), a fresh probe is drawn
+        (``probe=False``: none this horizon), the replay buffer and the critic are kept.
+        """
+        x0 = np.asarray(x0, float).reshape(self.B, self.n)
+        self._close_window()
+        self.thr_nonpos_total += getattr(self, "thr_nonpos", 0)
+        self._reset_stats(x0, t0)
+        Ga, Gd = self.gains(self.t)
+        self.u_hold = np.einsum("bmn,bn->bm", Ga, x0)
+        self.d_hat = np.einsum("bqn,bn->bq", Gd, x0)
+        self.probe_on = bool(probe)
+        for bi in range(self.B):
+            pr = self.probes[bi]
+            pr.arm(self.M, self.R, x0[bi])
+            self.amp[bi] = pr.amplitude if (probe and pr.active) else 0.0
+            self.omega[bi], self.phase[bi] = draw_probe(self.rng, self.m, self.cfg.T, self.cfg.dt, self.rule)
+        self.horizons += 1
 
     def control(self) -> np.ndarray:
-        """The held control plus the probing signal (all episodes but the last)."""
-        if not self.probing or self.probe_amplitude == 0:
-            return self.u_hold
-        pr = self.probe_amplitude * np.sin(self.probe_w * self.t + self.probe_phi).sum(axis=-1) / 3.0
-        return self.u_hold + pr[None]
+        """The held control plus the probe (while it is on)."""
+        u = np.empty((self.B, self.m))
+        probe_into(u, self.u_hold, self.amp, self.omega, self.phase, self.t)
+        return u
 
-    def observe(self, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """Record the sample, flow the disturbance actor, test the trigger, jump the control actor."""
-        k = self.k + 1
-        t = self.t + self.dt
-        x = np.asarray(x, float).reshape(1, self.n)
-        xv, uv, dv = x[0], np.asarray(u, float).reshape(-1), np.asarray(d, float).reshape(-1)
-        self._X[k] = xv
-        self._U[k - 1] = uv
-        self._D[k - 1] = dv
-        xm = 0.5 * (xv + self.x_prev[0])
-        self.C[0] += 0.5 * self.dt * (xm @ self.M @ xm + uv @ self.R @ uv - self.gamma2 * dv @ dv)
-        b = self._b[k]
-        bb = self._bb[k]
-        Kc, Lc = self._Kc[k], self._Lc[k]
-        # disturbance actor: normalised gradient flow toward the critic's L_hat (cf. (37))
-        self.Wd -= (self.cfg.alpha_d * self.dt) * (self.Wd - self._Wd_target)
-        dh = np.einsum("k,knq->q", b, self.Wd * xv[None, :, None])
-        self.d_hat[0] = dh
-        # trigger (41)
-        e = self.xhat[0] - xv
-        gap = float(e @ e)
-        uh = self.u_hold[0]
-        thr = ((1 - self.beta**2) * self.trig.lmin_M * float(xv @ xv) + self.trig.lmin_R * float(uh @ uh)
-               - self.gamma2 * float(dh @ dh)) / self.trig.denominator
-        ev = gap >= self.trig.upper_bar * thr
-        self.gap[0], self.threshold[0], self.event_mask[0] = gap, thr, ev
-        if ev:
-            # jump (36) on the actor error over the horizon: W_a+ = W_a - alpha_a (W_a - W_a*)
-            self.Wa -= self.cfg.alpha_a * (self.Wa - self._Wa_target)
-            self.xhat = x.copy()
-            Ga_new = np.einsum("k,knm->mn", b, self.Wa)
-            self.u_hold = (Ga_new @ xv)[None]
-            iet = t - self.last_event_t[0]
-            self.min_iet[0] = min(self.min_iet[0], iet)
-            self.sum_iet[0] += iet
-            self.last_event_t[0] = t
-            self.events[0] += 1
-        self.x_prev = x
-        self.k, self.t = k, t
+    def kernel_args(self):
+        """(constants, state) tuples in the order of :func:`rrtqx.learning._consistent_kernel.consistent_observe`."""
+        tr = self.trig
+        consts = (self.M, self.R, self.gamma2, tr.lmin_M, tr.lmin_R, tr.denominator, tr.one_minus_beta2,
+                  tr.upper_bar, float(self.cfg.dwell), float(self.cfg.alpha_a), float(self.cfg.alpha_d),
+                  float(self.cfg.T), self.feat.i, self.feat.j, self.feat.feature_scale, int(self.spw))
+        state = (self.Wa0, self.WaT, self.ca, self.Wd0, self.WdT, self.cd,
+                 self.xhat, self.u_hold, self.d_hat, self.last_event_t, self.events, self.min_iet, self.sum_iet,
+                 self.thr_nonpos, self.wtheta, self.wxx, self.wxa, self.wcount, self.G, self.Hs, self.Y, self.rows,
+                 self.C, self.gap, self.threshold, self.event_mask, self.active)
+        return consts, state
+
+    def observe(self, x: np.ndarray, u: np.ndarray, d: np.ndarray, h: float | None = None,
+                close: bool = False, t: float | None = None) -> np.ndarray:
+        """One sample: the state ``x`` (B, n) reached after holding ``u`` (B, m) under the measured ``d`` (B, q).
+
+        ``h`` is the step length (default dt), ``t`` the sample time (default the previous one plus
+        h; the compiled loop passes the grid's time), ``close`` ends the open replay window.
+        Returns the event mask (B,).
+        """
+        h = self.cfg.dt if h is None else float(h)
+        t = self.t + h if t is None else float(t)
+        x = np.ascontiguousarray(x, dtype=float).reshape(self.B, self.n)
+        u = np.ascontiguousarray(u, dtype=float).reshape(self.B, self.m)
+        d = np.ascontiguousarray(d, dtype=float).reshape(self.B, self.q)
+        c, s = self.kernel_args()
+        consistent_observe(t, h, bool(close), x, u, d, self.x_prev, *c, *s)
+        self.x_prev = x.copy()
+        self.t = t
         return self.event_mask
 
-    def end_episode(self) -> None:
-        """Store the episode in the replay buffer and solve the critic (policy iteration).
-
-        The critic is solved after every episode but the last of a multi-episode run (the last one
-        evaluates the learned actor without probing). Intermediate solves warm-start from the previous
-        critic and stop after ``EARLY_PI_ITERATIONS``; the one before the evaluation episode iterates to
-        convergence.
-        """
-        self.data.append(self._window_moments(self._X[: self.k + 1], self._U[: self.k], self._D[: self.k], self.t0))
-        self.episodes_seen += 1
-        self.buf_count[0] = sum(dm["S"].shape[0] for dm in self.data)
-        E = self.cfg.episodes
-        if E > 1 and self.episodes_seen >= E:
-            return
-        final = self.episodes_seen >= E - 1
-        self.solve(PI_ITERATIONS if final else EARLY_PI_ITERATIONS, diagnostics=final)
-
     # -- the critic -------------------------------------------------------------------
-    def _window_moments(self, X: np.ndarray, U: np.ndarray, D: np.ndarray, t0: float = 0.0) -> dict[str, np.ndarray]:
-        dt = self.dt
-        steps = U.shape[0]
-        spw = max(1, int(round(self.window / dt)))
-        W = steps // spw
-        s_used = W * spw
-        tm = t0 + (np.arange(s_used) + 0.5) * dt
-        bm = self.basis(tm)  # (s, K)
-        xm = 0.5 * (X[:s_used] + X[1:s_used + 1])  # (s, n)
-        Z = (bm[:, :, None] * xm[:, None, :]).reshape(W, spw, self.K * self.n)
-        S = np.matmul(np.swapaxes(Z, 1, 2), Z) * dt  # (W, Kn, Kn)
-        # S[w, k, i, l, j] = int_w b_k b_l x_i x_j dt  (contiguous; contracted by BLAS in solve)
-        bu = (bm[:, :, None] * U[:s_used, None, :]).reshape(W, spw, self.K * self.m)
-        Ux = np.matmul(np.swapaxes(bu, 1, 2), xm.reshape(W, spw, self.n)) * dt  # (W, K m, n)
-        Ux = Ux.reshape(W, self.K, self.m, self.n)
-        bd = (bm[:, :, None] * D[:s_used, None, :]).reshape(W, spw, self.K * self.q)
-        Dx = (np.matmul(np.swapaxes(bd, 1, 2), xm.reshape(W, spw, self.n)) * dt).reshape(W, self.K, self.q, self.n)
-        ia = np.arange(W) * spw
-        ib = ia + spw
-        ta, tb = t0 + ia * dt, t0 + ib * dt
-        phi_a = self.xfeat(X[ia]) * 0.5
-        phi_b = self.xfeat(X[ib]) * 0.5
-        # the P block of each row: sum_k [b_k(tb) phi(x_b) - b_k(ta) phi(x_a)] . vech(P_k)
-        Prow = (self.basis(tb)[:, :, None] * phi_b[:, None, :] - self.basis(ta)[:, :, None] * phi_a[:, None, :])
-        S = np.ascontiguousarray(S)
-        mx = np.einsum("ij,wij->w", self.M, S.reshape(W, self.K, self.n, self.K, self.n)[:, 0, :, 0, :])  # b_0 = 1
-        return {"S": S, "Ux": Ux, "Dx": Dx, "Prow": Prow.reshape(W, -1), "Mx": mx}
+    def _close_window(self) -> None:
+        """Close every open replay window (a window never straddles two horizons)."""
+        flush_windows(self.x_prev, self.feat.i, self.feat.j, self.feat.feature_scale, self.wtheta, self.wxx,
+                      self.wxa, self.wcount, self.G, self.Hs, self.Y, self.rows)
 
-    def solve(self, max_iterations: int = 12, diagnostics: bool = True) -> None:
-        """Simultaneous policy iteration on the replay buffer (see the module docstring).
+    def due(self) -> bool:
+        """Whether a mid-horizon solve is due (probing, or no critic yet, and ``solve_every`` elapsed)."""
+        if self.t < self.next_solve - 0.5 * self.cfg.dt:
+            return False
+        return any(self.probes[bi].active or not (self.solutions[bi] and self.solutions[bi].ok)
+                   for bi in range(self.B) if self.active[bi])
 
-        Parameters
-        ----------
-        max_iterations : int
-            Cap on the policy-iteration steps (each one a least-squares solve).
-        diagnostics : bool
-            Compute the rank and condition number of the last normal matrix.
+    def checkpoint(self) -> None:
+        """Mid-horizon: arm a probe that had no nonzero state yet, and solve the critic if :meth:`due`."""
+        for bi in range(self.B):
+            pr = self.probes[bi]
+            if pr.a0 == 0.0 and pr.active and self.probe_on:
+                pr.arm(self.M, self.R, self.x_prev[bi])
+                self.amp[bi] = pr.amplitude
+        if self.due():
+            self.solve()
+            self.next_solve = self.t + self.solve_every
+
+    def end_horizon(self) -> None:
+        """End of a horizon: close the replay window and solve the critic."""
+        self._close_window()
+        self.solve()
+
+    end_episode = end_horizon
+
+    def solve(self) -> None:
+        """Solve every game's critic from its replay buffer and move the actors' targets there.
+
+        On success the actors keep their current gains as the start of their relaxation
+        (``W0``) and take the critic's nodal gains as targets; on failure they keep what they had.
+        The probe rule (:class:`~rrtqx.learning.excitation.ProbeState`) is applied to the diagnostics.
         """
-        K, n, m, q = self.K, self.n, self.m, self.q
-        S = np.concatenate([dm["S"] for dm in self.data])
-        Ux = np.concatenate([dm["Ux"] for dm in self.data])
-        Dx = np.concatenate([dm["Dx"] for dm in self.data])
-        Prow = np.concatenate([dm["Prow"] for dm in self.data])
-        Mx = np.concatenate([dm["Mx"] for dm in self.data])
-        nPv = K * self.nP
-        # terminal constraint: sum_k b_k(T) vech(P_k) = vech(P_T)
-        bT = self.basis(self.cfg.T)
-        Cmat = np.zeros((self.nP, nPv + K * m * n + self.K_L * q * n))
-        for kk in range(K):
-            Cmat[:, kk * self.nP:(kk + 1) * self.nP] = bT[kk] * np.eye(self.nP)
-        cvec = self.P_T[self.xfeat.i, self.xfeat.j]
-        WK, WL = self.WK.copy(), self.WL.copy()
-        Wn = len(Mx)
-        S2 = S.reshape(Wn * K * n, K * n)  # rows (w, k, i), columns (l, j)
-        Sflat = S.reshape(Wn, -1)
-        it = 0
-        self.pi_changes = []
-        for it in range(1, max_iterations + 1):
-            # v = u + K_i x, w = d - L_i x:  int b_k v x' = Ux_k + sum_l K_l S_kl
-            KS = (S2 @ WK.transpose(0, 2, 1).reshape(K * n, m)).reshape(Wn, K, n, m).transpose(0, 1, 3, 2)
-            LS = (S2 @ WL.transpose(0, 2, 1).reshape(K * n, q)).reshape(Wn, K, n, q).transpose(0, 1, 3, 2)
-            Vx = Ux + KS
-            Wx = Dx - LS
-            FK = -np.einsum("ab,wkbi->wkai", self.R, Vx).reshape(Wn, -1)
-            FL = -self.gamma2 * Wx[:, : self.K_L].reshape(Wn, -1)
-            Gq = (np.einsum("kmi,mr,lrj->kilj", WK, self.R, WK)
-                  - self.gamma2 * np.einsum("kqi,lqj->kilj", WL, WL))
-            quad = Sflat @ Gq.ravel()
-            y = -0.5 * (Mx + quad)
-            A = np.hstack([Prow, FK, FL])
-            scale = np.linalg.norm(A, axis=0)
-            scale[scale == 0] = 1.0
-            As = A / scale
-            Cs = Cmat / scale
-            G = As.T @ As
-            G[np.diag_indices_from(G)] += RIDGE * np.trace(G) / G.shape[0]
-            kkt = np.block([[G, Cs.T], [Cs, np.zeros((Cs.shape[0], Cs.shape[0]))]])
-            rhs = np.concatenate([As.T @ y, cvec])
-            try:
-                sol = sla.solve(kkt, rhs, assume_a="sym")
-            except (sla.LinAlgError, ValueError) as exc:
-                raise SolverFailure(f"consistent learner: least-squares solve failed ({exc})") from None
-            th = sol[: A.shape[1]] / scale
-            vP = th[:nPv].reshape(K, self.nP)
-            newK = th[nPv:nPv + K * m * n].reshape(K, m, n)
-            newL = np.zeros((K, q, n))
-            newL[: self.K_L] = th[nPv + K * m * n:].reshape(self.K_L, q, n)
-            change = (np.linalg.norm(newK - WK) + np.linalg.norm(newL - WL)) / max(1e-12, np.linalg.norm(newK) + np.linalg.norm(newL))
-            self.pi_changes.append(float(change))
-            WK, WL = newK, newL
-            self.WP = np.stack([self._unvech(vP[kk]) for kk in range(K)])
-            if change < PI_TOL:
-                break
-        if diagnostics:
-            ev = np.linalg.eigvalsh(G)
-            self._last_rank = int(np.sum(ev > 1e-12 * ev[-1]))
-            self.cond = float(np.sqrt(ev[-1] / max(ev[0], 1e-300)))
-        self.pi_iterations_last = it
-        self.WK, self.WL = WK, WL
-        self.solved = True
+        c = self.cfg
+        for bi in range(self.B):
+            if not self.active[bi]:
+                continue
+            sol = solve_critic(self.G[bi], self.Hs[bi], self.Y[bi], int(self.rows[bi]), self.layout,
+                               self.M, self.R, c.gamma, self.P_T, c.T, self.nodes)
+            self.solves[bi] += 1
+            prev = self.solutions[bi]
+            if sol.ok or prev is None or not prev.ok:
+                self.solutions[bi] = sol
+            if sol.ok:
+                self.Wa0[bi] = self.WaT[bi] + self.ca[bi] * (self.Wa0[bi] - self.WaT[bi])
+                self.WaT[bi] = -np.swapaxes(sol.K, 1, 2)
+                self.ca[bi] = 1.0
+                self.Wd0[bi] = self.WdT[bi] + self.cd[bi] * (self.Wd0[bi] - self.WdT[bi])
+                self.WdT[bi] = np.swapaxes(sol.L, 1, 2)
+                self.cd[bi] = 1.0
+            if sol.groups:
+                Lg = sol.groups["L"]
+                d_informative = Lg["identifiable"] or "zero" not in Lg["reason"]
+                pr = self.probes[bi]
+                pr.update(sol.groups, d_informative)
+                self.amp[bi] = pr.amplitude if (pr.active and self.probe_on) else 0.0
 
-    def _unvech(self, v: np.ndarray) -> np.ndarray:
-        P = np.zeros((self.n, self.n))
-        P[self.xfeat.i, self.xfeat.j] = v
-        P[self.xfeat.j, self.xfeat.i] = v
-        return P
+    def deactivate(self, index: int) -> None:
+        """Stop one game of the batch (it diverged); its statistics stay as they are."""
+        self.active[index] = False
+
+    def diagnostics(self, index: int = 0) -> dict:
+        """JSON-ready state of one game's learner: critic, excitation, buffer, trigger blind spot."""
+        sol = self.solutions[index]
+        critic = sol.summary() if sol is not None else {"solved": False, "reason": "no solve yet", "rows": 0,
+                                                         "residual": None, "groups": {}, "escape_time": None}
+        return {"critic": critic, "solves": int(self.solves[index]), "buffer_windows": int(self.rows[index]),
+                "buffer_rank": int(self.buffer_rank()[index]), "buffer_columns": self.layout.p,
+                "excitation": self.probes[index].summary(), "actor_basis": f"hat:{self.K - 1}",
+                "threshold_nonpositive_samples": int(self.thr_nonpos_total[index] + self.thr_nonpos[index])}
+
+    def actor_gain_at(self, index: int, t: float) -> np.ndarray:
+        """The control actor's gain ``W_a' mu(t)`` of one game, through the compiled kernel's own routine."""
+        out = np.empty((self.m, self.n))
+        actor_gain(self.Wa0[index], self.WaT[index], float(self.ca[index]), float(t), float(self.cfg.T), out)
+        return out

@@ -186,6 +186,7 @@ class PaperLearner:
         self.last_event_t = np.full(self.B, self.t)
         self.min_iet = np.full(self.B, np.inf)
         self.sum_iet = np.zeros(self.B)
+        self.thr_nonpos = np.zeros(self.B, dtype=np.int64)
         self.recording = ~self.buf_full
         self.x_prev = x0.copy()
         self.u_prev = None
@@ -204,34 +205,28 @@ class PaperLearner:
         return u
 
     # ------------------------------------------------------------------------------------
-    def observe(self, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
+    def observe(self, x: np.ndarray, u: np.ndarray, d: np.ndarray, h: float | None = None) -> np.ndarray:
         """One sample: the state ``x`` (B, n) reached after applying ``u`` (B, m) under the measured ``d`` (B, q).
+
+        ``h`` is the length of the step (default dt; the last step of a horizon that is not a
+        multiple of dt is shorter).
 
         Runs Algorithm 3: critic (35) with recordData (Algorithm 4), trigger (41), control actor
         jump (36) at events, disturbance actor flow (37) (compiled kernel
         :func:`rrtqx.learning._kernels.paper_observe`). Returns the event mask (B,).
         """
         cfg = self.cfg
+        h = self.dt if h is None else float(h)
         k = self.k + 1
-        t = self.t + self.dt
+        t = self.t + h
         x = np.ascontiguousarray(x, dtype=float)
         u = np.ascontiguousarray(u, dtype=float)
         d = np.ascontiguousarray(d, dtype=float)
         b = self.basis(t) if self.K > 1 else self._one
         db = self.basis.derivative(t) if self.K > 1 else self._zero
         do_record = bool(k >= self.w and k % self.record_stride == 0 and self.recording.any())
-        paper_observe(k, t, self.dt, x, u, d, self.x_prev, b, db, do_record,
-                      self.M, self.R, self.R_inv, self.P_T, self.D, self.gamma2,
-                      self.feat.i, self.feat.j, self.feat.feature_scale, self.feat.weight_scale,
-                      cfg.alpha_c, cfg.alpha_a, cfg.alpha_d, self.e2_sign, self.use_e2,
-                      cfg.critic_disturbance == "measured", cfg.blocks == "known",
-                      self.trig.lmin_M, self.trig.lmin_R, self.trig.denominator, self.trig.one_minus_beta2,
-                      self.trig.upper_bar, self.w, self.rank_target,
-                      self.Wc, self.Wa, self.Wd, self.C, self.ring_Phi, self.ring_C, self.ring_x,
-                      self.xhat, self.u_hold, self.d_hat,
-                      self.buf_omega, self.buf_const, self.buf_norm, self.buf_count, self.recording,
-                      self.events, self.last_event_t, self.min_iet, self.sum_iet,
-                      self.gap, self.threshold, self.event_mask)
+        c, s = self.kernel_args()
+        paper_observe(k, t, h, (self.w - 1) * self.dt + h, x, u, d, self.x_prev, b, db, do_record, *c, *s)
         self.buf_full |= ~self.recording
         self.x_prev = x
         self.k, self.t = k, t
@@ -249,11 +244,11 @@ class PaperLearner:
                   cfg.alpha_c, cfg.alpha_a, cfg.alpha_d, self.e2_sign, self.use_e2,
                   cfg.critic_disturbance == "measured", cfg.blocks == "known",
                   self.trig.lmin_M, self.trig.lmin_R, self.trig.denominator, self.trig.one_minus_beta2,
-                  self.trig.upper_bar, self.w, self.rank_target)
+                  self.trig.upper_bar, float(cfg.dwell), self.w, self.rank_target)
         state = (self.Wc, self.Wa, self.Wd, self.C, self.ring_Phi, self.ring_C, self.ring_x,
                  self.xhat, self.u_hold, self.d_hat,
                  self.buf_omega, self.buf_const, self.buf_norm, self.buf_count, self.recording,
-                 self.events, self.last_event_t, self.min_iet, self.sum_iet,
+                 self.events, self.last_event_t, self.min_iet, self.sum_iet, self.thr_nonpos,
                  self.gap, self.threshold, self.event_mask)
         return consts, state
 

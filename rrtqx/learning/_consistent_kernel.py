@@ -1,0 +1,193 @@
+"""Compiled per-sample kernel of the consistent learner (numba), batched over B games.
+
+It sees only the measurements (x, the applied u, the measured d), time, the design constants and
+the learner's own state; :mod:`rrtqx.learning.consistent` documents every law it runs. The
+functions here call nothing outside this module, so numba's cache of them never goes stale.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["consistent_observe", "actor_gain", "probe_into", "flush_windows"]
+
+
+@njit(cache=True)
+def _flush(bi, xb, fi, fj, fscale, wtheta, wxx, wxa, wcount, G, Hs, Y, rows):
+    """Close game ``bi``'s open window at state ``xb``: add its weighted equation to the normal equations."""
+    nP = fi.shape[0]
+    p = G.shape[1]
+    if wcount[bi] > 0 and wxx[bi] > 0.0:
+        c = 1.0 / wxx[bi]
+        dphi = np.empty(nP)
+        for a in range(nP):
+            dphi[a] = 0.5 * fscale[a] * (xb[fi[a]] * xb[fj[a]] - wxa[bi, fi[a]] * wxa[bi, fj[a]])
+        for a in range(p):
+            ca_ = c * wtheta[bi, a]
+            for b in range(p):
+                G[bi, a, b] += ca_ * wtheta[bi, b]
+            for b in range(nP):
+                Hs[bi, a, b] += ca_ * dphi[b]
+        for a in range(nP):
+            for b in range(nP):
+                Y[bi, a, b] += c * dphi[a] * dphi[b]
+        rows[bi] += 1
+    wcount[bi] = 0
+
+
+@njit(cache=True)
+def flush_windows(x, fi, fj, fscale, wtheta, wxx, wxa, wcount, G, Hs, Y, rows):
+    """Close every game's open window at the states ``x`` (B, n) (end of a horizon or a BVP)."""
+    for bi in range(x.shape[0]):
+        _flush(bi, x[bi], fi, fj, fscale, wtheta, wxx, wxa, wcount, G, Hs, Y, rows)
+
+
+@njit(cache=True)
+def actor_gain(W0, WT, c, t, T, out):
+    """``out[j, i] = sum_k b_k(t) (WT + c (W0 - WT))[k, i, j]`` on the hat basis of ``W0.shape[0]`` nodes."""
+    K = W0.shape[0]
+    N = K - 1
+    u = t / T
+    if u < 0.0:
+        u = 0.0
+    if u > 1.0:
+        u = 1.0
+    u *= N
+    k = int(math.floor(u))
+    if k > N - 1:
+        k = N - 1
+    s = u - k
+    n, m = W0.shape[1], W0.shape[2]
+    for j in range(m):
+        for i in range(n):
+            a = WT[k, i, j] + c * (W0[k, i, j] - WT[k, i, j])
+            b = WT[k + 1, i, j] + c * (W0[k + 1, i, j] - WT[k + 1, i, j])
+            out[j, i] = (1.0 - s) * a + s * b
+
+
+@njit(cache=True)
+def probe_into(u, u_hold, amp, omega, phase, t):
+    """``u = u_hold + amp sqrt(2/H) sum_h sin(omega t + phase)`` for every game of the batch."""
+    B, m = u.shape
+    H = omega.shape[2]
+    g = math.sqrt(2.0 / H)
+    for bi in range(B):
+        for j in range(m):
+            v = u_hold[bi, j]
+            if amp[bi] > 0.0:
+                acc = 0.0
+                for hh in range(H):
+                    acc += math.sin(omega[bi, j, hh] * t + phase[bi, j, hh])
+                v += amp[bi] * g * acc
+            u[bi, j] = v
+
+
+@njit(cache=True)
+def consistent_observe(t, h, close, x, u, d, x_prev,
+                       # constants
+                       M, R, gamma2, lminM, lminR, denom, one_minus_beta2, upper_bar, dwell, alpha_a, alpha_d,
+                       T, fi, fj, fscale, spw,
+                       # actors (hat basis, lazily relaxed toward their targets)
+                       Wa0, WaT, ca, Wd0, WdT, cd,
+                       # sampled state, held control, trigger statistics
+                       xhat, u_hold, d_hat, last_event_t, events, min_iet, sum_iet, thr_nonpos,
+                       # replay buffer (one open window and the normal equations)
+                       wtheta, wxx, wxa, wcount, G, Hs, Y, rows,
+                       # running cost and outputs
+                       C, gap_out, thr_out, ev_out, active):
+    """One sample of every game in the batch: record, trigger, control actor jump, disturbance actor flow.
+
+    ``x`` is the state reached at time ``t`` after holding ``u`` and ``d`` over the step of length
+    ``h`` from ``x_prev``. ``close`` ends the open window of the replay buffer after this sample.
+    """
+    B, n = x.shape
+    m = u.shape[1]
+    q = d.shape[1]
+    nP = fi.shape[0]
+    p = G.shape[1]
+    xm = np.empty(n)
+    Ga = np.empty((m, n))
+    Gd = np.empty((q, n))
+    for bi in range(B):
+        ev_out[bi] = False
+        if not active[bi]:
+            continue
+        # running cost (3) over the step
+        r = 0.0
+        for i in range(n):
+            xm[i] = 0.5 * (x[bi, i] + x_prev[bi, i])
+        for i in range(n):
+            for j in range(n):
+                r += xm[i] * M[i, j] * xm[j]
+        for i in range(m):
+            for j in range(m):
+                r += u[bi, i] * R[i, j] * u[bi, j]
+        for i in range(q):
+            r -= gamma2 * d[bi, i] * d[bi, i]
+        C[bi] += 0.5 * r * h
+        # replay buffer: the open window's regressor [1/2 int phi(x); int x u; int x d]
+        if wcount[bi] == 0:
+            for i in range(n):
+                wxa[bi, i] = x_prev[bi, i]
+            for a in range(p):
+                wtheta[bi, a] = 0.0
+            wxx[bi] = 0.0
+        for a in range(nP):
+            wtheta[bi, a] += 0.5 * h * xm[fi[a]] * xm[fj[a]] * fscale[a]
+        for i in range(n):
+            for j in range(m):
+                wtheta[bi, nP + i * m + j] += h * xm[i] * u[bi, j]
+            for j in range(q):
+                wtheta[bi, nP + n * m + i * q + j] += h * xm[i] * d[bi, j]
+            wxx[bi] += h * xm[i] * xm[i]
+        wcount[bi] += 1
+        if wcount[bi] >= spw or close:
+            _flush(bi, x[bi], fi, fj, fscale, wtheta, wxx, wxa, wcount, G, Hs, Y, rows)
+        # trigger (41) on the gap (2), with the previous sample's d_hat (Algorithm 3, line 5)
+        xx = 0.0
+        gap = 0.0
+        for i in range(n):
+            xx += x[bi, i] * x[bi, i]
+            e = xhat[bi, i] - x[bi, i]
+            gap += e * e
+        uu = 0.0
+        for j in range(m):
+            uu += u_hold[bi, j] * u_hold[bi, j]
+        dd = 0.0
+        for j in range(q):
+            dd += d_hat[bi, j] * d_hat[bi, j]
+        thr = (one_minus_beta2[bi] * lminM * xx + lminR * uu - gamma2 * dd) / denom
+        if thr <= 0.0:
+            thr_nonpos[bi] += 1
+        gap_out[bi] = gap
+        thr_out[bi] = thr
+        ev = gap >= upper_bar * thr and (t - last_event_t[bi]) >= dwell * (1.0 - 1e-9)
+        ev_out[bi] = ev
+        if ev:
+            # control actor jump toward the critic's gain over the whole horizon (cf. (36))
+            ca[bi] *= 1.0 - alpha_a
+            actor_gain(Wa0[bi], WaT[bi], ca[bi], t, T, Ga)
+            for i in range(n):
+                xhat[bi, i] = x[bi, i]
+            for j in range(m):
+                s = 0.0
+                for i in range(n):
+                    s += Ga[j, i] * x[bi, i]
+                u_hold[bi, j] = s
+            iet = t - last_event_t[bi]
+            if iet < min_iet[bi]:
+                min_iet[bi] = iet
+            sum_iet[bi] += iet
+            last_event_t[bi] = t
+            events[bi] += 1
+        # disturbance actor: exact flow of dW_d/dt = -alpha_d (W_d - W_d*) (cf. (37)), then d_hat (25)
+        cd[bi] *= math.exp(-alpha_d * h)
+        actor_gain(Wd0[bi], WdT[bi], cd[bi], t, T, Gd)
+        for j in range(q):
+            s = 0.0
+            for i in range(n):
+                s += Gd[j, i] * x[bi, i]
+            d_hat[bi, j] = s

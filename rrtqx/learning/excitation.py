@@ -1,0 +1,142 @@
+"""The probing signal of the consistent learner and the rule that sizes and stops it (relaxed PE).
+
+Everything here uses what the learner measures and the user's design constants; nothing of the
+plant (no A, B, F, and no constant chosen from them).
+
+**Signal.** On each input channel, a sum of ``components`` sinusoids of random phases and
+frequencies log-uniform in ``[omega_lo, omega_hi]``, normalised to an RMS of ``amplitude``:
+``omega_lo = 2 cycles per horizon`` (``4 pi / T``), ``omega_hi = omega_lo * 10**decades`` capped at
+``nyquist_fraction`` of the sampling Nyquist rate ``pi / dt``. A fresh draw at every horizon keeps
+successive horizons from repeating the same excitation.
+
+**Initial amplitude** (cost-balanced): the probe's input cost equals the measured state's cost at
+the first reset, ``a0^2 tr(R) = x0' M x0``, i.e. ``a0 = sqrt(x0' M x0 / tr R)``, times ``scale``
+(default 1; 0 switches probing off); when the first state is zero, the first nonzero measured
+state sets it (M and R are the user's weights, x0 a measurement).
+
+**Adaptation and stop** (the paper's relaxed persistence of excitation: probe until the recorded
+data are rich, then stop). At every critic solve the regression's own diagnostics
+(:func:`rrtqx.learning.hamiltonian.group_diagnostics`) decide:
+
+* *informative*: P and K are identified with a predicted relative error ``<= target_error``, and L
+  too unless the measured disturbance carries no information on it (which probing cannot change)
+  -> the probe stops for good;
+* *not informative, improving*: the predicted error fell by at least ``stall_ratio`` since the last
+  solve -> keep the amplitude;
+* *not informative, stalled* -> multiply the amplitude by ``growth`` (at most ``max_growth`` times
+  ``a0`` in all); once at the cap, or after ``stall_limit`` stalled solves in a row at any amplitude
+  once P and K are identified, the data are as informative as the sampling allows (the quadrature
+  floor) and the probe stops; the floor is reported.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["ExcitationRule", "ProbeState", "draw_probe", "probe_value", "initial_amplitude"]
+
+
+@dataclass(frozen=True)
+class ExcitationRule:
+    """Constants of the probing rule (see the module docstring for what each one does)."""
+
+    components: int = 6
+    decades: float = 2.0
+    nyquist_fraction: float = 0.1
+    target_error: float = 1e-3
+    stall_ratio: float = 0.8
+    growth: float = 2.0
+    max_growth: float = 256.0
+    stall_limit: int = 3
+    scale: float = 1.0  #: multiplies the initial amplitude (0: no probe at all)
+
+    def as_dict(self) -> dict:
+        """The constants, for the JSON output."""
+        return dict(self.__dict__)
+
+
+def initial_amplitude(M: np.ndarray, R: np.ndarray, x: np.ndarray) -> float:
+    """``sqrt(x' M x / tr R)``: the probe amplitude whose input cost matches the state's (0 if x = 0)."""
+    x = np.asarray(x, float)
+    return float(np.sqrt(max(float(x @ M @ x), 0.0) / float(np.trace(R))))
+
+
+def draw_probe(rng: np.random.Generator, m: int, T: float, dt: float, rule: ExcitationRule):
+    """Frequencies and phases of one horizon's probe, each of shape (m, components)."""
+    lo = 4.0 * np.pi / T
+    hi = max(lo, min(lo * 10.0**rule.decades, rule.nyquist_fraction * np.pi / dt))
+    omega = np.exp(rng.uniform(np.log(lo), np.log(hi), size=(m, rule.components)))
+    phase = rng.uniform(0.0, 2.0 * np.pi, size=(m, rule.components))
+    return omega, phase
+
+
+def probe_value(amplitude: float, omega: np.ndarray, phase: np.ndarray, t: float) -> np.ndarray:
+    """The probe at time t (m,), RMS ``amplitude`` per channel."""
+    H = omega.shape[-1]
+    return amplitude * np.sqrt(2.0 / H) * np.sin(omega * t + phase).sum(axis=-1)
+
+
+class ProbeState:
+    """Amplitude, on/off state and history of one game's probe.
+
+    Parameters
+    ----------
+    rule : ExcitationRule
+        The constants.
+    """
+
+    def __init__(self, rule: ExcitationRule):
+        self.rule = rule
+        self.a0 = 0.0
+        self.amplitude = 0.0
+        self.active = True
+        self.reason = "probing until the replay buffer is informative"
+        self.floor_reached = False
+        self.last_error = None
+        self.stalls = 0
+        self.history: list[dict] = []
+
+    def arm(self, M: np.ndarray, R: np.ndarray, x: np.ndarray) -> None:
+        """Set the initial amplitude from the first nonzero measured state (no-op afterwards)."""
+        if self.a0 == 0.0 and self.active:
+            self.a0 = self.rule.scale * initial_amplitude(M, R, x)
+            self.amplitude = self.a0
+
+    def update(self, groups: dict, disturbance_informative: bool) -> None:
+        """Apply the rule after a critic solve, from its per-group diagnostics."""
+        if not self.active:
+            return
+        rule = self.rule
+        need = ["P", "K"] + (["L"] if disturbance_informative else [])
+        errs = [groups[g]["predicted_error"] for g in need]
+        known = all(groups[g]["identifiable"] for g in ("P", "K"))
+        err = None if any(e is None for e in errs) else max(errs)
+        entry = {"amplitude": self.amplitude, "predicted_error": err}
+        if err is not None and err <= rule.target_error:
+            self.active, self.reason = False, f"informative: predicted error {err:.2g} <= {rule.target_error:g}"
+        else:
+            improving = err is not None and self.last_error is not None and err <= rule.stall_ratio * self.last_error
+            if improving:
+                self.stalls = 0
+            else:
+                self.stalls += 1
+                at_cap = self.amplitude >= rule.max_growth * self.a0 * (1 - 1e-12)
+                if known and (at_cap or self.stalls >= rule.stall_limit):
+                    self.active, self.floor_reached = False, True
+                    self.reason = (f"quadrature floor: predicted error {err:.2g} stopped falling "
+                                   f"(amplitude {self.amplitude:.3g})")
+                elif not at_cap and self.history:
+                    self.amplitude = min(self.amplitude * rule.growth, rule.max_growth * self.a0)
+        self.last_error = err if err is not None else self.last_error
+        entry["active_after"] = self.active
+        self.history.append(entry)
+        if not self.active:
+            self.amplitude = 0.0
+
+    def summary(self) -> dict:
+        """JSON-ready state of the probe."""
+        return {"initial_amplitude": self.a0, "amplitude": self.amplitude, "active": self.active,
+                "reason": self.reason, "floor_reached": self.floor_reached, "history": self.history,
+                "rule": self.rule.as_dict()}

@@ -1,0 +1,367 @@
+"""The consistent learner's critic: the integral Hamiltonian of (15), learned from the replay buffer.
+
+**The identity.** Along any trajectory of (1), whatever input u is applied and whatever
+disturbance d acts, every quadratic form ``1/2 x'Ex`` (E symmetric) changes over a window
+[t_a, t_b] as
+
+    1/2 x'Ex |_{t_a}^{t_b} = int 1/2 x'(EA + A'E)x + x'(EB)u + x'(EF)d dt,
+
+the integral form of the Hamiltonian (15) without its cost terms. The three matrices
+``H(E) = EA + A'E``, ``G_u(E) = EB`` and ``G_d(E) = EF`` are exactly the blocks the paper's
+Q-function kernel (20) needs (``Q_xu = PB``, ``Q_xd = PF``, and ``Q_xx`` through ``PA + A'P``), and
+they are *linear* in E. Each window of measured data gives one linear equation in
+``theta(E) = [vech H(E); vec G_u(E); vec G_d(E)]`` with the regressor
+
+    phi_w = [1/2 int phi(x) dt ;  int x (x) u dt ;  int x (x) d dt],
+
+the same for every E, and the left-hand side ``1/2 [phi(x_b) - phi(x_a)] . vech(E)``
+(``phi`` the doubled quadratic features of :class:`~rrtqx.learning.basis.QuadraticFeatures`,
+``vec`` row-major: ``G[i, j]`` multiplies ``x_i u_j``). Least squares over all windows therefore
+learns the whole linear map ``vech(E) -> theta(E)`` at once, from the normal equations
+
+    G = sum_w c_w phi_w phi_w',   Hs = sum_w c_w phi_w dphi_w',   theta(E) = G^-1 Hs vech(E),
+
+which are all the replay buffer has to keep (its sufficient statistics: constant memory, and
+data of every horizon and every BVP pool into them). The row weight ``c_w = 1 / int_w |x|^2 dt``
+makes every window count alike whatever the scale of the state (the normalisation of (35)); it
+keeps an unstable first horizon from dominating the fit.
+
+**The critic.** With the learned map, the game Riccati equation (11) is
+
+    -dP/dt = H(P) + M + gamma^-2 G_d(P) G_d(P)' - G_u(P) R^-1 G_u(P)',   P(T) = P_T,
+
+integrated backward over [0, T] (scipy's LSODA, which switches to a stiff method when the
+learned closed loop is fast), and the saddle-point gains follow as
+``K(t) = R^-1 G_u(P(t))'`` (u = -K x, (12), (21)) and ``L(t) = gamma^-2 G_d(P(t))'`` (d = L x, (13),
+(22)). The fixed point is the truth whatever the data, since the identity holds exactly for the
+true (A, B, F): the critic is consistent. No A, B or F is ever formed; only the map, learned from
+measurements, and the user's M, R, gamma, P(T), T enter.
+
+**Quadrature.** Inputs are held over a sample (zero-order hold), so ``int x (x) u`` and
+``int x (x) d`` use the step's mean state ``(x_k + x_{k+1})/2``, and ``int phi(x)`` uses ``phi`` of
+that mean: a bias of order ``(omega dt)^2`` (measured below 4e-3 on the gains at dt = 0.01 over
+random games, below 2e-5 at dt = 1e-3).
+
+**Identifiability.** The columns of the weighted regressor are scaled to unit norm; for each
+group of columns (``P``: the ``x (x) x`` block, which identifies H; ``K``: ``x (x) u``, which
+identifies G_u and so the control gain; ``L``: ``x (x) d``, the disturbance gain) the Schur
+complement of the scaled normal matrix on that group measures what the data say about it once
+the other groups are fitted. Its rank, its condition number and its smallest eigenvalue's root
+(the *smallest scaled singular value* ``s``, in [0, 1]) are reported, with the predicted relative
+error ``epsilon = rho / s`` (``rho`` the weighted residual relative to the weighted left-hand
+side, floored at ``RESIDUAL_FLOOR``, the cancellation level of the normal equations). A group is
+identifiable when its Schur complement has full numerical rank
+(``s > RANK_TOL``) and ``epsilon <= IDENTIFIABLE_ERROR``. The learner needs P and K; when L is
+not identifiable (no measured disturbance, or one that does not vary independently of the
+state) its columns are dropped, G_d is taken as 0 and the critic solves the game without the
+disturbance term: the output says so (``identifiable: false`` with the reason) and the control
+gain is then not the saddle point's.
+
+References
+----------
+The data-matrix form of off-policy integral reinforcement learning: Y. Jiang and Z.-P. Jiang,
+"Computational adaptive optimal control for continuous-time linear systems with completely
+unknown dynamics", Automatica 48(10), 2012; its value-iteration form, T. Bian and Z.-P. Jiang,
+"Value iteration and adaptive dynamic programming for data-driven adaptive optimal control
+design", Automatica 71, 2016. Here the same identity drives the finite-horizon game's Riccati
+differential equation (11) directly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from rrtqx.learning.basis import QuadraticFeatures
+
+__all__ = ["RegressionLayout", "CriticSolution", "solve_critic", "group_diagnostics", "GROUPS",
+           "RANK_TOL", "IDENTIFIABLE_ERROR"]
+
+GROUPS = ("P", "K", "L")
+
+#: Smallest scaled singular value of a group counted as numerical rank (eigenvalue 1e-13 of the
+#: unit-diagonal normal matrix, about the rounding floor of a Gram matrix in double precision).
+RANK_TOL = np.sqrt(1e-13)
+#: Largest predicted relative error at which a group still counts as identified.
+IDENTIFIABLE_ERROR = 0.1
+#: |P| beyond this multiple of the problem's scale means the learned Riccati ODE escapes.
+ESCAPE_FACTOR = 1e10
+#: The relative residual is computed from the normal equations (``tr Y - 2 tr L'Hs + tr L'GL``), which
+#: cancels to about this level in double precision; a smaller residual is reported as this floor.
+RESIDUAL_FLOOR = 1e-8
+
+
+@dataclass(frozen=True)
+class RegressionLayout:
+    """Column layout of the regressor: ``[x (x) x (nP) | x (x) u (n m) | x (x) d (n q)]``."""
+
+    n: int
+    m: int
+    q: int
+
+    @property
+    def nP(self) -> int:
+        """Number of distinct entries of a symmetric n x n matrix."""
+        return self.n * (self.n + 1) // 2
+
+    @property
+    def p(self) -> int:
+        """Number of columns."""
+        return self.nP + self.n * self.m + self.n * self.q
+
+    def group(self, name: str) -> np.ndarray:
+        """Column indices of a group (``"P"``, ``"K"`` or ``"L"``)."""
+        nP, nm = self.nP, self.n * self.m
+        return {"P": np.arange(nP), "K": np.arange(nP, nP + nm), "L": np.arange(nP + nm, self.p)}[name]
+
+
+@dataclass
+class CriticSolution:
+    """What one solve of the critic produced.
+
+    Attributes
+    ----------
+    ok : bool
+        A critic was learned (P and K identified and the learned Riccati ODE integrated over [0, T]).
+    reason : str
+        Why not, when ``ok`` is false ("" otherwise).
+    Lmap : ndarray (p, nP) or None
+        The learned map ``vech(E) -> theta(E)``.
+    groups : dict
+        Per group (``P``, ``K``, ``L``): ``columns``, ``rank``, ``condition``, ``min_scaled_sv``,
+        ``predicted_error``, ``identifiable`` and ``reason``.
+    residual : float
+        Weighted residual of the fit relative to the weighted left-hand side.
+    rows : int
+        Windows in the replay buffer.
+    nodes : ndarray
+        Times at which ``P``, ``K`` and ``L`` are tabulated.
+    P, K, L : ndarray
+        ``P(t)``, ``K(t)`` (m x n) and ``L(t)`` (q x n) at the nodes.
+    dense : callable or None
+        ``dense(t)`` gives ``vech(P(t))`` at any t in [0, T].
+    escape_time : float or None
+        Where the learned Riccati ODE escaped, if it did.
+    """
+
+    ok: bool
+    reason: str = ""
+    Lmap: np.ndarray | None = None
+    groups: dict = field(default_factory=dict)
+    residual: float | None = None
+    rows: int = 0
+    nodes: np.ndarray | None = None
+    P: np.ndarray | None = None
+    K: np.ndarray | None = None
+    L: np.ndarray | None = None
+    dense: Any = None
+    escape_time: float | None = None
+
+    def summary(self) -> dict:
+        """JSON-ready diagnostics (no arrays)."""
+        return {"solved": self.ok, "reason": self.reason or None, "rows": int(self.rows),
+                "residual": self.residual, "groups": self.groups, "escape_time": self.escape_time}
+
+
+def _schur_spectrum(Gs: np.ndarray, idx: np.ndarray, others: np.ndarray) -> np.ndarray:
+    """Eigenvalues of the Schur complement of ``Gs`` on ``idx`` (the other columns fitted first)."""
+    S = Gs[np.ix_(idx, idx)]
+    if others.size:
+        Go = Gs[np.ix_(others, others)]
+        w, V = np.linalg.eigh(Go)
+        keep = w > RANK_TOL**2 * max(w[-1], 1e-300)
+        X = Gs[np.ix_(idx, others)] @ V[:, keep]
+        S = S - (X / w[keep]) @ X.T
+    return np.linalg.eigvalsh(0.5 * (S + S.T))
+
+
+def group_diagnostics(Gs: np.ndarray, layout: RegressionLayout, residual: float,
+                      active: np.ndarray | None = None) -> dict:
+    """Rank, condition number, smallest scaled singular value and predicted error of each group.
+
+    Parameters
+    ----------
+    Gs : ndarray (p, p)
+        The normal matrix with unit diagonal (zero rows/columns where a column is empty).
+    layout : RegressionLayout
+        Column groups.
+    residual : float
+        Relative weighted residual of the fit (``rho``).
+    active : ndarray of bool, optional
+        Columns taking part in the fit (default: the non-empty ones).
+    """
+    p = layout.p
+    if active is None:
+        active = np.diag(Gs) > 0
+    out = {}
+    for g in GROUPS:
+        idx = layout.group(g)
+        entry = {"columns": int(idx.size), "rank": 0, "condition": None, "min_scaled_sv": 0.0,
+                 "predicted_error": None, "identifiable": False, "reason": ""}
+        if idx.size == 0:
+            entry.update(identifiable=True, reason="no columns")
+            out[g] = entry
+            continue
+        if not np.all(np.diag(Gs)[idx] > 0):
+            entry["reason"] = "some of its regressor columns are identically zero"
+            out[g] = entry
+            continue
+        others = np.setdiff1d(np.arange(p)[active], idx)
+        ev = _schur_spectrum(Gs, idx, others)
+        ev = np.maximum(ev, 0.0)
+        smin = float(np.sqrt(ev[0]))
+        rank = int(np.sum(np.sqrt(ev) > RANK_TOL))
+        entry.update(rank=rank, min_scaled_sv=smin,
+                     condition=float(np.sqrt(ev[-1] / ev[0])) if ev[0] > 0 else None)
+        if rank < idx.size:
+            entry["reason"] = (f"the regression has rank {rank} of {idx.size} in this group "
+                               f"(smallest scaled singular value {smin:.2g} <= {RANK_TOL:.2g})")
+        else:
+            err = residual / smin if residual is not None else None
+            entry["predicted_error"] = err
+            if err is not None and err > IDENTIFIABLE_ERROR:
+                entry["reason"] = f"predicted relative error {err:.2g} > {IDENTIFIABLE_ERROR:g}"
+            else:
+                entry["identifiable"] = True
+        out[g] = entry
+    return out
+
+
+def _fit(G: np.ndarray, Hs: np.ndarray, Y: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, float]:
+    """Least-squares map on the columns ``cols`` (others zero) and its relative residual."""
+    p, nP = Hs.shape
+    Lmap = np.zeros((p, nP))
+    if cols.size:
+        d = np.sqrt(np.diag(G)[cols])
+        Gs = G[np.ix_(cols, cols)] / np.outer(d, d)
+        w, V = np.linalg.eigh(Gs)
+        keep = w > RANK_TOL**2 * max(w[-1], 1e-300)
+        rhs = Hs[cols] / d[:, None]
+        sol = V[:, keep] @ ((V[:, keep].T @ rhs) / w[keep, None])
+        Lmap[cols] = sol / d[:, None]
+    trY = float(np.trace(Y))
+    res2 = trY - 2.0 * float(np.sum(Lmap * Hs)) + float(np.sum(Lmap * (G @ Lmap)))
+    rel = max(float(np.sqrt(max(res2, 0.0) / trY)), RESIDUAL_FLOOR) if trY > 0 else None
+    return Lmap, rel
+
+
+def _unvech(v: np.ndarray, feat: QuadraticFeatures, n: int) -> np.ndarray:
+    P = np.zeros(v.shape[:-1] + (n, n))
+    P[..., feat.i, feat.j] = v
+    P[..., feat.j, feat.i] = v
+    return P
+
+
+def _integrate(Lmap: np.ndarray, layout: RegressionLayout, feat: QuadraticFeatures, M, R, gamma2: float,
+               P_T, T: float, nodes: np.ndarray):
+    """The learned Riccati ODE (11) backward from P_T; returns (P, K, L at nodes, dense, escape)."""
+    n, m, q, nP = layout.n, layout.m, layout.q, layout.nP
+    R_inv = np.linalg.inv(R)
+    iu, ju = feat.i, feat.j
+    Lx, Lu, Ld = Lmap[:nP], Lmap[nP:nP + n * m], Lmap[nP + n * m:]
+    scale = float(np.linalg.norm(P_T) + np.linalg.norm(M) * T + 1.0)
+
+    def rhs(_tau, v):
+        Hm = _unvech(Lx @ v, feat, n)
+        Gu = (Lu @ v).reshape(n, m)
+        Gd = (Ld @ v).reshape(n, q)
+        F = Hm + M + (Gd @ Gd.T) / gamma2 - Gu @ R_inv @ Gu.T
+        return F[iu, ju]
+
+    def escape(_tau, v):
+        return ESCAPE_FACTOR * scale - np.max(np.abs(v))
+
+    escape.terminal = True
+    sol = solve_ivp(rhs, (0.0, T), P_T[iu, ju], method="LSODA", dense_output=True, events=escape,
+                    rtol=1e-9, atol=1e-12 * scale)
+    if sol.status == 1 or (sol.status == 0 and sol.t[-1] < T * (1 - 1e-12)):
+        tau = float(sol.t_events[0][0]) if sol.t_events and len(sol.t_events[0]) else float(sol.t[-1])
+        return None, None, None, None, T - tau
+    if sol.status < 0:
+        return None, None, None, None, None
+    V = sol.sol(T - nodes).T  # (nodes, nP)
+    P = _unvech(V, feat, n)
+    Gu = (V @ Lu.T).reshape(-1, n, m)
+    Gd = (V @ Ld.T).reshape(-1, n, q)
+    K = np.einsum("ij,snj->sin", R_inv, Gu)
+    L = np.swapaxes(Gd, 1, 2) / gamma2
+    dense = lambda t: sol.sol(T - np.asarray(t, dtype=float))  # noqa: E731
+    return P, K, L, dense, None
+
+
+def solve_critic(G: np.ndarray, Hs: np.ndarray, Y: np.ndarray, rows: int, layout: RegressionLayout,
+                 M, R, gamma: float, P_T, T: float, nodes: np.ndarray) -> CriticSolution:
+    """Learn the Hamiltonian map from the normal equations and integrate the learned game (11).
+
+    Parameters
+    ----------
+    G, Hs, Y : ndarray
+        ``sum c phi phi'`` (p, p), ``sum c phi dphi'`` (p, nP), ``sum c dphi dphi'`` (nP, nP).
+    rows : int
+        Number of windows behind them.
+    layout : RegressionLayout
+        Dimensions.
+    M, R, gamma, P_T, T
+        The user's cost (3).
+    nodes : ndarray
+        Times at which to tabulate P, K, L.
+
+    Returns
+    -------
+    CriticSolution
+    """
+    G = np.asarray(G, float)
+    Hs = np.asarray(Hs, float)
+    Y = np.asarray(Y, float)
+    out = CriticSolution(ok=False, rows=int(rows), nodes=nodes)
+    if rows == 0:
+        out.reason = "the replay buffer is empty"
+        return out
+    if not (np.all(np.isfinite(G)) and np.all(np.isfinite(Hs)) and np.all(np.isfinite(Y))):
+        out.reason = "the replay buffer holds non-finite data"
+        return out
+    diag = np.diag(G).copy()
+    nonempty = diag > 1e-300 * max(1.0, float(np.max(diag)))
+    cols = np.arange(layout.p)[nonempty]
+    _, rel = _fit(G, Hs, Y, cols)
+    d = np.where(nonempty, np.sqrt(np.where(nonempty, diag, 1.0)), 1.0)
+    Gs = np.where(np.outer(nonempty, nonempty), G / np.outer(d, d), 0.0)
+    groups = group_diagnostics(Gs, layout, rel, active=nonempty)
+    if not groups["L"]["identifiable"] and layout.q > 0:
+        Lidx = layout.group("L")
+        if not np.any(nonempty[Lidx]):
+            groups["L"]["reason"] = "the measured disturbance is zero: the data carry nothing of how d enters (1)"
+        else:
+            groups["L"]["reason"] = ("the measured disturbance does not vary independently of the state: "
+                                     + groups["L"]["reason"])
+        cols = np.setdiff1d(cols, Lidx)
+        _, rel = _fit(G, Hs, Y, cols)
+        Gs2 = Gs.copy()
+        Gs2[:, Lidx] = 0.0
+        Gs2[Lidx, :] = 0.0
+        keep_L = groups["L"]
+        groups = group_diagnostics(Gs2, layout, rel, active=np.isin(np.arange(layout.p), cols))
+        groups["L"] = keep_L
+    out.groups, out.residual = groups, rel
+    missing = [g for g in ("P", "K") if not groups[g]["identifiable"]]
+    if missing:
+        what = {"P": "the state has not explored every quadratic direction (P)",
+                "K": "the applied input has not varied independently of the state (K)"}
+        out.reason = "; ".join(f"{what[g]}: {groups[g]['reason']}" for g in missing)
+        return out
+    Lmap, _ = _fit(G, Hs, Y, cols)
+    feat = QuadraticFeatures(layout.n, "features")
+    P, K, L, dense, esc = _integrate(Lmap, layout, feat, np.asarray(M, float), np.asarray(R, float),
+                                     float(gamma) ** 2, np.asarray(P_T, float), float(T), nodes)
+    out.Lmap = Lmap
+    if P is None:
+        out.escape_time = esc
+        out.reason = (f"the learned game Riccati ODE (11) escapes at t = {esc:.4g} s: the learned game has no "
+                      f"saddle point on [0, {T:g}] at gamma = {gamma:g}" if esc is not None
+                      else "the learned game Riccati ODE (11) could not be integrated")
+        return out
+    out.ok, out.P, out.K, out.L, out.dense = True, P, K, L, dense
+    return out
