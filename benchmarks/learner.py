@@ -5,9 +5,12 @@ Reported (median of repeats, after a warm-up that compiles the numba kernel):
 * one 10 s episode of the paper's learner at dt = 1e-3 (the closed loop: plant + learner, compiled,
   and stepped from Python), and its real-time factor (simulated seconds per wall second);
 * a batch of 256 games stepping together in the compiled loop (the Figure 5 sweep's mode);
-* ``rrtqx-verify learn paper-vi-b-game --learner consistent --episodes 8`` (one run).
+* the consistent learner: ``rrtqx-verify learn paper-vi-b-game --learner consistent --episodes 8``
+  (the whole command's work: 8 episodes, the critic solves, the comparison with the truth), warm,
+  median of repeats; and a batch of 64 games of 8 episodes each in its compiled loop.
 
-The last line is ``RATIO episode_realtime_factor=...`` (10 s over the episode's wall time).
+The last line is ``RATIO episode_realtime_factor=... consistent_8ep_s=...`` (10 s over the paper
+learner's episode wall time; the consistent learner's 8-episode ``learn`` wall time).
 
 Run: ``python benchmarks/learner.py [--repeats 5]``.
 """
@@ -61,6 +64,33 @@ def episode(sc, batch: int, seed: int) -> float:
     return time.perf_counter() - t0
 
 
+def consistent_learn(sc, seed: int) -> float:
+    """Wall time of ``rrtqx-verify learn SC --learner consistent --episodes 8`` (in process)."""
+    from rrtqx_verify.learn import learn_summary
+
+    t0 = time.perf_counter()
+    learn_summary(sc, "consistent", 8, seed=seed)
+    return time.perf_counter() - t0
+
+
+def consistent_batch(sc, batch: int, seed: int) -> float:
+    """Wall time of 8 episodes of ``batch`` games of the consistent learner in its compiled loop."""
+    from rrtqx.closed_loop import run_consistent_horizon
+    from rrtqx.learning.consistent import ConsistentLearner
+
+    cfg = learner_config(sc)
+    p = sc.problem
+    plant = LinearPlant(p.A, p.B, p.F, cfg.dt)
+    lrn = ConsistentLearner(cfg, batch=batch, rng=np.random.default_rng(seed))
+    dist = Disturbance.from_spec(sc.disturbance, p.q, batch)
+    x = np.tile(sc.game.x0 - sc.game.x_r, (batch, 1))
+    t0 = time.perf_counter()
+    D = np.stack([dist(k * cfg.dt) for k in range(cfg.steps)])
+    for ep in range(8):
+        run_consistent_horizon(lrn, plant, x, D, probe=ep < 7, keep_history=False)
+    return time.perf_counter() - t0
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=5)
@@ -72,17 +102,19 @@ def main() -> None:
     one_py = statistics.median(episode(sc, 1, s) for s in range(args.repeats))
     hist = statistics.median(run_game(sc, "paper", 1, seed=s).wall_time_s for s in range(args.repeats))
     batch = statistics.median(episode_compiled(sc, 256, s) for s in range(max(1, args.repeats // 2)))
-    t0 = time.perf_counter()
-    run_game(sc, "consistent", 8, seed=0)
-    cons = time.perf_counter() - t0
+    consistent_learn(sc, 0)  # warm-up
+    cons = statistics.median(consistent_learn(sc, s) for s in range(args.repeats))
+    consistent_batch(sc, 2, 0)
+    cons_b = statistics.median(consistent_batch(sc, 64, s) for s in range(max(1, args.repeats // 2)))
     T = sc.problem.T
     print(f"{'case':58s} {'wall [s]':>9s} {'sim s / wall s':>15s}")
     print(f"{'paper learner, one 10 s episode (compiled closed loop)':58s} {one:9.3f} {T / one:15.1f}")
     print(f"{'paper learner, one 10 s episode (stepped from Python)':58s} {one_py:9.3f} {T / one_py:15.1f}")
     print(f"{'paper learner, one episode with Figure 2 histories':58s} {hist:9.3f} {T / hist:15.1f}")
     print(f"{'paper learner, 256 games in one batch':58s} {batch:9.3f} {256 * T / batch:15.1f}")
-    print(f"{'consistent learner, 8 episodes (learn + solve)':58s} {cons:9.3f} {8 * T / cons:15.1f}")
-    print(f"RATIO episode_realtime_factor={T / one:.1f}")
+    print(f"{'consistent learner, learn --episodes 8 (run, solves, truth)':58s} {cons:9.3f} {8 * T / cons:15.1f}")
+    print(f"{'consistent learner, 64 games x 8 episodes in one batch':58s} {cons_b:9.3f} {64 * 8 * T / cons_b:15.1f}")
+    print(f"RATIO episode_realtime_factor={T / one:.1f} consistent_8ep_s={cons:.3f}")
 
 
 if __name__ == "__main__":

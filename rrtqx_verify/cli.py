@@ -107,6 +107,10 @@ def _print_learn(out: dict, name: str) -> None:
         w(f"  paper (Figure 2): events {pp['events']}, min {pp['min_inter_event_time']} s, "
           f"mean {pp['mean_inter_event_time']} s\n")
     w(f"  cost {fmt(out['cost'])} (saddle value {fmt(out['saddle_value'])})\n")
+    if out.get("baselines"):
+        b = out["baselines"]
+        w(f"  on the same disturbance: saddle-point policy {fmt(b['saddle_point_cost'])}, zero control "
+          f"{fmt(b['zero_control_cost'])}\n")
     if "critic" in out:
         c = out["critic"]
         w(f"  critic {'solved' if c['solved'] else 'NOT solved: ' + str(c['reason'])}; replay buffer {c['rows']} "

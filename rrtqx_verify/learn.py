@@ -5,7 +5,9 @@ learner converged when the control actor's gain error is within ``max_gain_error
 average) and ``max_integrated_error`` (integrated), and the disturbance actor's within
 ``max_disturbance_error``. Everything that keeps a run from that is a finding listed in
 ``verdict.failures`` with one line each: a threshold missed, a gain the data cannot identify, a
-critic not solved yet, a divergence, a game without saddle point.
+critic not solved yet, a divergence, a game without saddle point. Beside the learner's cost of
+the last horizon, ``baselines`` gives what zero control and the saddle-point policy achieve from
+the same state under the same disturbance (:mod:`rrtqx_verify.baselines`).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from rrtqx.errors import NoSaddlePoint
 from rrtqx.game import GameRun, learner_config, run_game
 from rrtqx.io import atomic_write_bytes
 from rrtqx.scenario import Scenario
+from rrtqx_verify.baselines import baseline_costs
 from rrtqx_verify.compare import compare_run, gain_errors
 from rrtqx_verify.riccati import solve_riccati
 
@@ -157,6 +160,8 @@ def learn_summary(scenario: Scenario, learner: str = "paper", episodes: int = 1,
     else:
         out["saddle_value"] = sol.value(scenario.game.x0 - scenario.game.x_r)
         _compare(run, sol, out)
+        if run.status == "ok":
+            out["baselines"] = baseline_costs(sol, run.x[0], run.d, run.t, cfg.dt)
     out["verdict"] = _verdict(out, th)
     out["timing"] = {"wall_time_s": time.perf_counter() - t0, "learning_wall_time_s": t_learn,
                      "simulated_s_per_wall_s": run.episodes * cfg.T / max(t_learn, 1e-9)}

@@ -1,0 +1,62 @@
+"""Model-based baselines beside a learned result: zero control and the saddle-point policy.
+
+Both run the plant (1) from the same state under the *same measured disturbance* as the learner's
+episode, on the same sampling grid, and are scored with the same cost (3) and the same quadrature
+as the learners (the step's mean state for ``x'Mx``, inputs held over the step). The saddle-point
+controller applies ``u = -K*(t_k) x_k`` of (12) at every sample (time-triggered, the best any
+learner can do against this disturbance up to the sampling); zero control applies ``u = 0``. If
+zero control does as well as a learner, the learner's result says little about learning.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rrtqx.plant import LinearPlant
+from rrtqx.problem import GameProblem
+from rrtqx.timegrid import step_lengths
+
+__all__ = ["episode_cost", "baseline_costs"]
+
+
+def episode_cost(problem: GameProblem, xbar0: np.ndarray, D: np.ndarray, dt: float, gains: np.ndarray | None = None,
+                 bound: float = 1e6) -> float | None:
+    """Cost (3) of one horizon under the feedback ``u_k = -gains[k] x_k`` (zero control when None).
+
+    Parameters
+    ----------
+    problem : GameProblem
+        The game.
+    xbar0 : ndarray (n,)
+        Initial error state.
+    D : ndarray (N, q)
+        The disturbance held over each of the N steps.
+    dt : float
+        Sampling step (the last step is shortened when T is not a multiple of dt).
+    gains : ndarray (N, m, n), optional
+        Feedback gain at each step's start.
+    bound : float
+        A state beyond ``bound * max(1, |xbar0|_inf)`` counts as diverged (returns None).
+    """
+    p = problem
+    plant = LinearPlant(p.A, p.B, p.F, dt)
+    hs = step_lengths(p.T, dt)
+    x = np.asarray(xbar0, float).copy()
+    lim = bound * max(1.0, float(np.max(np.abs(x))))
+    C = 0.0
+    for k, h in enumerate(hs):
+        u = np.zeros(p.m) if gains is None else -gains[k] @ x
+        xn = plant.step(x[None], u[None], D[k][None], h)[0]
+        if not np.all(np.abs(xn) <= lim):
+            return None
+        xm = 0.5 * (x + xn)
+        C += 0.5 * h * (xm @ p.M @ xm + u @ p.R @ u - p.gamma**2 * D[k] @ D[k])
+        x = xn
+    return float(C + 0.5 * x @ p.P_T @ x)
+
+
+def baseline_costs(sol, xbar0: np.ndarray, D: np.ndarray, t: np.ndarray, dt: float) -> dict:
+    """``{"zero_control_cost", "saddle_point_cost"}`` on the given disturbance and grid ``t`` (N + 1,)."""
+    K = sol.K_at(t[:-1])
+    return {"zero_control_cost": episode_cost(sol.problem, xbar0, D, dt),
+            "saddle_point_cost": episode_cost(sol.problem, xbar0, D, dt, gains=K)}
