@@ -219,14 +219,14 @@ def plot_figure2(run: GameRun, sol, path: str, title: str = "") -> None:
         ax[4].plot(run.t_w, run.Wc.reshape(nw, -1), lw=0.7)
         ax[5].plot(run.t_w, run.K_actor.reshape(nw, -1), lw=0.9)
         ax[6].plot(run.t_w, run.L_actor.reshape(nw, -1), lw=0.9)
-        ax[7].plot(run.t_w, run.Wa.reshape(nw, -1)[:, :64], lw=0.7)
+        ax[7].plot(run.t_w, run.K_critic.reshape(nw, -1), lw=0.9)
         if sol is not None:
-            ax[5].plot(run.t_w, sol.K_at(run.t_w).reshape(nw, -1), "k--", lw=0.8)
-            ax[6].plot(run.t_w, sol.L_at(run.t_w).reshape(nw, -1), "k--", lw=0.8)
+            for a_, G in ((ax[5], sol.K_at(run.t_w)), (ax[6], sol.L_at(run.t_w)), (ax[7], sol.K_at(run.t_w))):
+                a_.plot(run.t_w, G.reshape(nw, -1), "k--", lw=0.8)
     ax[4].set_title("(e) critic weights W_c")
     ax[5].set_title("(f) control actor gain -W_a' mu (dashed: K*)")
     ax[6].set_title("(g) disturbance actor gain W_d' xi (dashed: L*)")
-    ax[7].set_title("control actor weights W_a")
+    ax[7].set_title("gain read off the critic (dashed: K*)")
     for a in ax:
         a.set_xlabel("t [s]")
         a.grid(alpha=0.3)
