@@ -20,9 +20,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from rrtqx._jit import cached_njit
-from rrtqx.learning import _consistent_kernel, _kernels
+from rrtqx.learning import _consistent_kernel, _kernels, _trigger_kernel
 from rrtqx.learning._consistent_kernel import consistent_observe, probe_into
 from rrtqx.learning._kernels import paper_observe
 from rrtqx.plant import LinearPlant
@@ -39,12 +40,42 @@ def divergence_bounds(x0: np.ndarray) -> np.ndarray:
     return DIVERGENCE_FACTOR * np.maximum(1.0, np.max(np.abs(np.asarray(x0, float)), axis=1))
 
 
-@cached_njit(deps=(_kernels,))
+@njit(cache=True)
+def _plant_step(Ad, Bd, Fd, x, u, d, bi, xn, bound) -> bool:
+    """``xn[bi] = Ad x[bi] + Bd u[bi] + Fd d[bi]``; True when a component leaves ``bound`` (or is not finite)."""
+    n = x.shape[1]
+    big = False
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += Ad[i, j] * x[bi, j]
+        for j in range(u.shape[1]):
+            acc += Bd[i, j] * u[bi, j]
+        for j in range(d.shape[1]):
+            acc += Fd[i, j] * d[bi, j]
+        xn[bi, i] = acc
+        if not (abs(acc) <= bound):
+            big = True
+    return big
+
+
+@njit(cache=True)
+def _keep(kk, xn, u, gap, thr, ev, X_hist, U_hist, gap_hist, thr_hist, ev_hist):
+    """Store game 0's sample ``kk`` in the histories."""
+    for i in range(xn.shape[1]):
+        X_hist[kk + 1, i] = xn[0, i]
+    for j in range(u.shape[1]):
+        U_hist[kk, j] = u[0, j]
+    gap_hist[kk] = gap[0]
+    thr_hist[kk] = thr[0]
+    ev_hist[kk] = ev[0]
+
+
+@cached_njit(deps=(_kernels, _trigger_kernel))
 def _episode(Ad, Bd, Fd, AdL, BdL, FdL, x, D, k0, t0, dt, hs, w, steps, b_tab, db_tab, record_stride, probe_amp,
              probe_w, probe_phi, c, s, X_hist, U_hist, gap_hist, thr_hist, ev_hist, keep, bound, diverged_at):
     B, n = x.shape
     m = Bd.shape[1]
-    q = Fd.shape[1]
     recording = s[14]
     u_hold = s[8]
     u = np.empty((B, m))
@@ -74,18 +105,10 @@ def _episode(Ad, Bd, Fd, AdL, BdL, FdL, x, D, k0, t0, dt, hs, w, steps, b_tab, d
                 for i in range(n):
                     xn[bi, i] = x[bi, i]
                 continue
-            big = False
-            for i in range(n):
-                acc = 0.0
-                for j in range(n):
-                    acc += (AdL[i, j] if short else Ad[i, j]) * x[bi, j]
-                for j in range(m):
-                    acc += (BdL[i, j] if short else Bd[i, j]) * u[bi, j]
-                for j in range(q):
-                    acc += (FdL[i, j] if short else Fd[i, j]) * dk[bi, j]
-                xn[bi, i] = acc
-                if not (abs(acc) <= bound[bi]):
-                    big = True
+            if short:
+                big = _plant_step(AdL, BdL, FdL, x, u, dk, bi, xn, bound[bi])
+            else:
+                big = _plant_step(Ad, Bd, Fd, x, u, dk, bi, xn, bound[bi])
             if big:
                 diverged_at[bi] = t + h
                 for i in range(n):
@@ -99,13 +122,7 @@ def _episode(Ad, Bd, Fd, AdL, BdL, FdL, x, D, k0, t0, dt, hs, w, steps, b_tab, d
                       s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12], s[13],
                       s[14], s[15], s[16], s[17], s[18], s[19], s[20], s[21], s[22])
         if keep:
-            for i in range(n):
-                X_hist[kk + 1, i] = xn[0, i]
-            for j in range(m):
-                U_hist[kk, j] = u[0, j]
-            gap_hist[kk] = s[20][0]
-            thr_hist[kk] = s[21][0]
-            ev_hist[kk] = s[22][0]
+            _keep(kk, xn, u, s[20], s[21], s[22], X_hist, U_hist, gap_hist, thr_hist, ev_hist)
         x_prev[:, :] = xn
         x[:, :] = xn
         t = tn
@@ -185,12 +202,11 @@ def run_paper_episode(learner, plant: LinearPlant, x0: np.ndarray, D: np.ndarray
     return {"x": x, "X": X, "U": U, "gap": gap, "threshold": thr, "events": ev, "diverged_at": div}
 
 
-@cached_njit(deps=(_consistent_kernel,))
+@cached_njit(deps=(_consistent_kernel, _trigger_kernel))
 def _consistent_chunk(Ad, Bd, Fd, AdL, BdL, FdL, dt, x, D, ts, hs, close_last, bound, diverged_at, amp, omega,
                       phase, c, s, X_hist, U_hist, gap_hist, thr_hist, ev_hist, keep):
     B, n = x.shape
     m = Bd.shape[1]
-    q = Fd.shape[1]
     u_hold = s[7]
     active = s[26]
     u = np.empty((B, m))
@@ -206,18 +222,10 @@ def _consistent_chunk(Ad, Bd, Fd, AdL, BdL, FdL, dt, x, D, ts, hs, close_last, b
         for bi in range(B):
             if not active[bi]:
                 continue
-            big = False
-            for i in range(n):
-                acc = 0.0
-                for j in range(n):
-                    acc += (AdL[i, j] if short else Ad[i, j]) * x[bi, j]
-                for j in range(m):
-                    acc += (BdL[i, j] if short else Bd[i, j]) * u[bi, j]
-                for j in range(q):
-                    acc += (FdL[i, j] if short else Fd[i, j]) * dk[bi, j]
-                xn[bi, i] = acc
-                if not (abs(acc) <= bound[bi]):
-                    big = True
+            if short:
+                big = _plant_step(AdL, BdL, FdL, x, u, dk, bi, xn, bound[bi])
+            else:
+                big = _plant_step(Ad, Bd, Fd, x, u, dk, bi, xn, bound[bi])
             if big:
                 active[bi] = False
                 diverged_at[bi] = t + h
@@ -230,13 +238,7 @@ def _consistent_chunk(Ad, Bd, Fd, AdL, BdL, FdL, dt, x, D, ts, hs, close_last, b
                            s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12], s[13],
                            s[14], s[15], s[16], s[17], s[18], s[19], s[20], s[21], s[22], s[23], s[24], s[25], s[26])
         if keep:
-            for i in range(n):
-                X_hist[kk + 1, i] = xn[0, i]
-            for j in range(m):
-                U_hist[kk, j] = u[0, j]
-            gap_hist[kk] = s[23][0]
-            thr_hist[kk] = s[24][0]
-            ev_hist[kk] = s[25][0]
+            _keep(kk, xn, u, s[23], s[24], s[25], X_hist, U_hist, gap_hist, thr_hist, ev_hist)
         x_prev[:, :] = xn
         x[:, :] = xn
     return x

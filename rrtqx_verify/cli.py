@@ -133,7 +133,6 @@ def _cmd_gains(args: argparse.Namespace) -> int:
     import dataclasses
     import tomllib
 
-    from rrtqx.scenario import parse_scenario
     from rrtqx_verify.conditions import check_conditions, suggest_constants, suggestion_toml
 
     sc = load_scenario(args.scenario)

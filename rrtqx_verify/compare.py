@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from rrtqx.game import GameRun
-from rrtqx.learning.basis import QuadraticFeatures, parse_time_basis
+from rrtqx.learning.basis import parse_time_basis
 from rrtqx.problem import GameProblem
 from rrtqx_verify.riccati import RiccatiSolution
 

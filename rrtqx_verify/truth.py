@@ -13,7 +13,7 @@ import numpy as np
 from rrtqx.errors import NoSaddlePoint
 from rrtqx.scenario import Scenario
 from rrtqx_verify.gamma import gamma_bounds
-from rrtqx_verify.riccati import compare_backends, default_grid, solve_riccati
+from rrtqx_verify.riccati import default_grid, solve_riccati
 
 __all__ = ["riccati_summary", "gamma_summary"]
 

@@ -53,7 +53,7 @@ def test_replay_buffer_matches_an_independent_computation(vib_one):
     lrn = run.learner_obj
     X, U, D, t = run.x, run.u, run.d, run.t
     h = np.diff(t)
-    n, m, q = 4, 2, 1
+    n = 4
     w = lrn.spw
     G = np.zeros_like(lrn.G[0])
     Hs = np.zeros_like(lrn.Hs[0])

@@ -54,8 +54,11 @@ def test_cached_njit_recompiles_after_a_dependency_edit(tmp_path):
 def test_the_closed_loop_drivers_declare_their_kernels():
     import rrtqx.closed_loop as cl
     from rrtqx._jit import source_fingerprint
-    from rrtqx.learning import _consistent_kernel, _kernels
+    from rrtqx.learning import _consistent_kernel, _kernels, _trigger_kernel
 
-    for disp, mod in ((cl._episode, _kernels), (cl._consistent_chunk, _consistent_kernel)):
+    for disp, mods in ((cl._episode, [_kernels, _trigger_kernel]),
+                       (cl._consistent_chunk, [_consistent_kernel, _trigger_kernel]),
+                       (_kernels.paper_observe, [_trigger_kernel]),
+                       (_consistent_kernel.consistent_observe, [_trigger_kernel])):
         stamp = disp._cache._cache_file._source_stamp
-        assert isinstance(stamp, tuple) and stamp[1] == source_fingerprint([mod])
+        assert isinstance(stamp, tuple) and stamp[1] == source_fingerprint(mods)

@@ -1,8 +1,8 @@
 """Compiled per-sample kernel of the consistent learner (numba), batched over B games.
 
 It sees only the measurements (x, the applied u, the measured d), time, the design constants and
-the learner's own state; :mod:`rrtqx.learning.consistent` documents every law it runs. The
-functions here call nothing outside this module, so numba's cache of them never goes stale.
+the learner's own state; :mod:`rrtqx.learning.consistent` documents every law it runs. The trigger
+(41) comes from :mod:`rrtqx.learning._trigger_kernel`, a declared dependency of the cached kernel.
 """
 
 from __future__ import annotations
@@ -11,6 +11,10 @@ import math
 
 import numpy as np
 from numba import njit
+
+from rrtqx._jit import cached_njit
+from rrtqx.learning import _trigger_kernel
+from rrtqx.learning._trigger_kernel import count_event, trigger_fires
 
 __all__ = ["consistent_observe", "actor_gain", "probe_into", "flush_windows"]
 
@@ -85,7 +89,7 @@ def probe_into(u, u_hold, amp, omega, phase, t):
             u[bi, j] = v
 
 
-@njit(cache=True)
+@cached_njit(deps=(_trigger_kernel,))
 def consistent_observe(t, h, close, x, u, d, x_prev,
                        # constants
                        M, R, gamma2, lminM, lminR, denom, one_minus_beta2, upper_bar, dwell, alpha_a, alpha_d,
@@ -147,25 +151,8 @@ def consistent_observe(t, h, close, x, u, d, x_prev,
         if wcount[bi] >= spw or close:
             _flush(bi, x[bi], fi, fj, fscale, wtheta, wxx, wxa, wcount, G, Hs, Y, rows)
         # trigger (41) on the gap (2), with the previous sample's d_hat (Algorithm 3, line 5)
-        xx = 0.0
-        gap = 0.0
-        for i in range(n):
-            xx += x[bi, i] * x[bi, i]
-            e = xhat[bi, i] - x[bi, i]
-            gap += e * e
-        uu = 0.0
-        for j in range(m):
-            uu += u_hold[bi, j] * u_hold[bi, j]
-        dd = 0.0
-        for j in range(q):
-            dd += d_hat[bi, j] * d_hat[bi, j]
-        thr = (one_minus_beta2[bi] * lminM * xx + lminR * uu - gamma2 * dd) / denom
-        if thr <= 0.0:
-            thr_nonpos[bi] += 1
-        gap_out[bi] = gap
-        thr_out[bi] = thr
-        ev = gap >= upper_bar * thr and (t - last_event_t[bi]) >= dwell * (1.0 - 1e-9)
-        ev_out[bi] = ev
+        ev = trigger_fires(bi, t, x, xhat, u_hold, d_hat, lminM, lminR, gamma2, one_minus_beta2, denom, upper_bar,
+                           dwell, last_event_t, thr_nonpos, gap_out, thr_out, ev_out)
         if ev:
             # control actor jump toward the critic's gain over the whole horizon (cf. (36))
             ca[bi] *= 1.0 - alpha_a
@@ -177,12 +164,7 @@ def consistent_observe(t, h, close, x, u, d, x_prev,
                 for i in range(n):
                     s += Ga[j, i] * x[bi, i]
                 u_hold[bi, j] = s
-            iet = t - last_event_t[bi]
-            if iet < min_iet[bi]:
-                min_iet[bi] = iet
-            sum_iet[bi] += iet
-            last_event_t[bi] = t
-            events[bi] += 1
+            count_event(bi, t, last_event_t, min_iet, sum_iet, events)
         # disturbance actor: exact flow of dW_d/dt = -alpha_d (W_d - W_d*) (cf. (37)), then d_hat (25)
         cd[bi] *= math.exp(-alpha_d * h)
         actor_gain(Wd0[bi], WdT[bi], cd[bi], t, T, Gd)

@@ -9,6 +9,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from rrtqx._jit import cached_njit
+from rrtqx.learning import _trigger_kernel
+from rrtqx.learning._trigger_kernel import count_event, trigger_fires
+
 __all__ = ["paper_observe"]
 
 
@@ -25,7 +29,7 @@ def _rank(Om, count):
     return r
 
 
-@njit(cache=True)
+@cached_njit(deps=(_trigger_kernel,))
 def paper_observe(k, t, dt, span, x, u, d, x_prev, b, db, do_record,
                   # constants
                   M, R, R_inv, P_T, D, gamma2, fi, fj, fscale, wscale,
@@ -186,23 +190,8 @@ def paper_observe(k, t, dt, span, x, u, d, x_prev, b, db, do_record,
         for i in range(n):
             xx += x[bi, i] * x[bi, i]
         # trigger (41) on the gap (2), with the d_hat of the previous sample (Algorithm 3, line 5)
-        gap = 0.0
-        for i in range(n):
-            e = xhat[bi, i] - x[bi, i]
-            gap += e * e
-        uu = 0.0
-        for j in range(m):
-            uu += u_hold[bi, j] * u_hold[bi, j]
-        dd = 0.0
-        for j in range(q):
-            dd += d_hat[bi, j] * d_hat[bi, j]
-        thr = (one_minus_beta2[bi] * lminM * xx + lminR * uu - gamma2 * dd) / denom
-        if thr <= 0.0:
-            thr_nonpos[bi] += 1
-        gap_out[bi] = gap
-        thr_out[bi] = thr
-        ev = gap >= upper_bar * thr and (t - last_event_t[bi]) >= dwell * (1.0 - 1e-9)
-        ev_out[bi] = ev
+        ev = trigger_fires(bi, t, x, xhat, u_hold, d_hat, lminM, lminR, gamma2, one_minus_beta2, denom, upper_bar,
+                           dwell, last_event_t, thr_nonpos, gap_out, thr_out, ev_out)
         if ev:
             # control actor jump (36)
             ea = np.empty(m)
@@ -224,12 +213,7 @@ def paper_observe(k, t, dt, span, x, u, d, x_prev, b, db, do_record,
                     for i in range(n):
                         s += b[kk] * Wa[bi, kk, i, j] * x[bi, i]
                 u_hold[bi, j] = s
-            iet = t - last_event_t[bi]
-            if iet < min_iet[bi]:
-                min_iet[bi] = iet
-            sum_iet[bi] += iet
-            last_event_t[bi] = t
-            events[bi] += 1
+            count_event(bi, t, last_event_t, min_iet, sum_iet, events)
         # disturbance actor (37), then d_hat (25) from the updated weights (Algorithm 3, lines 9-10)
         ed = np.empty(q)
         for j in range(q):

@@ -215,7 +215,6 @@ class PaperLearner:
         jump (36) at events, disturbance actor flow (37) (compiled kernel
         :func:`rrtqx.learning._kernels.paper_observe`). Returns the event mask (B,).
         """
-        cfg = self.cfg
         h = self.dt if h is None else float(h)
         k = self.k + 1
         t = self.t + h

@@ -17,7 +17,7 @@ starting in that cell can reach, so that most queries of the planner touch no ob
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 
 import numpy as np
 

@@ -80,7 +80,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from rrtqx.errors import DimensionError, ParameterError
-from rrtqx.planning.geometry import Circle, ConvexPolygon, ObstacleSet
+from rrtqx.planning.geometry import ObstacleSet
 from rrtqx.planning.neighbors import NeighborIndex
 from rrtqx.planning.queue import IndexedHeap
 from scipy.sparse import csr_matrix

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from rrtqx.errors import RrtqxError, ScenarioError
-from rrtqx.planning.geometry import Circle, ConvexPolygon, ObstacleSet
+from rrtqx.planning.geometry import Circle, ConvexPolygon
 
 __all__ = ["World", "Event", "load_world", "load_events", "parse_world", "parse_events",
            "parse_obstacle", "check_endpoint"]

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import assert_costs_equal, dijkstra_to_goal, g_of, shapely_path_free
+from conftest import dijkstra_to_goal, shapely_path_free
 
 from rrtqx.cli import main
 from rrtqx.planning.world_io import load_world

@@ -7,10 +7,8 @@ invariants I1-I9 of ``shared/reference/RRTX.md`` hold (``invariant_report``).
 
 from __future__ import annotations
 
-import copy
 
 import numpy as np
-import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
