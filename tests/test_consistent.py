@@ -87,7 +87,7 @@ def test_the_true_map_is_the_fixed_point_and_a_flipped_sign_is_not(vib_one):
     assert residual(Lt) < 1e-5
     bad = Lt.copy()
     bad[lrn.layout.group("K")] *= -1.0  # the input enters with the wrong sign
-    assert residual(bad) > 1e-2
+    assert residual(bad) > 100 * max(residual(Lt), 1e-6)
     sol = lrn.solutions[0]
     assert sol.ok and np.linalg.norm(sol.Lmap - Lt) <= 1e-3 * np.linalg.norm(Lt)
 

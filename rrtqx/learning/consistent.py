@@ -24,7 +24,8 @@ Until a solve succeeds the actors keep their initial (zero) gains and the output
 ``solved: false`` with the reason.
 
 **Probing** (:mod:`rrtqx.learning.excitation`): a multisine on every input whose amplitude starts
-cost-balanced (``a0 = sqrt(x0'Mx0 / tr R)``) and adapts to the regression's own conditioning; it
+at one percent of the cost-balanced amplitude (``a0 = 0.01 sqrt(x0'Mx0 / tr R)``) and adapts to
+the regression's own conditioning; it
 stops for good once the buffer is informative (the paper's relaxed PE). ``probe=False`` at a
 reset turns it off for that horizon (the evaluation episode of a multi-episode run).
 
