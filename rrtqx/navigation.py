@@ -75,9 +75,10 @@ from typing import Any, Callable
 
 import numpy as np
 
+from rrtqx.controllers import Controller, ZeroController, make_controller
 from rrtqx.disturbance import Disturbance
 from rrtqx.errors import ParameterError
-from rrtqx.game import learner_config, make_learner
+from rrtqx.game import learner_config
 from rrtqx.plant import LinearPlant
 from rrtqx.planning.rrtx import RRTX
 from rrtqx.scenario import Scenario
@@ -181,6 +182,15 @@ class NavigationResult:
     start: list
     goal: list
     dynamics: str
+    controller: str
+    robot_radius: float
+    total_cost: float
+    input_energy: float
+    feedforward_energy: float
+    trees_requested: int
+    trees_placed: int
+    bvp_records: list
+    learner: dict
     timing: dict
     history: dict = field(default_factory=dict, repr=False)
     planner: Any = field(default=None, repr=False)
@@ -193,8 +203,10 @@ class NavigationResult:
                 "replans", "control_updates", "mean_inter_event_time", "min_inter_event_time",
                 "max_kinodynamic_distance", "augmentation_radius", "bvps", "bvp_timeouts", "waypoints_reached",
                 "no_path_events", "final_distance_to_goal", "obstacles_perceived", "world_changes",
-                "world_deferred", "start", "goal", "dynamics"]
+                "world_deferred", "start", "goal", "dynamics", "controller", "robot_radius", "total_cost",
+                "input_energy", "feedforward_energy", "trees_requested", "trees_placed"]
         out = {k: getattr(self, k) for k in keys}
+        out["bvps_detail"] = [{k: v for k, v in b.items() if k != "gain_table"} for b in self.bvp_records]
         out["timing"] = dict(self.timing)
         return out
 
@@ -207,9 +219,281 @@ def _as_seedseq(seed) -> np.random.SeedSequence:
     return np.random.SeedSequence(int(seed))
 
 
+#: Game-time grid of the gain tables recorded at the end of every BVP (for the verification wing).
+GAIN_GRID_POINTS = 101
+
+
+def _controller(spec, scenario: Scenario, cfg, rng) -> Controller:
+    """The controller of a navigation: ``"learner"`` (the scenario's), ``"zero"``, or a factory."""
+    nav = scenario.navigation
+    if spec is None or spec == "learner":
+        return make_controller(scenario.learning.learner, cfg, rng, fresh_weights=not nav.keep_weights)
+    if spec == "zero":
+        return ZeroController(scenario.problem.m, scenario.problem.n)
+    if isinstance(spec, str):
+        raise ParameterError(f"controller: expected 'learner' or 'zero' (or a controller factory); found {spec!r}")
+    return spec(scenario, cfg, rng)
+
+
+class _Navigator:
+    """The state of one navigation and the stages of Algorithm 1 (see :func:`navigate`)."""
+
+    def __init__(self, scenario: Scenario, ss: np.random.SeedSequence, vary_endpoints, start, goal, world,
+                 dynamics: str, record: bool, controller, record_gains: bool):
+        nav = self.nav = scenario.navigation
+        self.record_gains = record_gains
+        self.sc, self.p, self.ps, self.dyn, self.record = scenario, scenario.problem, scenario.planner, dynamics, record
+        rng_world, rng_plan, rng_learn, rng_dist, rng_end = (np.random.default_rng(s) for s in ss.spawn(5))
+        self.x_start = np.array(nav.start if start is None else start, float)
+        self.x_goal = np.array(nav.goal if goal is None else goal, float)
+        if vary_endpoints and scenario.world.endpoint_jitter > 0:
+            for x in (self.x_start, self.x_goal):
+                r = scenario.world.endpoint_jitter * math.sqrt(rng_end.uniform())
+                a = rng_end.uniform(0, 2 * math.pi)
+                x[:2] += r * np.array([math.cos(a), math.sin(a)])
+        self.goal_xy = self.x_goal[:2].copy()
+        self.world = world if world is not None else random_forest(scenario.world, self.x_start[:2], self.goal_xy,
+                                                                   rng_world, horizon=nav.max_time)
+        self.bounds = np.asarray(self.world.bounds, float)
+        self.dt = nav.dt
+        self.rec_stride = max(1, int(round(0.05 / self.dt)))
+        self.plant = LinearPlant(self.p.A, self.p.B, self.p.F, self.dt)
+        bw = max(scenario.learning.bellman_window if scenario.learning else self.dt, self.dt)
+        self.cfg = learner_config(scenario, dt=self.dt, init_scale=nav.init_scale, bellman_window=bw)
+        self.ctl = _controller(controller, scenario, self.cfg, rng_learn)
+        self.dist = Disturbance.from_spec(scenario.disturbance, self.p.q, 1, rng_dist)
+        self.x = self.x_start.copy()
+        self.x_r = np.zeros(self.p.n)
+        self.xbar = self.x.copy()
+        self.xbar0 = self.xbar.copy()
+        self.D0, self.t, self.t_bvp, self.target_goal = 1.0, 0.0, 0.0, False
+        self.d_kin, self.min_clear, self.in_collision = 0.0, math.inf, False
+        self.stats = dict(events=0, sum_iet=0.0, min_iet=math.inf, bvps=0, timeouts=0, reached=0, replans=0,
+                          nopath=0, collisions=0, collision_steps=0)
+        self.bvp = None
+        self.bvp_records: list[dict] = []
+        self.hist: dict[str, list] = {"t": [], "x": [], "y": [], "clearance": [], "d_rob": [], "paths": [],
+                                      "bvp_starts": []}
+        self.plan_wall = 0.0
+        self._plan(rng_plan)
+
+    # -- line 20: RRT^X plans on the augmented obstacles -------------------------------------------
+    def _inflation(self) -> float:
+        """Augmentation (8) radius: robot radius + D_rob^kin (+ margin), rounded up to the step."""
+        ps = self.ps
+        return augmentation_radius(self.d_kin + self.nav.robot_radius, ps.augmentation_step, ps.augmentation_margin)
+
+    def _plan(self, rng_plan) -> None:
+        nav, ps = self.nav, self.ps
+        self.known: dict = dict(self.world.perceive(self.x_start[:2], nav.perception_radius))
+        self.perceived_ids = set(self.known)
+        self.aug_r = self._inflation()
+        self.planner = RRTX(self.bounds, self.goal_xy, self.x_start[:2], delta=ps.delta, epsilon=ps.epsilon,
+                            rng=rng_plan, obstacles=[augment(o, self.aug_r, ps.p_kin) for o in self.known.values()])
+        self.planner.grow_to(ps.initial_nodes)
+        extra = 0
+        while self.planner.path() is None and extra < 4 * ps.initial_nodes:
+            self.planner.grow(256)
+            extra += 256
+        self.last_path = self.planner.path()
+        if self.record and self.last_path is not None:
+            self.hist["paths"].append((0.0, self.last_path.copy()))
+        self.hist["initial_path"] = None if self.last_path is None else self.last_path.copy()
+        self.next_perception = nav.perception_period
+        self.sample_credit = 0.0
+        if self.last_path is not None:
+            self.sync_target(force=True, reason="start")
+
+    def robot_xy(self) -> np.ndarray:
+        """The rover's position, clipped to the world (the planner's robot)."""
+        return np.clip(self.x[:2], self.bounds[:, 0], self.bounds[:, 1])
+
+    def sync_target(self, force: bool = False, reason: str = "replan") -> None:
+        """After a planner change: count a replan, and switch the BVP when v_bot moved (``reason`` ends the old one)."""
+        path = self.planner.path()
+        if path is None:
+            self.stats["nopath"] += 1
+            self.last_path = None
+            return
+        lp = self.last_path
+        if lp is None or path.shape != lp.shape or not np.allclose(path[1:], lp[1:]):
+            if not force:
+                self.stats["replans"] += 1
+            if self.record:
+                self.hist["paths"].append((self.t, path.copy()))
+        self.last_path = path
+        if len(path) >= 2 and (force or not np.allclose(path[1], self.x_r[:2], atol=1e-12)):
+            self.switch_bvp(path[1], reason)
+
+    def perceive_and_replan(self) -> None:
+        """Every perception period: perceive, update RRT^X, move its robot, draw new samples."""
+        if self.t < self.next_perception - 1e-12:
+            return
+        nav, ps = self.nav, self.ps
+        self.next_perception += nav.perception_period
+        t0 = time.perf_counter()
+        xy = self.robot_xy()
+        seen = self.world.perceive(xy, nav.perception_radius)
+        add = [s_ for oid, s_ in seen.items() if oid not in self.known]
+        rep = [s_ for oid, s_ in seen.items() if oid in self.known and self.known[oid] is not s_]
+        truth = self.world.present
+        rem = [oid for oid, s_ in self.known.items() if oid not in seen and truth.get(oid) is not s_
+               and float(s_.distance(xy[None])[0]) <= nav.perception_radius]
+        for s_ in add + rep:
+            self.known[s_.id] = s_
+            self.perceived_ids.add(s_.id)
+        for oid in rem:
+            del self.known[oid]
+        if add or rep or rem:
+            self.planner.update_obstacles(add=[augment(o, self.aug_r, ps.p_kin) for o in add],
+                                          replace=[augment(o, self.aug_r, ps.p_kin) for o in rep], remove=rem)
+        self.planner.update_robot(xy)
+        self.sample_credit += ps.samples_per_second * nav.perception_period
+        ns = int(self.sample_credit)
+        if ns:
+            self.sample_credit -= ns
+            self.planner.grow(ns)
+        self.sync_target(force=self.last_path is None and self.planner.path() is not None)
+        self.plan_wall += time.perf_counter() - t0
+
+    # -- line 7: the controller acts and learns ----------------------------------------------------
+    def act_and_learn(self) -> None:
+        """One step: the controller's input, the plant (1), the learner's observation, the BVP's cost."""
+        u = self.ctl.control()
+        d = self.dist(self.t)[0]
+        h = self.dt
+        if self.dyn == "error":
+            xbar = self.plant.step(self.xbar[None], u[None], d[None])[0]
+            self.x = xbar + self.x_r
+        else:
+            self.x = self.plant.step(self.x[None], u[None], d[None])[0]
+            xbar = self.x - self.x_r
+        xm = 0.5 * (self.xbar + xbar)
+        b = self.bvp
+        b["cost"] += 0.5 * h * (xm @ self.p.M @ xm + u @ self.p.R @ u - self.p.gamma**2 * d @ d)
+        b["u_energy"] += h * float(u @ u)
+        b["ff_energy"] += h * self.ff_sq
+        self.xbar = xbar
+        self.ctl.observe(xbar, u, d, h)
+        self.t += h
+        self.t_bvp += h
+
+    def measure_truth(self) -> float:
+        """The world's scheduled changes, and the true clearance (distance minus the robot radius)."""
+        self.world.advance(self.t, self.x[:2])
+        c = self.world.clearance(self.x[:2]) - self.nav.robot_radius
+        self.min_clear = min(self.min_clear, c)
+        if c <= 0.0:
+            self.stats["collision_steps"] += 1
+            self.stats["collisions"] += 0 if self.in_collision else 1
+        self.in_collision = c <= 0.0
+        return c
+
+    # -- lines 8-13: kinodynamic distance (7) and augmentation (8) ---------------------------------
+    def augment_obstacles(self) -> float:
+        """Update D_rob^kin; when the augmentation radius grows, inflate every known tree and replan."""
+        drob = float(kinodynamic_distance(self.xbar0, self.xbar))
+        if drob > self.d_kin:
+            self.d_kin = drob
+            r_new = self._inflation()
+            if r_new > self.aug_r:
+                self.aug_r = r_new
+                if self.known:
+                    t0 = time.perf_counter()
+                    self.planner.update_obstacles(replace=[augment(o, r_new, self.ps.p_kin) for o in self.known.values()])
+                    self.planner.update_robot(self.robot_xy())
+                    self.sync_target()
+                    self.plan_wall += time.perf_counter() - t0
+        return drob
+
+    # -- lines 14-18: terminal evaluation D <= rho D_0 ----------------------------------------------
+    def evaluate_rho(self) -> bool:
+        """The waypoint is reached (next BVP) or the horizon elapsed; True when the goal is reached."""
+        nav = self.nav
+        D = float(np.linalg.norm(self.xbar))
+        window = nav.rho * (max(self.D0, self.ps.delta) if self.target_goal else self.D0)
+        if D <= window:
+            if self.target_goal:
+                self.close_bvp("reached")
+                return True
+            self.stats["reached"] += 1
+            _advance_waypoint(self.planner, self.x_r[:2], self.robot_xy())
+            self.sync_target(force=True, reason="reached")
+        elif self.t_bvp >= self.p.T - 1e-9:
+            self.stats["timeouts"] += 1
+            if self.target_goal:
+                self.switch_bvp(self.x_r[:2].copy(), "timeout", keep_d0=True)
+            else:
+                before = self.bvp["index"]
+                _advance_waypoint(self.planner, self.x_r[:2], self.robot_xy())
+                self.sync_target(force=True, reason="timeout")
+                if self.bvp["index"] == before:  # no path to proceed on: a new BVP to the same waypoint
+                    self.switch_bvp(self.x_r[:2].copy(), "timeout", keep_d0=True)
+        return False
+
+    # -- switch BVP -----------------------------------------------------------------------------------
+    def close_bvp(self, reason: str) -> None:
+        """End the running BVP: the controller's end, and the BVP's record."""
+        b = self.bvp
+        if b is None:
+            return
+        self.ctl.end_bvp()
+        st = self.ctl.bvp_stats()
+        self.stats["events"] += st["events"]
+        self.stats["sum_iet"] += st["sum_iet"]
+        self.stats["min_iet"] = min(self.stats["min_iet"], st["min_iet"])
+        b.update(t_end=self.t, duration=self.t_bvp, end=reason, events=st["events"],
+                 cost=float(b["cost"] + 0.5 * self.xbar @ self.p.P_T @ self.xbar),
+                 distance_ratio=float(np.linalg.norm(self.xbar) / max(self.D0, 1e-300)))
+        if self.record_gains:
+            g = self.ctl.gain_table(np.linspace(0.0, self.p.T, GAIN_GRID_POINTS))
+            b["gain_table"] = None if g is None else g.tolist()
+        self.bvp_records.append(b)
+        self.bvp = None
+
+    def switch_bvp(self, target_xy, reason: str, keep_d0: bool = False) -> None:
+        """Close the running BVP and start the next one toward ``target_xy`` (zero velocity)."""
+        self.close_bvp(reason)
+        n = self.p.n
+        self.x_r = np.zeros(n)
+        self.x_r[:2] = target_xy
+        self.xbar = self.x - self.x_r
+        self.xbar0 = self.xbar.copy()
+        if not keep_d0:
+            self.D0 = float(np.linalg.norm(self.xbar0))
+        self.target_goal = bool(np.allclose(target_xy, self.goal_xy, atol=1e-12))
+        self.t_bvp = 0.0
+        self.ctl.begin_bvp(self.xbar)
+        uff = absolute_hold_input(self.p.A, self.p.B, self.x_r) if self.dyn == "error" else np.zeros(self.p.m)
+        self.ff_sq = float(uff @ uff)
+        self.bvp = {"index": self.stats["bvps"], "t_start": self.t, "target": [float(v) for v in target_xy],
+                    "cost": 0.0, "u_energy": 0.0, "ff_energy": 0.0}
+        self.stats["bvps"] += 1
+        if self.record:
+            self.hist["bvp_starts"].append((self.t, self.x[0], self.x[1], float(target_xy[0]), float(target_xy[1])))
+
+    def step(self) -> bool:
+        """Lines 5-20 once; True when the goal is reached."""
+        if self.bvp is None:
+            self.t += self.dt  # no path yet: the rover waits, RRT^X keeps sampling
+            self.perceive_and_replan()
+            return False
+        self.act_and_learn()
+        c = self.measure_truth()
+        drob = self.augment_obstacles()
+        self.perceive_and_replan()
+        if self.record and int(round(self.t / self.dt)) % self.rec_stride == 0:
+            for k_, v in (("t", self.t), ("x", self.x[0]), ("y", self.x[1]), ("clearance", c), ("d_rob", drob)):
+                self.hist[k_].append(v)
+        if self.bvp is None:
+            return False
+        return self.evaluate_rho()
+
+
 def navigate(scenario: Scenario, seed=0, *, vary_endpoints: bool = False, start=None, goal=None,
              world: World | None = None, dynamics: str | None = None, record: bool = True,
-             progress: Callable[[float], None] | None = None) -> NavigationResult:
+             progress: Callable[[float], None] | None = None, controller="learner",
+             record_gains: bool = False) -> NavigationResult:
     """Run Algorithm 1 once: plan, drive BVP after BVP, augment, replan, until the goal or ``max_time``.
 
     Parameters
@@ -232,6 +516,11 @@ def navigate(scenario: Scenario, seed=0, *, vary_endpoints: bool = False, start=
         Keep histories (trajectory, clearance, D_rob) and the planner for plots.
     progress : callable, optional
         Called with the simulated seconds advanced (progress bars).
+    controller : {"learner", "zero"} or callable
+        The scenario's learner, zero control, or a factory ``f(scenario, config, rng)`` returning a
+        :class:`~rrtqx.controllers.Controller` (the verification wing's oracle).
+    record_gains : bool
+        Keep the controller's gain table at the end of every BVP (``bvp_records[k]["gain_table"]``).
 
     Returns
     -------
@@ -240,261 +529,66 @@ def navigate(scenario: Scenario, seed=0, *, vary_endpoints: bool = False, start=
     Raises
     ------
     ParameterError
-        A scenario without ``[navigation]``, start/goal outside the bounds, a bad seed.
+        A scenario without ``[navigation]``, start/goal outside the bounds, a bad seed, a world
+        request that cannot be met.
 
     References
     ----------
     Algorithm 1, equations (5)-(8) of the paper.
     """
     wall0 = time.perf_counter()
-    nav = scenario.navigation
-    if nav is None:
+    if scenario.navigation is None:
         raise ParameterError(f"scenario {scenario.name}: navigation needs the [navigation] table")
-    dyn = nav.dynamics if dynamics is None else dynamics
+    dyn = scenario.navigation.dynamics if dynamics is None else dynamics
     if dyn not in ("error", "absolute"):
         raise ParameterError(f"dynamics: expected 'error' or 'absolute'; found {dyn!r}")
-    ss = _as_seedseq(seed)
-    rng_world, rng_plan, rng_learn, rng_dist, rng_end = (np.random.default_rng(s) for s in ss.spawn(5))
-    p = scenario.problem
-    ws, ps = scenario.world, scenario.planner
-    n = p.n
-    x_start = np.array(nav.start if start is None else start, float)
-    x_goal = np.array(nav.goal if goal is None else goal, float)
-    if vary_endpoints and ws.endpoint_jitter > 0:
-        for x in (x_start, x_goal):
-            r = ws.endpoint_jitter * math.sqrt(rng_end.uniform())
-            a = rng_end.uniform(0, 2 * math.pi)
-            x[:2] += r * np.array([math.cos(a), math.sin(a)])
-    goal_xy = x_goal[:2].copy()
-    dt = nav.dt
-    T = p.T
-    if world is None:
-        world = random_forest(ws, x_start[:2], goal_xy, rng_world, horizon=nav.max_time)
-    bounds = np.asarray(world.bounds, float)
-
-    plant = LinearPlant(p.A, p.B, p.F, dt)
-    bw = max(scenario.learning.bellman_window if scenario.learning else dt, dt)
-    cfg = learner_config(scenario, dt=dt, init_scale=nav.init_scale, bellman_window=bw)
-    lrn = make_learner(scenario.learning.learner, cfg, batch=1, rng=rng_learn)
-    dist = Disturbance.from_spec(scenario.disturbance, p.q, 1, rng_dist)
-
-    # ------------------------------------------------------------------ planning (line 20)
-    known: dict = dict(world.perceive(x_start[:2], nav.perception_radius))
-    aug_r = augmentation_radius(0.0, ps.augmentation_step, ps.augmentation_margin)
-    planner = RRTX(bounds, goal_xy, x_start[:2], delta=ps.delta, epsilon=ps.epsilon, rng=rng_plan,
-                   obstacles=[augment(o, aug_r, ps.p_kin) for o in known.values()])
-    planner.grow_to(ps.initial_nodes)
-    extra = 0
-    while planner.path() is None and extra < 4 * ps.initial_nodes:
-        planner.grow(256)
-        extra += 256
-
-    # ------------------------------------------------------------------ state
-    x = x_start.copy()
-    x_r = np.zeros(n)
-    xbar = x - x_r
-    xbar0 = xbar.copy()
-    D0 = 1.0
-    target_goal = False
-    t = 0.0
-    t_bvp = 0.0
-    stats = dict(events=0, sum_iet=0.0, min_iet=math.inf, bvps=0, timeouts=0, reached=0, replans=0, nopath=0,
-                 collisions=0, collision_steps=0)
-    d_kin = 0.0
-    min_clear = math.inf
-    in_collision = False
-    perceived_ids = set(known)
-    hist: dict[str, list] = {"t": [], "x": [], "y": [], "clearance": [], "d_rob": [], "paths": [],
-                             "bvp_starts": []}
-    rec_stride = max(1, int(round(0.05 / dt)))
-    last_path = planner.path()
-    if record and last_path is not None:
-        hist["paths"].append((0.0, last_path.copy()))
-    hist["initial_path"] = None if last_path is None else last_path.copy()
-
-    def close_bvp() -> None:
-        if stats["bvps"]:
-            stats["events"] += int(lrn.events[0])
-            stats["sum_iet"] += float(lrn.sum_iet[0])
-            if lrn.events[0]:
-                stats["min_iet"] = min(stats["min_iet"], float(lrn.min_iet[0]))
-
-    def start_bvp(target_xy, keep_d0: bool = False) -> None:
-        nonlocal x_r, xbar, xbar0, D0, t_bvp, target_goal
-        close_bvp()
-        x_r = np.zeros(n)
-        x_r[:2] = target_xy
-        xbar = x - x_r
-        xbar0 = xbar.copy()
-        if not keep_d0:
-            D0 = float(np.linalg.norm(xbar0))
-        target_goal = bool(np.allclose(target_xy, goal_xy, atol=1e-12))
-        t_bvp = 0.0
-        if not nav.keep_weights:
-            lrn.init_weights()
-        lrn.reset(xbar[None, :], 0.0)
-        stats["bvps"] += 1
-        if record:
-            hist["bvp_starts"].append((t, x[0], x[1], float(target_xy[0]), float(target_xy[1])))
-
-    def robot_xy() -> np.ndarray:
-        return np.clip(x[:2], bounds[:, 0], bounds[:, 1])
-
-    def sync_target(force: bool = False) -> None:
-        """After a planner change: count a replan, start a new BVP if v_bot moved."""
-        nonlocal last_path
-        path = planner.path()
-        if path is None:
-            stats["nopath"] += 1
-            last_path = None
-            return
-        if last_path is None or path.shape != last_path.shape or not np.allclose(path[1:], last_path[1:]):
-            if not force:
-                stats["replans"] += 1
-            if record:
-                hist["paths"].append((t, path.copy()))
-        last_path = path
-        if len(path) < 2:
-            return
-        if force or not np.allclose(path[1], x_r[:2], atol=1e-12):
-            start_bvp(path[1])
-
-    if last_path is not None:
-        sync_target(force=True)
-    next_perception = nav.perception_period
-    samples_per_tick = ps.samples_per_second * nav.perception_period
-    sample_credit = 0.0
-    plan_wall = time.perf_counter() - wall0
-    reached = False
-    time_to_goal = None
-    steps = int(math.ceil(nav.max_time / dt))
-    goal_window_floor = ps.delta
-    prog_acc = 0.0
-    for k in range(steps):
-        u = lrn.control()
-        d = dist(t)
-        if dyn == "error":
-            xbar = plant.step(xbar[None, :], u, d)[0]
-            x = xbar + x_r
-        else:
-            x = plant.step(x[None, :], u, d)[0]
-            xbar = x - x_r
-        lrn.observe(xbar[None, :], u, d)
-        t = (k + 1) * dt
-        t_bvp += dt
-        # truth: scheduled world changes and the true clearance (every step)
-        world.advance(t, x[:2])
-        c = world.clearance(x[:2])
-        if c < min_clear:
-            min_clear = c
-        if c <= 0.0:
-            stats["collision_steps"] += 1
-            if not in_collision:
-                stats["collisions"] += 1
-            in_collision = True
-        else:
-            in_collision = False
-        # (iii) kinodynamic distance (7) and augmentation (8), lines 8-13
-        drob = float(kinodynamic_distance(xbar0, xbar)) if stats["bvps"] else 0.0
-        if drob > d_kin:
-            d_kin = drob
-            r_new = augmentation_radius(d_kin, ps.augmentation_step, ps.augmentation_margin)
-            if r_new > aug_r:
-                aug_r = r_new
-                if known:
-                    t0 = time.perf_counter()
-                    planner.update_obstacles(replace=[augment(o, aug_r, ps.p_kin) for o in known.values()])
-                    planner.update_robot(robot_xy())
-                    sync_target()
-                    plan_wall += time.perf_counter() - t0
-        # perception, robot update, continued sampling (line 20)
-        if t >= next_perception - 1e-12:
-            next_perception += nav.perception_period
-            t0 = time.perf_counter()
-            xy = robot_xy()
-            seen = world.perceive(xy, nav.perception_radius)
-            add, rep, rem = [], [], []
-            for oid, shape in seen.items():
-                if oid not in known:
-                    add.append(shape)
-                elif known[oid] is not shape:
-                    rep.append(shape)
-            if known:
-                truth = world.present
-                for oid, shape in known.items():
-                    if oid in seen:
-                        continue
-                    if truth.get(oid) is not shape and float(shape.distance(xy[None])[0]) <= nav.perception_radius:
-                        rem.append(oid)
-            for s_ in add + rep:
-                known[s_.id] = s_
-                perceived_ids.add(s_.id)
-            for oid in rem:
-                del known[oid]
-            if add or rep or rem:
-                planner.update_obstacles(add=[augment(o, aug_r, ps.p_kin) for o in add],
-                                         replace=[augment(o, aug_r, ps.p_kin) for o in rep], remove=rem)
-            planner.update_robot(xy)
-            sample_credit += samples_per_tick
-            ns = int(sample_credit)
-            if ns:
-                sample_credit -= ns
-                planner.grow(ns)
-            sync_target(force=last_path is None and planner.path() is not None)
-            plan_wall += time.perf_counter() - t0
-        if record and (k + 1) % rec_stride == 0:
-            hist["t"].append(t); hist["x"].append(x[0]); hist["y"].append(x[1])
-            hist["clearance"].append(c); hist["d_rob"].append(drob)
-        # (iv) terminal-state evaluation, lines 14-18
-        if stats["bvps"]:
-            D = float(np.linalg.norm(xbar))
-            window = nav.rho * (max(D0, goal_window_floor) if target_goal else D0)
-            if D <= window:
-                if target_goal:
-                    reached = True
-                    time_to_goal = t
-                    break
-                stats["reached"] += 1
-                _advance_waypoint(planner, x_r[:2], robot_xy())
-                sync_target(force=True)
-            elif t_bvp >= T - 1e-12:
-                stats["timeouts"] += 1
-                if target_goal:
-                    start_bvp(x_r[:2].copy(), keep_d0=True)
-                else:
-                    _advance_waypoint(planner, x_r[:2], robot_xy())
-                    sync_target(force=True)
-                    if t_bvp > 0.0:  # no path to proceed on: a new BVP to the same waypoint
-                        start_bvp(x_r[:2].copy(), keep_d0=True)
+    nv = _Navigator(scenario, _as_seedseq(seed), vary_endpoints, start, goal, world, dyn, record, controller,
+                    record_gains)
+    nv.plan_wall += time.perf_counter() - wall0
+    reached, time_to_goal, prog = False, None, 0.0
+    for _ in range(int(math.ceil(scenario.navigation.max_time / nv.dt))):
+        if nv.step():
+            reached, time_to_goal = True, nv.t
+            break
         if progress is not None:
-            prog_acc += dt
-            if prog_acc >= 1.0:
-                progress(prog_acc)
-                prog_acc = 0.0
-    close_bvp()
-    if progress is not None and prog_acc:
-        progress(prog_acc)
-    wall = time.perf_counter() - wall0
-    ev = stats["events"]
+            prog += nv.dt
+            if prog >= 1.0:
+                progress(prog)
+                prog = 0.0
+    if nv.bvp is not None:
+        nv.close_bvp("max_time")
+    if progress is not None and prog:
+        progress(prog)
+    return _result(nv, reached, time_to_goal, time.perf_counter() - wall0)
+
+
+def _result(nv: _Navigator, reached: bool, time_to_goal, wall: float) -> NavigationResult:
+    st, ev = nv.stats, nv.stats["events"]
+    recs = nv.bvp_records
     res = NavigationResult(
-        reached_goal=reached, collisions=stats["collisions"], collision_steps=stats["collision_steps"],
-        min_clearance=float(min_clear), time_to_goal=time_to_goal, sim_time=float(t), replans=stats["replans"],
-        control_updates=int(ev), mean_inter_event_time=(stats["sum_iet"] / ev if ev else None),
-        min_inter_event_time=(stats["min_iet"] if ev else None), max_kinodynamic_distance=float(d_kin),
-        augmentation_radius=float(aug_r), bvps=stats["bvps"], bvp_timeouts=stats["timeouts"],
-        waypoints_reached=stats["reached"], no_path_events=stats["nopath"],
-        final_distance_to_goal=float(np.hypot(*(x[:2] - goal_xy))), obstacles_perceived=len(perceived_ids),
-        world_changes=world.changes, world_deferred=world.deferred, start=x_start.tolist(), goal=x_goal.tolist(),
-        dynamics=dyn,
-        timing={"wall_time_s": wall, "planning_wall_time_s": plan_wall,
-                "real_time_factor": (t / wall if wall > 0 else None)},
+        reached_goal=reached, collisions=st["collisions"], collision_steps=st["collision_steps"],
+        min_clearance=float(nv.min_clear), time_to_goal=time_to_goal, sim_time=float(nv.t), replans=st["replans"],
+        control_updates=int(ev), mean_inter_event_time=(st["sum_iet"] / ev if ev else None),
+        min_inter_event_time=(st["min_iet"] if ev else None), max_kinodynamic_distance=float(nv.d_kin),
+        augmentation_radius=float(nv.aug_r), bvps=st["bvps"], bvp_timeouts=st["timeouts"],
+        waypoints_reached=st["reached"], no_path_events=st["nopath"],
+        final_distance_to_goal=float(np.hypot(*(nv.x[:2] - nv.goal_xy))), obstacles_perceived=len(nv.perceived_ids),
+        world_changes=nv.world.changes, world_deferred=nv.world.deferred, start=nv.x_start.tolist(),
+        goal=nv.x_goal.tolist(), dynamics=nv.dyn, controller=nv.ctl.name, robot_radius=float(nv.nav.robot_radius),
+        total_cost=float(sum(b["cost"] for b in recs)), input_energy=float(sum(b["u_energy"] for b in recs)),
+        feedforward_energy=float(sum(b["ff_energy"] for b in recs)),
+        trees_requested=int(getattr(nv.world, "requested", len(nv.world.trees))), trees_placed=len(nv.world.trees),
+        bvp_records=recs, learner=nv.ctl.diagnostics(),
+        timing={"wall_time_s": wall, "planning_wall_time_s": nv.plan_wall,
+                "real_time_factor": (nv.t / wall if wall > 0 else None)},
         history={k_: (np.asarray(v) if k_ in ("t", "x", "y", "clearance", "d_rob") else v)
-                 for k_, v in hist.items()} if record else {},
-        planner=planner if record else None, world=world if record else None,
-        known=dict(known) if record else {})
-    res.history["aug_radius"] = aug_r
-    res.history["p_kin"] = ps.p_kin
-    res.history["perception_radius"] = nav.perception_radius
+                 for k_, v in nv.hist.items()} if nv.record else {},
+        planner=nv.planner if nv.record else None, world=nv.world if nv.record else None,
+        known=dict(nv.known) if nv.record else {})
+    res.history["aug_radius"] = nv.aug_r
+    res.history["p_kin"] = nv.ps.p_kin
+    res.history["perception_radius"] = nv.nav.perception_radius
+    res.history["robot_radius"] = nv.nav.robot_radius
     return res
 
 

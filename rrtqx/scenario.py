@@ -242,6 +242,7 @@ _SCHEMA: dict[str, dict[str, tuple[Callable[[Any], Any], Any]]] = {
         "keep_weights": (_boolean, False),
         "dynamics": (_choice("error", "absolute"), "error"),
         "perception_period": (_POSITIVE, 0.1),
+        "robot_radius": (_NONNEG, 0.0),
     },
     "world": {
         "bounds": (_matrix, [[-50.0, 50.0], [-50.0, 50.0]]),
@@ -336,6 +337,7 @@ class NavigationSpec:
     keep_weights: bool = False
     dynamics: str = "error"
     perception_period: float = 0.1
+    robot_radius: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)

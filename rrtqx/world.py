@@ -249,7 +249,7 @@ def random_forest(spec, start_xy, goal_xy, rng: np.random.Generator, horizon: fl
     Raises
     ------
     ParameterError
-        Start or goal outside the bounds.
+        Start or goal outside the bounds, or fewer trees placed than ``spec.trees`` asks for.
     """
     b = np.asarray(spec.bounds, float)
     s = np.asarray(start_xy, float)[:2]
@@ -275,6 +275,11 @@ def random_forest(spec, start_xy, goal_xy, rng: np.random.Generator, horizon: fl
         tid = f"tree{len(trees):03d}"
         trees[tid] = random_tree(rng, c, r, k, tid)
         centres.append(c); radii.append(r)
+    if len(trees) < spec.trees:
+        raise ParameterError(
+            f"world.trees: placed {len(trees)} of {spec.trees} trees in {attempts} attempts: the forest does not fit "
+            f"(tree_radius {list(spec.tree_radius)}, min_gap {spec.min_gap:g}, clear_radius {spec.clear_radius:g}, "
+            f"bounds {b.tolist()})")
     schedules: dict = {}
     if spec.dynamic != "static" and trees:
         ids = list(trees)
@@ -300,4 +305,6 @@ def random_forest(spec, start_xy, goal_xy, rng: np.random.Generator, horizon: fl
                             break
                     ev.append((t, shape))
             schedules[oid] = ev
-    return World(bounds=b, trees=trees, schedules=schedules, appear_margin=appear_margin)
+    w = World(bounds=b, trees=trees, schedules=schedules, appear_margin=appear_margin)
+    w.requested = int(spec.trees)
+    return w

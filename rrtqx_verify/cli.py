@@ -183,6 +183,47 @@ def _cmd_proofs(args: argparse.Namespace) -> int:
     return EXIT_OK if out["summary"]["FAIL"] == 0 else EXIT_FINDING
 
 
+def _cmd_navigate(args: argparse.Namespace) -> int:
+    from rrtqx.errors import ParameterError
+    from rrtqx_verify.navcheck import CONTROLLERS, plot_navigation_check, run_navigation_check
+
+    if args.trials < 1:
+        raise ParameterError(f"--trials: expected a positive integer; found {args.trials}")
+    sc = load_scenario(args.scenario)
+    if sc.navigation is None or sc.learning is None or sc.trigger is None:
+        raise ParameterError(f"{args.scenario}: navigate needs the [navigation], [learning] and [trigger] tables")
+    ctl = CONTROLLERS if args.controller == "all" else (args.controller,)
+    res = run_navigation_check(sc, ctl, args.trials, args.seed, executor=args.executor, workers=args.workers)
+    if args.plot:
+        plot_navigation_check(res, args.plot)
+    v = res["verdict"]
+    line = (f"navigate {sc.name} ({args.trials} trial(s)): " +
+            ("the learner's navigation holds its targets" if v["holds"] else "; ".join(v["failures"])))
+    if args.json:
+        print_json(res)
+        if not v["holds"]:
+            sys.stderr.write(line + "\n")
+    else:
+        w = sys.stdout.write
+        fmt = lambda x: "-" if x is None else (f"{x:.4g}" if isinstance(x, float) else str(x))  # noqa: E731
+        w(f"{'controller':10s} {'reached':>8s} {'coll.-free':>10s} {'min clear.':>10s} {'time to goal':>12s} "
+          f"{'game cost':>11s} {'|u|^2 dt':>10s} {'feed-fwd':>10s}\n")
+        for c in ctl:
+            t = res[c]["totals"]
+            w(f"{c:10s} {t['reached_goal']:>4d}/{t['trials']:<3d} {t['collision_free']:>6d}/{t['trials']:<3d} "
+              f"{fmt(t['min_clearance']):>10s} {fmt(t['mean_time_to_goal']):>12s} {fmt(t['total_cost']):>11s} "
+              f"{fmt(t['input_energy']):>10s} {fmt(t['feedforward_energy']):>10s}\n")
+        if "learner" in res:
+            g = res["learner"]["gain_error_by_bvp"]
+            w(f"learner gain error: median {fmt(g['median_from_bvp'])} from BVP {g['from_bvp']} on\n")
+        if "cost_ratio_learner_to_oracle" in res:
+            w(f"learner's total cost / oracle's: {res['cost_ratio_learner_to_oracle']:.4g}\n")
+        if res.get("zero_does_as_well"):
+            w("ZERO CONTROL DOES AS WELL AS THE LEARNER on these worlds\n")
+        w(line + "\n")
+    return EXIT_OK if v["holds"] else EXIT_FINDING
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from rrtqx_verify.report import run_report
 
@@ -231,6 +272,17 @@ def build_parser() -> OneLineParser:
     le.add_argument("--plot", default=None, help="write Figure 2 (a)-(g) to this PNG")
     le.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     le.set_defaults(func=_cmd_learn)
+
+    nv = sub.add_parser("navigate", help="the navigation with the learner, zero control and the saddle-point oracle")
+    nv.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
+    nv.add_argument("--controller", choices=("learner", "zero", "oracle", "all"), default="all")
+    nv.add_argument("--trials", type=int, default=1, help="worlds (1: the scenario's endpoints; more: Monte-Carlo)")
+    nv.add_argument("--seed", type=int, default=0)
+    nv.add_argument("--executor", choices=("serial", "process", "dask"), default="process")
+    nv.add_argument("--workers", type=int, default=2)
+    nv.add_argument("--plot", default=None, help="write the gain error and cost per BVP to this PNG")
+    nv.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    nv.set_defaults(func=_cmd_navigate)
 
     pr = sub.add_parser("proofs", help="run every registered numerical check of the paper's lemmas and theorems")
     pr.add_argument("--scenario", default=None, help="the game to check on (default paper-vi-b-game)")

@@ -18,8 +18,9 @@ every quadratic form ``1/2 x'Ex`` over the window against the measured integrals
 kernel (20)) without forming A, B or F; the critic's ``P(t)`` is the learned game Riccati equation
 (11) integrated backward from ``P(T)``, and ``K(t) = R^-1 (P B)'``, ``L(t) = gamma^-2 (P F)'``. The
 identity holds for any applied u and measured d (off-policy), so data of every horizon, BVP and
-probing level pool into one buffer. The critic is solved every ``solve_every`` seconds (default
-T/4) while the probe is on or no critic has been learned yet, and at the end of every horizon.
+probing level pool into one buffer. The critic is solved every ``first_solve_every`` seconds
+(default T/40) until a solve succeeds, then every ``solve_every`` seconds (default T/4) while the
+probe is on, and at the end of every horizon (a solve costs milliseconds).
 Until a solve succeeds the actors keep their initial (zero) gains and the output says
 ``solved: false`` with the reason.
 
@@ -105,8 +106,10 @@ class ConsistentLearner:
         self.feat = QuadraticFeatures(self.n, "features")
         self.spw = c.window_steps
         self.solve_every = float(c.extra.get("solve_every", c.T / 4.0))
-        if not self.solve_every > 0:
-            raise ParameterError(f"solve_every: expected a positive number of seconds; found {self.solve_every}")
+        self.first_solve_every = float(c.extra.get("first_solve_every", min(self.solve_every, c.T / 40.0)))
+        for key, v in (("solve_every", self.solve_every), ("first_solve_every", self.first_solve_every)):
+            if not v > 0:
+                raise ParameterError(f"{key}: expected a positive number of seconds; found {v}")
         self.rule = c.extra.get("excitation", ExcitationRule())
         B, K, n, m, q, p, nP = self.B, self.K, self.n, self.m, self.q, self.layout.p, self.layout.nP
         self.Wa0 = np.zeros((B, K, n, m)); self.WaT = np.zeros((B, K, n, m)); self.ca = np.ones(B)
@@ -232,7 +235,13 @@ class ConsistentLearner:
         self.gap = np.zeros(B)
         self.threshold = np.zeros(B)
         self.event_mask = np.zeros(B, dtype=bool)
-        self.next_solve = self.t + self.solve_every
+        self.next_solve = self.t + self._solve_interval()
+        self.next_rule = getattr(self, "next_rule", self.solve_every)
+
+    def _solve_interval(self) -> float:
+        """``first_solve_every`` until every game has a critic, then ``solve_every``."""
+        solved = all(s_ is not None and s_.ok for s_ in self.solutions)
+        return self.solve_every if solved else self.first_solve_every
 
     def reset(self, x0: np.ndarray, t0: float = 0.0, probe: bool = True) -> None:
         """Start a horizon (a game, a BVP) at state ``x0`` (B, n) and game time ``t0``.
@@ -314,7 +323,7 @@ class ConsistentLearner:
                 self.amp[bi] = pr.amplitude
         if self.due():
             self.solve()
-            self.next_solve = self.t + self.solve_every
+            self.next_solve = self.t + self._solve_interval()
 
     def end_horizon(self) -> None:
         """End of a horizon: close the replay window and solve the critic."""
@@ -328,9 +337,15 @@ class ConsistentLearner:
 
         On success the actors keep their current gains as the start of their relaxation
         (``W0``) and take the critic's nodal gains as targets; on failure they keep what they had.
-        The probe rule (:class:`~rrtqx.learning.excitation.ProbeState`) is applied to the diagnostics.
+        The probe rule (:class:`~rrtqx.learning.excitation.ProbeState`) sees every solve's diagnostics
+        and may stop the probe at any of them; it adapts the amplitude once per ``solve_every``
+        seconds of recorded data (not per solve, so frequent early solves do not inflate it).
         """
         c = self.cfg
+        data_time = float(np.max(self.rows)) * self.spw * c.dt  # seconds of data in the replay buffer
+        adapt = data_time >= self.next_rule - 0.5 * self.spw * c.dt
+        if adapt:
+            self.next_rule = data_time + self.solve_every
         for bi in range(self.B):
             if not self.active[bi]:
                 continue
@@ -351,7 +366,7 @@ class ConsistentLearner:
                 Lg = sol.groups["L"]
                 d_informative = Lg["identifiable"] or "zero" not in Lg["reason"]
                 pr = self.probes[bi]
-                pr.update(sol.groups, d_informative)
+                pr.update(sol.groups, d_informative, adapt=adapt)
                 self.amp[bi] = pr.amplitude if (pr.active and self.probe_on) else 0.0
 
     def deactivate(self, index: int) -> None:

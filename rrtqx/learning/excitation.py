@@ -112,36 +112,44 @@ class ProbeState:
             self.a0 = self.rule.scale * initial_amplitude(M, R, x)
             self.amplitude = self.a0
 
-    def update(self, groups: dict, disturbance_informative: bool) -> None:
-        """Apply the rule after a critic solve, from its per-group diagnostics."""
+    def update(self, groups: dict, disturbance_informative: bool, adapt: bool = True) -> None:
+        """Apply the rule after a critic solve, from its per-group diagnostics.
+
+        ``adapt=False`` only tests whether the buffer has become informative (a solve between two
+        adaptation points of the rule, which come every ``solve_every`` seconds of data).
+        """
         if not self.active:
             return
         rule = self.rule
         need = ["P", "K"] + (["L"] if disturbance_informative else [])
         errs = [groups[g]["predicted_error"] for g in need]
-        known = all(groups[g]["identifiable"] for g in ("P", "K"))
         err = None if any(e is None for e in errs) else max(errs)
-        entry = {"amplitude": self.amplitude, "predicted_error": err}
         if err is not None and err <= rule.target_error:
-            self.active, self.reason = False, f"informative: predicted error {err:.2g} <= {rule.target_error:g}"
-        else:
-            improving = err is not None and self.last_error is not None and err <= rule.stall_ratio * self.last_error
-            if improving:
-                self.stalls = 0
-            else:
-                self.stalls += 1
-                at_cap = self.amplitude >= rule.max_growth * self.a0 * (1 - 1e-12)
-                if known and (at_cap or self.stalls >= rule.stall_limit):
-                    self.active, self.floor_reached = False, True
-                    self.reason = (f"quadrature floor: predicted error {err:.2g} stopped falling "
-                                   f"(amplitude {self.amplitude:.3g})")
-                elif not at_cap and self.history:
-                    self.amplitude = min(self.amplitude * rule.growth, rule.max_growth * self.a0)
+            self._stop(f"informative: predicted error {err:.2g} <= {rule.target_error:g}", err)
+            return
+        if not adapt:
+            return
+        entry = {"amplitude": self.amplitude, "predicted_error": err}
+        improving = err is not None and self.last_error is not None and err <= rule.stall_ratio * self.last_error
+        self.stalls = 0 if improving else self.stalls + 1
+        at_cap = self.amplitude >= rule.max_growth * self.a0 * (1 - 1e-12)
+        known = all(groups[g]["identifiable"] for g in ("P", "K"))
+        if not improving and at_cap:
+            missing = [g for g in need if not groups[g]["identifiable"]]
+            self._stop(f"at the amplitude cap ({self.amplitude:.3g}): " + (
+                f"{', '.join(missing)} not identifiable" if missing else f"predicted error {err:.2g}"), err, floor=True)
+        elif not improving and known and err is not None and self.stalls >= rule.stall_limit:
+            self._stop(f"quadrature floor: predicted error {err:.2g} stopped falling (amplitude {self.amplitude:.3g})",
+                       err, floor=True)
+        elif not improving and self.history:
+            self.amplitude = min(self.amplitude * rule.growth, rule.max_growth * self.a0)
         self.last_error = err if err is not None else self.last_error
         entry["active_after"] = self.active
         self.history.append(entry)
-        if not self.active:
-            self.amplitude = 0.0
+
+    def _stop(self, reason: str, err, floor: bool = False) -> None:
+        self.history.append({"amplitude": self.amplitude, "predicted_error": err, "active_after": False})
+        self.active, self.reason, self.floor_reached, self.amplitude = False, reason, floor, 0.0
 
     def summary(self) -> dict:
         """JSON-ready state of the probe."""
