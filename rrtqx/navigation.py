@@ -5,6 +5,42 @@ Q-learner (:mod:`rrtqx.learning`), (iii) the obstacle augmentation (7)-(8) and (
 state evaluation ``D <= rho D_0``, around the simulated rover (:class:`rrtqx.plant.LinearPlant`)
 in a forest (:mod:`rrtqx.world`) it perceives within a radius.
 
+The stages, as the lines of Algorithm 1 (methods of ``_Navigator``, each a screen or less):
+
+=====================  =============================================================================
+Algorithm 1            here
+=====================  =============================================================================
+lines 1-4              ``_Navigator.__init__`` and ``_plan``: the controller, the world, the first
+                       RRT^X tree on the perceived (augmented) trees, the first BVP
+line 7                 ``act_and_learn``: the controller's input, the plant (1), the learner's
+                       observation, the BVP's cost; ``measure_truth``: the true clearance
+lines 8-13             ``augment_obstacles``: D_rob (7), D_rob^kin, the augmentation (8) and replan
+lines 14-18            ``evaluate_rho``: ``D <= rho D_0`` (or the horizon elapsed) -> ``switch_bvp``
+line 20                ``perceive_and_replan``: perception, RRT^X's robot and samples, ``sync_target``
+=====================  =============================================================================
+
+Controllers (:mod:`rrtqx.controllers`): the scenario's learner (``[learning] learner``), zero
+control, or any controller factory (the verification wing's saddle-point oracle) drive the same
+loop. The paper's learner draws fresh random weights per BVP (VI-B) unless ``keep_weights``; the
+consistent learner keeps one critic and one replay buffer for the whole navigation (every BVP is
+the same game in error coordinates) and re-solves at least once per BVP.
+
+Per-BVP records (``NavigationResult.bvp_records``): start, end and why it ended (``reached``,
+``timeout``, ``replan``, ``max_time``), the game cost (3) of the BVP (running cost over the BVP plus
+``1/2 xbar' P(T) xbar`` at its end), the energy ``int |u|^2 dt`` of the applied input, and with the
+error plant the energy of the feed-forward input ``-B^+ A x_r`` that the error coordinates supply
+without counting it; with ``record_gains`` the controller's gain over the game clock at the end.
+
+Failures: a state beyond ``DIVERGENCE_FACTOR`` times the world's extent (or not finite) ends the
+navigation there with ``status = "diverged"``, and a kinodynamic distance whose augmentation would
+exceed the world's extent (the inflated trees cover the world) with ``status = "blocked"``; both
+with a one-line ``failure``. Costs are those of the steps before; no number is computed from the
+diverged state.
+
+Robot radius (``[navigation] robot_radius``): the planner inflates the trees by the radius plus
+D_rob^kin (one augmentation), the reported clearance is the distance minus the radius, and a step
+with clearance <= 0 is a collision.
+
 Design choices (the paper leaves them open or states them loosely)
 -------------------------------------------------------------------
 Plant across BVPs (``[navigation] dynamics``).
@@ -43,8 +79,7 @@ Waypoints and BVPs.
     (``path()[1]``, the planner's ``v_bot``), with zero velocity. At ``D <= rho D_0`` the planner
     is told the rover reached ``v_bot`` and the next vertex becomes the waypoint. If RRT^X changes
     ``v_bot`` (a replan after a perceived or augmented obstacle), a new BVP starts from the
-    current state to the new waypoint. Each BVP gets fresh random weights (``init_scale``), as
-    in VI-B, unless ``keep_weights``.
+    current state to the new waypoint. Until RRT^X has a path the rover waits at rest.
 Horizon elapsed.
     Under d = 0.3 sin t the error state has a floor of ~0.35 (measured: a 1-unit BVP never gets
     below 0.34 D_0, a 2-unit one reaches 0.17 D_0), so a short edge may never meet
@@ -75,6 +110,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from rrtqx.closed_loop import DIVERGENCE_FACTOR
 from rrtqx.controllers import Controller, ZeroController, make_controller
 from rrtqx.disturbance import Disturbance
 from rrtqx.errors import ParameterError
@@ -183,6 +219,8 @@ class NavigationResult:
     goal: list
     dynamics: str
     controller: str
+    status: str
+    failure: str | None
     robot_radius: float
     total_cost: float
     input_energy: float
@@ -203,7 +241,8 @@ class NavigationResult:
                 "replans", "control_updates", "mean_inter_event_time", "min_inter_event_time",
                 "max_kinodynamic_distance", "augmentation_radius", "bvps", "bvp_timeouts", "waypoints_reached",
                 "no_path_events", "final_distance_to_goal", "obstacles_perceived", "world_changes",
-                "world_deferred", "start", "goal", "dynamics", "controller", "robot_radius", "total_cost",
+                "world_deferred", "start", "goal", "dynamics", "controller", "status", "failure", "robot_radius",
+                "total_cost",
                 "input_energy", "feedforward_energy", "trees_requested", "trees_placed"]
         out = {k: getattr(self, k) for k in keys}
         out["bvps_detail"] = [{k: v for k, v in b.items() if k != "gain_table"} for b in self.bvp_records]
@@ -272,6 +311,9 @@ class _Navigator:
                           nopath=0, collisions=0, collision_steps=0)
         self.bvp = None
         self.bvp_records: list[dict] = []
+        self.failure: str | None = None
+        self.bound = DIVERGENCE_FACTOR * max(1.0, float(np.max(np.abs(self.bounds))))
+        self.extent = float(np.hypot(*(self.bounds[:, 1] - self.bounds[:, 0])))
         self.hist: dict[str, list] = {"t": [], "x": [], "y": [], "clearance": [], "d_rob": [], "paths": [],
                                       "bvp_starts": []}
         self.plan_wall = 0.0
@@ -368,6 +410,10 @@ class _Navigator:
         else:
             self.x = self.plant.step(self.x[None], u[None], d[None])[0]
             xbar = self.x - self.x_r
+        if not np.all(np.abs(self.x) <= self.bound):
+            self.failure = (f"diverged in BVP {self.bvp['index'] + 1} at t = {self.t + h:.4g} s: |x| > "
+                            f"{DIVERGENCE_FACTOR:.0e} times the world's extent")
+            return
         xm = 0.5 * (self.xbar + xbar)
         b = self.bvp
         b["cost"] += 0.5 * h * (xm @ self.p.M @ xm + u @ self.p.R @ u - self.p.gamma**2 * d @ d)
@@ -396,6 +442,10 @@ class _Navigator:
         if drob > self.d_kin:
             self.d_kin = drob
             r_new = self._inflation()
+            if r_new > self.extent:
+                self.failure = (f"D_rob^kin = {drob:.4g} exceeds the world's extent {self.extent:.4g} in BVP "
+                                f"{self.bvp['index'] + 1} at t = {self.t:.4g} s: the augmentation (8) covers the world")
+                return drob
             if r_new > self.aug_r:
                 self.aug_r = r_new
                 if self.known:
@@ -479,8 +529,12 @@ class _Navigator:
             self.perceive_and_replan()
             return False
         self.act_and_learn()
+        if self.failure is not None:
+            return False
         c = self.measure_truth()
         drob = self.augment_obstacles()
+        if self.failure is not None:
+            return False
         self.perceive_and_replan()
         if self.record and int(round(self.t / self.dt)) % self.rec_stride == 0:
             for k_, v in (("t", self.t), ("x", self.x[0]), ("y", self.x[1]), ("clearance", c), ("d_rob", drob)):
@@ -550,13 +604,15 @@ def navigate(scenario: Scenario, seed=0, *, vary_endpoints: bool = False, start=
         if nv.step():
             reached, time_to_goal = True, nv.t
             break
+        if nv.failure is not None:
+            break
         if progress is not None:
             prog += nv.dt
             if prog >= 1.0:
                 progress(prog)
                 prog = 0.0
     if nv.bvp is not None:
-        nv.close_bvp("max_time")
+        nv.close_bvp("failed" if nv.failure else "max_time")
     if progress is not None and prog:
         progress(prog)
     return _result(nv, reached, time_to_goal, time.perf_counter() - wall0)
@@ -574,7 +630,9 @@ def _result(nv: _Navigator, reached: bool, time_to_goal, wall: float) -> Navigat
         waypoints_reached=st["reached"], no_path_events=st["nopath"],
         final_distance_to_goal=float(np.hypot(*(nv.x[:2] - nv.goal_xy))), obstacles_perceived=len(nv.perceived_ids),
         world_changes=nv.world.changes, world_deferred=nv.world.deferred, start=nv.x_start.tolist(),
-        goal=nv.x_goal.tolist(), dynamics=nv.dyn, controller=nv.ctl.name, robot_radius=float(nv.nav.robot_radius),
+        goal=nv.x_goal.tolist(), dynamics=nv.dyn, controller=nv.ctl.name,
+        status=("ok" if nv.failure is None else "diverged" if nv.failure.startswith("diverged") else "blocked"),
+        failure=nv.failure, robot_radius=float(nv.nav.robot_radius),
         total_cost=float(sum(b["cost"] for b in recs)), input_energy=float(sum(b["u_energy"] for b in recs)),
         feedforward_energy=float(sum(b["ff_energy"] for b in recs)),
         trees_requested=int(getattr(nv.world, "requested", len(nv.world.trees))), trees_placed=len(nv.world.trees),

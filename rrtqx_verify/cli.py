@@ -192,6 +192,14 @@ def _cmd_navigate(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario)
     if sc.navigation is None or sc.learning is None or sc.trigger is None:
         raise ParameterError(f"{args.scenario}: navigate needs the [navigation], [learning] and [trigger] tables")
+    if args.learner is not None:
+        import dataclasses
+
+        sc = dataclasses.replace(sc, learning=dataclasses.replace(sc.learning, learner=args.learner))
+    if args.dynamic is not None:
+        from rrtqx.experiments.montecarlo import with_dynamic
+
+        sc = with_dynamic(sc, args.dynamic)
     ctl = CONTROLLERS if args.controller == "all" else (args.controller,)
     res = run_navigation_check(sc, ctl, args.trials, args.seed, executor=args.executor, workers=args.workers)
     if args.plot:
@@ -276,6 +284,8 @@ def build_parser() -> OneLineParser:
     nv = sub.add_parser("navigate", help="the navigation with the learner, zero control and the saddle-point oracle")
     nv.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
     nv.add_argument("--controller", choices=("learner", "zero", "oracle", "all"), default="all")
+    nv.add_argument("--learner", choices=("paper", "consistent"), default=None, help="override [learning] learner")
+    nv.add_argument("--dynamic", choices=("static", "vanish", "move"), default=None, help="override [world] dynamic")
     nv.add_argument("--trials", type=int, default=1, help="worlds (1: the scenario's endpoints; more: Monte-Carlo)")
     nv.add_argument("--seed", type=int, default=0)
     nv.add_argument("--executor", choices=("serial", "process", "dask"), default="process")

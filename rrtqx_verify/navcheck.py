@@ -44,7 +44,7 @@ CONTROLLERS = ("learner", "zero", "oracle")
 #: Fields of a navigation summary kept in a row.
 ROW_FIELDS = ("reached_goal", "collisions", "min_clearance", "time_to_goal", "sim_time", "bvps", "bvp_timeouts",
               "total_cost", "input_energy", "feedforward_energy", "max_kinodynamic_distance", "control_updates",
-              "controller", "trees_placed", "trees_requested")
+              "controller", "trees_placed", "trees_requested", "status", "failure")
 
 
 @dataclass(frozen=True)
@@ -92,6 +92,7 @@ def _totals(rows: list[dict]) -> dict:
     n = len(rows)
     ttg = [r["time_to_goal"] for r in rows if r["time_to_goal"] is not None]
     return {"trials": n, "reached_goal": sum(r["reached_goal"] for r in rows),
+            "diverged": sum(r["status"] == "diverged" for r in rows),
             "collision_free": sum(r["collisions"] == 0 for r in rows),
             "min_clearance": float(min(r["min_clearance"] for r in rows)),
             "mean_time_to_goal": float(np.mean(ttg)) if ttg else None,
@@ -126,6 +127,8 @@ def _comparison(res: dict, th: NavigationTargets) -> dict:
     fails: list[str] = []
     if L:
         t, n = L["totals"], L["totals"]["trials"]
+        if t["diverged"]:
+            fails.append(f"learner: diverged in {t['diverged']} of {n} trials")
         if t["collision_free"] < n:
             fails.append(f"learner: {n - t['collision_free']} of {n} trials collide")
         if t["reached_goal"] < th.min_reached_share * n:
@@ -214,12 +217,15 @@ def plot_navigation_check(res: dict, path: str) -> None:
         ax[0].legend()
     ax[0].set_title("gain error of the control actor per BVP")
     ax[0].set_xlabel("BVP")
+    style = {"learner": dict(marker="o", ms=4, zorder=3), "zero": dict(marker=".", ms=3),
+             "oracle": dict(color="k", ls="--", marker="x", ms=4, zorder=4)}
     for c in CONTROLLERS:
         if res.get(c):
             rows = res[c]["rows"]
             K = max(len(r["bvp_costs"]) for r in rows)
             med = [statistics.median([r["bvp_costs"][k] for r in rows if len(r["bvp_costs"]) > k]) for k in range(K)]
-            ax[1].plot(range(1, K + 1), med, "o-", ms=3, label=c)
+            ax[1].plot(range(1, K + 1), med, label=c, **style[c])
+    ax[1].set_yscale("symlog", linthresh=1.0)
     ax[1].set_title("game cost per BVP (median over trials)")
     ax[1].set_xlabel("BVP")
     ax[1].legend()
@@ -231,3 +237,28 @@ def plot_navigation_check(res: dict, path: str) -> None:
     fig.savefig(buf, format="png", dpi=90)
     plt.close(fig)
     atomic_write_bytes(path, buf.getvalue())
+
+
+def zero_control_kinodynamic_distance(scenario: Scenario, theta_deg: np.ndarray, radius: float = 10.0,
+                                      dt: float = 0.01) -> float:
+    """Largest D_rob (7) with u = 0 over the single BVPs of Figure 5 (from [0, 0] to radius * [cos, sin]).
+
+    The setup of Section VI-C (zero initial velocity, no disturbance), run with zero control: what
+    the plant does on its own, beside the learner's map.
+    """
+    from rrtqx.navigation import kinodynamic_distance
+    from rrtqx.plant import LinearPlant
+    from rrtqx.timegrid import step_lengths
+
+    p = scenario.problem
+    th = np.deg2rad(np.asarray(theta_deg, float))
+    x = np.zeros((th.size, p.n))
+    x[:, 0], x[:, 1] = -radius * np.cos(th), -radius * np.sin(th)
+    x0 = x.copy()
+    plant = LinearPlant(p.A, p.B, p.F, dt)
+    u, d = np.zeros((th.size, p.m)), np.zeros((th.size, p.q))
+    worst = 0.0
+    for h in step_lengths(p.T, dt):
+        x = plant.step(x, u, d, h)
+        worst = max(worst, float(np.max(kinodynamic_distance(x0, x))))
+    return worst

@@ -25,6 +25,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from proofs_checks.common import CheckResult as Check
 from rrtqx._cli import EXIT_FINDING, EXIT_OK
 from rrtqx.io import atomic_write_text, dumps_json, to_jsonable
@@ -336,6 +338,7 @@ def _navigation_section(rep: Report, out_dir: Path | None, seed: int, mode: str)
         verdict="REPRODUCED" if low > 0.5 else "NOT REPRODUCED",
         evidence="with per-run random weights the weight noise dominates the theta profile; with common weights "
                  "(rrtqx sweep fig5 --weights common) harmonics 1 and 2 carry most of it"))
+    _paper_navigation_baselines(rep, sc, trials, seed, sw)
     rep.claims.append(Claim(
         id="table1.rrtqx", reference="Table I",
         claim="RRT-Q∞^X: approximate energy optimality, real-time, intermittent feedback, model-free, bounded "
@@ -347,7 +350,91 @@ def _navigation_section(rep: Report, out_dir: Path | None, seed: int, mode: str)
         else "CONSISTENT",
         evidence="the learner of Section IV does not converge to the saddle point (fixed-point residuals), and the "
                  "buffer rank of Remark 5 leaves Lambda singular, so 'approximate energy optimality' and 'relaxed PE' "
-                 "do not hold for the printed learner; the rest of the row is reproduced"))
+                 "do not hold for the printed learner; " + rep.sections["navigation"]["baselines_note"]))
+    _rover_di_section(rep, out_dir, seed, mode)
+
+
+def _paper_navigation_baselines(rep: Report, sc, trials: int, seed: int, sw: dict) -> None:
+    """paper-vi-b's navigation with zero control and the oracle beside the learner, on the same worlds."""
+    from rrtqx_verify.navcheck import CONTROLLERS, run_navigation_check, zero_control_kinodynamic_distance
+
+    t0 = time.perf_counter()
+    res = run_navigation_check(sc, CONTROLLERS, trials, seed, executor="process", workers=2)
+    rep.timing["navigation.baselines"] = time.perf_counter() - t0
+    T = {c: res[c]["totals"] for c in CONTROLLERS}
+    zk = zero_control_kinodynamic_distance(sc, np.asarray(sw["theta_deg"], float))
+    nav = rep.sections["navigation"]
+    nav["baselines"] = {c: T[c] for c in CONTROLLERS}
+    nav["baselines"]["zero_does_as_well"] = res.get("zero_does_as_well")
+    nav["baselines"]["cost_ratio_learner_to_oracle"] = res.get("cost_ratio_learner_to_oracle")
+    nav["sweep"]["zero_control_max_kinodynamic_distance"] = zk
+    L, Z = T["learner"], T["zero"]
+    nav["baselines_note"] = (
+        f"on paper-vi-b zero control reaches the goal in {Z['reached_goal']}/{Z['trials']} trials, collision-free in "
+        f"{Z['collision_free']}/{Z['trials']} (the learner: {L['reached_goal']}, {L['collision_free']}), at a game cost of "
+        f"{Z['total_cost']:.4g} against the learner's {L['total_cost']:.4g}; the error plant supplies an uncounted "
+        f"feed-forward input of energy {L['feedforward_energy']:.3g} against the learner's {L['input_energy']:.3g}")
+    rep.claims.append(Claim(
+        id="figure4.learner_needed", reference="Section VI-B, Figures 3 and 4",
+        claim="the collision-free navigation is the learner's doing (the rover would not get there without it)",
+        paper="implied", reproduced=(f"zero control: {Z['collision_free']}/{Z['trials']} collision-free, {Z['reached_goal']} "
+                                     f"reached, game cost {Z['total_cost']:.4g} (learner {L['total_cost']:.4g})"),
+        verdict="NOT REPRODUCED" if res.get("zero_does_as_well") or Z["reached_goal"] >= L["reached_goal"] else "REPRODUCED",
+        evidence=(nav["baselines_note"] + f"; in Figure 5's setup zero control has D_rob^kin <= {zk:.2g} for every "
+                  f"theta: the map is the learner's own deviation. rrtqx-verify navigate paper-vi-b --trials {trials}")))
+
+
+#: Trials of the rover-di comparison per mode.
+ROVER_DI_TRIALS = {"quick": 4, "full": 30}
+
+
+def _rover_di_section(rep: Report, out_dir: Path | None, seed: int, mode: str) -> None:
+    """rover-di: the consistent learner online across BVPs beside zero control and the oracle."""
+    from rrtqx_verify.navcheck import CONTROLLERS, plot_navigation_check, run_navigation_check
+
+    trials = ROVER_DI_TRIALS[mode]
+    t0 = time.perf_counter()
+    res = run_navigation_check(load_scenario("rover-di"), CONTROLLERS, trials, seed, executor="process", workers=2)
+    rep.timing["rover_di"] = time.perf_counter() - t0
+    fig = None
+    if out_dir is not None:
+        fig = "rover-di.png"
+        plot_navigation_check(res, str(out_dir / fig))
+    rep.timing["rover_di.real_time_factor"] = res.pop("timing")["real_time_factor"]
+    rep.sections["rover_di"] = {"totals": {c: res[c]["totals"] for c in CONTROLLERS},
+                                "gain_error_by_bvp": res["learner"]["gain_error_by_bvp"],
+                                "cost_ratio_learner_to_oracle": res.get("cost_ratio_learner_to_oracle"),
+                                "zero_does_as_well": res.get("zero_does_as_well"), "verdict": res["verdict"],
+                                "bvp_costs": {c: [r["bvp_costs"] for r in res[c]["rows"]] for c in CONTROLLERS},
+                                "figure": fig, "trials": trials}
+    import dataclasses
+
+    sc = load_scenario("rover-di")
+    sc = dataclasses.replace(sc, learning=dataclasses.replace(sc.learning, learner="paper"))
+    t0 = time.perf_counter()
+    pl = run_navigation_check(sc, ("learner",), 1 if mode == "quick" else 3, seed, executor="process", workers=2)
+    rep.timing["rover_di.paper_learner"] = time.perf_counter() - t0
+    prow = pl["learner"]["rows"]
+    rep.sections["rover_di"]["paper_learner"] = pl["learner"]["totals"]
+    rep.claims.append(Claim(
+        id="rover_di.paper_learner", reference="Section VI-B; Algorithm 1 with the learner of Section IV",
+        claim="RRT-Q∞^X navigates an unknown rover safely (here one that needs control: rover-di, the paper's learner)",
+        paper="collision-free", reproduced=(f"{sum(r['reached_goal'] for r in prow)}/{len(prow)} reached, "
+                                            f"{sum(r['collisions'] == 0 for r in prow)}/{len(prow)} collision-free"),
+        verdict="REPRODUCED" if all(r["reached_goal"] and r["collisions"] == 0 for r in prow) else "NOT REPRODUCED",
+        evidence="; ".join(f"trial {r['trial']}: {r['failure'] or ('reached' if r['reached_goal'] else 'not reached')}"
+                           f" ({r['collisions']} collisions)" for r in prow)
+        + f"; rrtqx-verify navigate rover-di --learner paper --controller learner --trials {len(prow)}"))
+    v = res["verdict"]
+    L = res["learner"]["totals"]
+    rep.checks.append(Check(
+        id="navigation.rover-di", reference="Algorithm 1 with the consistent learner (rover-di)",
+        claim=("the consistent learner navigates rover-di online from zero knowledge: no collision, the goal reached, "
+               "gain error <= 0.10 from BVP 5, total cost within 1.15x the oracle's"),
+        measured=[f"{L['collision_free']}/{L['trials']}", f"{L['reached_goal']}/{L['trials']}",
+                  res["learner"]["gain_error_by_bvp"]["median_from_bvp"], res.get("cost_ratio_learner_to_oracle")],
+        threshold=["all", ">= 98 %", 0.10, 1.15], verdict="PASS" if v["holds"] else "FAIL",
+        evidence="; ".join(v["failures"]) or f"rrtqx-verify navigate rover-di --trials {trials}"))
 
 
 def build_report(mode: str = "quick", seed: int = 0, scenarios: list[str] | None = None,
@@ -444,6 +531,8 @@ def render_markdown(rep: Report) -> str:
         L.append("")
     if "learning" in rep.sections:
         L.extend(_learning_markdown(rep.sections["learning"]))
+    if "rover_di" in rep.sections:
+        L.extend(_rover_di_markdown(rep.sections["rover_di"]))
     if "navigation" in rep.sections:
         nv = rep.sections["navigation"]
         L.append("## Navigation (Figures 3, 4, 5)")
@@ -455,6 +544,23 @@ def render_markdown(rep: Report) -> str:
         L.append(f"- Figure 5 sweep ({nv['sweep']['theta_steps']} x {nv['sweep']['beta_steps']}): Spearman(beta, mean D_kin) "
                  f"{_fmt(a.get('spearman_beta_vs_mean'))}, top/bottom quarter {_fmt(a.get('ratio_top_to_bottom_quarter_beta'))}, "
                  f"theta harmonics {a.get('theta_harmonic_power_share')}.")
+        L.append("")
+        if "baselines" in nv:
+            L.append("")
+            L.append("| paper-vi-b, same worlds | reached | collision-free | min clearance | game cost | input energy | "
+                     "uncounted feed-forward energy |")
+            L.append("|---|---|---|---|---|---|---|")
+            for c in ("learner", "zero", "oracle"):
+                t = nv["baselines"][c]
+                L.append(f"| {c} | {t['reached_goal']}/{t['trials']} | {t['collision_free']}/{t['trials']} | "
+                         f"{_fmt(t['min_clearance'])} | {_fmt(t['total_cost'])} | {_fmt(t['input_energy'])} | "
+                         f"{_fmt(t['feedforward_energy'])} |")
+            if nv["baselines"].get("zero_does_as_well"):
+                L.append("")
+                L.append("**Zero control does as well as the learner on these worlds.**")
+            L.append("")
+            L.append(f"- {nv['baselines_note']}; in Figure 5's setup zero control has D_rob^kin <= "
+                     f"{_fmt(nv['sweep'].get('zero_control_max_kinodynamic_distance'))}.")
         L.append("")
         for f in nv["figures"]:
             L.append(f"![{f}]({f})")
@@ -527,6 +633,33 @@ def _learning_markdown(lr: dict) -> list[str]:
     L.append("")
     for f in lr["figures"]:
         L.append(f"![{f}]({f})")
+        L.append("")
+    return L
+
+
+def _rover_di_markdown(rd: dict) -> list[str]:
+    L = ["## A rover that needs control: rover-di (Algorithm 1 with the consistent learner)", ""]
+    L.append(f"{rd['trials']} seeded worlds; the same worlds, endpoints and disturbance for every controller. "
+             "The consistent learner starts from zero knowledge and learns online across BVPs (one critic).")
+    L.append("")
+    L.append("| controller | reached | collision-free | min clearance | mean time to goal | game cost | input energy |")
+    L.append("|---|---|---|---|---|---|---|")
+    for c, t in rd["totals"].items():
+        L.append(f"| {c} | {t['reached_goal']}/{t['trials']} | {t['collision_free']}/{t['trials']} | "
+                 f"{_fmt(t['min_clearance'])} | {_fmt(t['mean_time_to_goal'])} | {_fmt(t['total_cost'])} | "
+                 f"{_fmt(t['input_energy'])} |")
+    L.append("")
+    g = rd["gain_error_by_bvp"]
+    L.append(f"- Learner's gain error (control actor against K*(t)): median {_fmt(g['median_from_bvp'])} from BVP "
+             f"{g['from_bvp']} on ({g['bvps_counted']} BVPs); total cost {_fmt(rd['cost_ratio_learner_to_oracle'])} "
+             f"times the oracle's.")
+    if rd.get("zero_does_as_well"):
+        L.append("- **Zero control does as well as the learner.**")
+    L.append("- Verdict: " + ("the learner's targets hold." if rd["verdict"]["holds"]
+                              else "; ".join(rd["verdict"]["failures"]) + "."))
+    L.append("")
+    if rd.get("figure"):
+        L.append(f"![{rd['figure']}]({rd['figure']})")
         L.append("")
     return L
 

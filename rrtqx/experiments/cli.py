@@ -2,9 +2,10 @@
 
 ::
 
-    rrtqx navigate SCENARIO [--seed S] [--dynamics error|absolute] [--plot FIG3.png] [--json]
-    rrtqx montecarlo SCENARIO --trials N [--workers K] [--executor serial|process|dask]
-                     [--scheduler ADDRESS] [--dynamic static|vanish|move] [--seed S] [--plot FIG4.png] [--json]
+    rrtqx navigate SCENARIO [--seed S] [--dynamics error|absolute] [--controller learner|zero]
+                   [--plot FIG3.png] [--json]
+    rrtqx montecarlo SCENARIO --trials N [--workers K] [--executor serial|process|dask] [--scheduler ADDRESS]
+                     [--dynamic static|vanish|move] [--controller learner|zero] [--seed S] [--plot FIG4.png] [--json]
     rrtqx sweep fig5 [--scenario paper-vi-b] [--theta-steps 72] [--beta-steps 40] [--chunks 8]
                 [--weights per-run|common] [--workers K] [--executor ...] [--seed S] [--plot FIG5.png] [--json]
 
@@ -51,6 +52,8 @@ def register(subparsers) -> None:
                    help="plant across BVPs (default: the scenario's, 'error')")
     p.add_argument("--dynamic", choices=("static", "vanish", "move"), default=None,
                    help="override [world] dynamic")
+    p.add_argument("--controller", choices=("learner", "zero"), default="learner",
+                   help="the scenario's learner (default) or zero control (the oracle: rrtqx-verify navigate)")
     p.add_argument("--plot", metavar="FIG3.png", help="write the Figure 3 plot")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=run_navigate)
@@ -64,6 +67,7 @@ def register(subparsers) -> None:
     m.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler (default: a LocalCluster)")
     m.add_argument("--dynamic", choices=("static", "vanish", "move"), default=None, help="override [world] dynamic")
     m.add_argument("--seed", type=int, default=0)
+    m.add_argument("--controller", choices=("learner", "zero"), default="learner")
     m.add_argument("--plot", metavar="FIG4.png", help="write the Figure 4 plot")
     m.add_argument("--json", action="store_true")
     m.set_defaults(func=run_montecarlo_cmd)
@@ -101,7 +105,8 @@ def run_navigate(args) -> int:
     sc = with_dynamic(load_scenario(args.scenario), args.dynamic)
     bar = _bar(None, "sim s", "navigate")
     try:
-        r = navigate(sc, args.seed, dynamics=args.dynamics, record=bool(args.plot), progress=bar.update)
+        r = navigate(sc, args.seed, dynamics=args.dynamics, record=bool(args.plot), progress=bar.update,
+                     controller=args.controller)
     finally:
         bar.close()
     out = {"scenario": sc.name, "seed": args.seed}
@@ -114,8 +119,9 @@ def run_navigate(args) -> int:
         print_json(out)
     else:
         t = out["timing"]
-        print(f"{sc.name} seed {args.seed}: reached_goal={out['reached_goal']} collisions={out['collisions']} "
-              f"min_clearance={out['min_clearance']:.3f} time_to_goal={out['time_to_goal']} "
+        print(f"{sc.name} seed {args.seed} ({out['controller']}): reached_goal={out['reached_goal']} "
+              f"collisions={out['collisions']} min_clearance={out['min_clearance']:.3f} time_to_goal={out['time_to_goal']} "
+              f"game_cost={out['total_cost']:.4g} "
               f"replans={out['replans']} control_updates={out['control_updates']} "
               f"D_rob^kin={out['max_kinodynamic_distance']:.3f} wall={t['wall_time_s']:.2f}s "
               f"real_time_factor={t['real_time_factor']:.1f}")
@@ -133,7 +139,8 @@ def run_montecarlo_cmd(args) -> int:
     bar = _bar(args.trials, "trial", "montecarlo")
     try:
         out = run_montecarlo(sc, args.trials, args.seed, executor=args.executor, workers=args.workers,
-                             scheduler=args.scheduler, keep_history=bool(args.plot), progress=bar.update)
+                             scheduler=args.scheduler, keep_history=bool(args.plot), progress=bar.update,
+                             controller=args.controller)
     finally:
         bar.close()
     hist = out.pop("histories", None)

@@ -26,7 +26,8 @@ __all__ = ["run_trial", "run_montecarlo", "with_dynamic"]
 ROW_FIELDS = ("reached_goal", "collisions", "collision_steps", "min_clearance", "time_to_goal", "replans",
               "control_updates", "mean_inter_event_time", "max_kinodynamic_distance", "augmentation_radius",
               "bvps", "bvp_timeouts", "final_distance_to_goal", "obstacles_perceived", "world_changes",
-              "world_deferred", "start", "goal")
+              "world_deferred", "start", "goal", "controller", "status", "failure", "robot_radius", "total_cost", "input_energy",
+              "feedforward_energy", "trees_placed", "trees_requested")
 
 
 def with_dynamic(scenario: Scenario, dynamic: str | None) -> Scenario:
@@ -39,13 +40,14 @@ def with_dynamic(scenario: Scenario, dynamic: str | None) -> Scenario:
 
 
 def run_trial(task: tuple) -> dict:
-    """One trial: ``task = (scenario, index, seed_sequence, keep_history)``; returns a row.
+    """One trial: ``task = (scenario, index, seed_sequence, keep_history[, controller])``; returns a row.
 
     The row holds the navigation summary fields, the trial's wall time under ``timing`` and,
     with ``keep_history``, the clearance history (``t``, ``clearance``, every 0.5 s) for Figure 4.
     """
-    scenario, index, ss, keep = task
-    r = navigate(scenario, ss, vary_endpoints=True, record=keep)
+    scenario, index, ss, keep = task[:4]
+    controller = task[4] if len(task) > 4 else "learner"
+    r = navigate(scenario, ss, vary_endpoints=True, record=keep, controller=controller)
     s = r.summary()
     row: dict[str, Any] = {"trial": index}
     row.update({k: s[k] for k in ROW_FIELDS})
@@ -59,7 +61,7 @@ def run_trial(task: tuple) -> dict:
 
 def run_montecarlo(scenario: Scenario, trials: int, seed: int = 0, *, executor: str = "process", workers: int = 2,
                    scheduler: str | None = None, keep_history: bool = False,
-                   progress: Callable[[int], None] | None = None) -> dict:
+                   progress: Callable[[int], None] | None = None, controller="learner") -> dict:
     """Run ``trials`` navigations and gather per-trial rows and totals.
 
     Parameters
@@ -75,6 +77,8 @@ def run_montecarlo(scenario: Scenario, trials: int, seed: int = 0, *, executor: 
         Keep each trial's clearance history (for Figure 4) in ``histories``.
     progress : callable, optional
         Called with 1 per finished trial.
+    controller : {"learner", "zero"} or picklable factory
+        See :func:`rrtqx.navigation.navigate`.
 
     Returns
     -------
@@ -88,7 +92,7 @@ def run_montecarlo(scenario: Scenario, trials: int, seed: int = 0, *, executor: 
         raise ParameterError(f"--seed: expected a non-negative integer; found {seed!r}")
     wall0 = time.perf_counter()
     children = np.random.SeedSequence(seed).spawn(trials)
-    tasks = [(scenario, i, children[i], keep_history) for i in range(trials)]
+    tasks = [(scenario, i, children[i], keep_history, controller) for i in range(trials)]
     rows = map_tasks(run_trial, tasks, executor=executor, workers=workers, scheduler=scheduler, progress=progress)
     trial_timing = [r.pop("timing") for r in rows]
     histories = [r.pop("history") for r in rows] if keep_history else None
@@ -105,6 +109,7 @@ def run_montecarlo(scenario: Scenario, trials: int, seed: int = 0, *, executor: 
         "control_updates": int(sum(r["control_updates"] for r in rows)),
         "bvp_timeouts": int(sum(r["bvp_timeouts"] for r in rows)),
         "world_changes": int(sum(r["world_changes"] for r in rows)),
+        "total_cost": float(sum(r["total_cost"] for r in rows)),
     }
     wall = time.perf_counter() - wall0
     sim = sum(r["time_to_goal"] or 0.0 for r in rows)
