@@ -83,8 +83,9 @@ def sweep_chunk(task: tuple) -> np.ndarray:
     xbar[:, 1] = -radius * np.sin(th)
     xbar0 = xbar.copy()
     D0 = np.linalg.norm(xbar0, axis=1)
-    lrn.init_weights()
-    if weights is not None:  # common random numbers: one reference draw for every run of the sweep
+    if hasattr(lrn, "init_weights"):  # the paper's learner: fresh random weights (the consistent one starts at zero)
+        lrn.init_weights()
+    if weights is not None and hasattr(lrn, "init_weights"):  # common random numbers: one draw for every run
         ref = make_learner(scenario.learning.learner, cfg, batch=1, rng=np.random.default_rng(weights))
         for name in ("Wc", "Wa", "Wd", "probe_w", "probe_phi"):
             getattr(lrn, name)[:] = getattr(ref, name)[:1]
@@ -96,6 +97,8 @@ def sweep_chunk(task: tuple) -> np.ndarray:
         u = lrn.control()
         xbar = plant.step(xbar, u, d, h)
         lrn.observe(xbar, u, d, h)
+        if hasattr(lrn, "checkpoint"):  # the consistent learner solves its critic online
+            lrn.checkpoint()
         drob = kinodynamic_distance(xbar0, xbar)
         dkin = np.where(active, np.maximum(dkin, drob), dkin)
         if until == "window":
