@@ -63,6 +63,9 @@ def check(scenario_name: str = DEFAULT_GAME, seed: int = 0, seeds: int = 8) -> C
         dmax = np.maximum(dmax, dk)
     ev = lrn.events.reshape(len(BETAS), seeds).mean(axis=1)
     dm = dmax.reshape(len(BETAS), seeds).mean(axis=1)
+    if not np.any(lrn.events) or not np.all(np.isfinite(dm)) or not np.any(dm > 0):
+        return CheckResult.evaluated_nothing(ID, REFERENCE, CLAIM, f"{int(lrn.events.sum())} events over {B} runs "
+                                             f"and D_kin {np.round(dm, 4).tolist()}: no updates or no deviation to compare")
     ev_up = bool(np.all(np.diff(ev) >= 0))
     d_down = bool(dm[-1] < dm[0])
     corr_ev = float(np.corrcoef(BETAS, ev)[0, 1]) if np.std(ev) > 0 else 0.0

@@ -25,6 +25,8 @@ def check(scenario_name: str = DEFAULT_GAME, seed: int = 0) -> CheckResult:
     run = run_game(sc, "paper", 1, seed=seed)
     lrn = run.learner_obj
     nb = int(lrn.buf_count[0])
+    if nb == 0:
+        return CheckResult.evaluated_nothing(ID, REFERENCE, CLAIM, "the replay buffer recorded nothing")
     Om = lrn.buf_omega[0, :nb]
     w = 1.0 / (1.0 + np.einsum("ip,ip->i", Om, Om)) ** 2
     Lam = (Om * w[:, None]).T @ Om

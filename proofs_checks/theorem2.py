@@ -27,7 +27,9 @@ def check(scenario_name: str = DEFAULT_GAME, seed: int = 0) -> CheckResult:
     xx = np.einsum("si,si->s", r["x"], r["x"])
     excess = (r["Vdot"] + 0.5 * beta**2 * r["lmin_M"] * xx) / np.maximum(xx, 1e-300)
     h = r["holds"]
-    worst = float(np.max(excess[h])) if h.any() else float("-inf")
+    if not h.any() or not np.all(np.isfinite(excess)):
+        return CheckResult.evaluated_nothing(ID, REFERENCE, CLAIM, "no sample where (47) holds, or a non-finite V*")
+    worst = float(np.max(excess[h]))
     plain = float(np.max(r["Vdot"] / np.maximum(xx, 1e-300)))
     ok = worst <= 1e-6
     return CheckResult(ID, REFERENCE, CLAIM, measured={"max (Vdot + beta^2 lmin(M)|x|^2/2)/|x|^2": worst,

@@ -28,6 +28,8 @@ def check(scenario_name: str = DEFAULT_GAME, seed: int = 0) -> CheckResult:
     p = sol.problem
     run = run_game(sc, "paper", 1, seed=seed)
     t = run.t_w
+    if run.status != "ok" or t.size < 2:
+        return CheckResult.evaluated_nothing(ID, REFERENCE, CLAIM, run.failure or "no weight history was recorded")
     qf = QuadraticFeatures(p.n + p.m + p.q)
     Wc_star = qf.kernel_to_weights(true_kernel(sol, t))
     Wc = run.Wc.reshape(len(t), -1)

@@ -51,6 +51,8 @@ def check(scenario_name: str = DEFAULT_GAME, seed: int = 0, dt: float = 1e-3) ->
     tau, sigma = tau_lower_bound(sol, beta)
     r = run_intermittent(sol, sc.game.x0 - sc.game.x_r, beta, dt=dt)
     iet = np.diff(r["events"])
+    if iet.size == 0:
+        return CheckResult.evaluated_nothing(ID, REFERENCE, CLAIM, "the model-based intermittent loop had no event")
     measured = float(iet.min()) if iet.size else float("inf")
     run = run_game(sc, "paper", 1, seed=seed)
     paper_min = run.min_inter_event_time[0]

@@ -1,6 +1,10 @@
 """Shared command-line plumbing: one-line usage errors, JSON output, exit codes.
 
-Exit codes (ARCHITECTURE.md): 0 everything checked holds, 1 a finding, 2 bad input or usage.
+Exit codes (ARCHITECTURE.md), one meaning each in every command: 0 everything checked holds; 1 a
+finding or a failed check, numerical failures included (a solver that did not converge, a
+divergence, a learned game without saddle point: :class:`~rrtqx.errors.SolverFailure` and
+:class:`~rrtqx.errors.NoSaddlePoint`), with one line saying what and why; 2 bad input or usage
+(one line naming the field).
 """
 
 from __future__ import annotations
@@ -9,7 +13,7 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 
-from rrtqx.errors import RrtqxError
+from rrtqx.errors import NoSaddlePoint, RrtqxError, SolverFailure
 from rrtqx.io import dumps_json
 
 __all__ = ["OneLineParser", "run_main", "print_json", "EXIT_OK", "EXIT_FINDING", "EXIT_USAGE"]
@@ -37,7 +41,11 @@ def print_json(obj) -> None:
 
 
 def run_main(build_parser: Callable[[], argparse.ArgumentParser], argv: Sequence[str] | None) -> int:
-    """Parse ``argv`` and dispatch to ``args.func``; turn :class:`RrtqxError` into exit 2."""
+    """Parse ``argv`` and dispatch to ``args.func``.
+
+    A numerical failure (:class:`SolverFailure`, :class:`NoSaddlePoint`) is a finding: one line,
+    exit 1; any other :class:`RrtqxError` is bad input or usage: one line, exit 2.
+    """
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -46,6 +54,9 @@ def run_main(build_parser: Callable[[], argparse.ArgumentParser], argv: Sequence
             parser.print_help(sys.stderr)
             return EXIT_USAGE
         return int(func(args))
+    except (SolverFailure, NoSaddlePoint) as exc:
+        print(f"{parser.prog}: numerical failure: " + " ".join(str(exc).split()), file=sys.stderr)
+        return EXIT_FINDING
     except RrtqxError as exc:
         msg = " ".join(str(exc).split())
         prog = parser.prog

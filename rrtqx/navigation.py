@@ -315,7 +315,7 @@ class _Navigator:
         self.bound = DIVERGENCE_FACTOR * max(1.0, float(np.max(np.abs(self.bounds))))
         self.extent = float(np.hypot(*(self.bounds[:, 1] - self.bounds[:, 0])))
         self.hist: dict[str, list] = {"t": [], "x": [], "y": [], "clearance": [], "d_rob": [], "paths": [],
-                                      "bvp_starts": []}
+                                      "bvp_starts": [], "trajectory": [self.x_start[:2].copy()]}
         self.plan_wall = 0.0
         self._plan(rng_plan)
 
@@ -536,6 +536,8 @@ class _Navigator:
         if self.failure is not None:
             return False
         self.perceive_and_replan()
+        if self.record:
+            self.hist["trajectory"].append(self.x[:2].copy())
         if self.record and int(round(self.t / self.dt)) % self.rec_stride == 0:
             for k_, v in (("t", self.t), ("x", self.x[0]), ("y", self.x[1]), ("clearance", c), ("d_rob", drob)):
                 self.hist[k_].append(v)
@@ -639,7 +641,7 @@ def _result(nv: _Navigator, reached: bool, time_to_goal, wall: float) -> Navigat
         bvp_records=recs, learner=nv.ctl.diagnostics(),
         timing={"wall_time_s": wall, "planning_wall_time_s": nv.plan_wall,
                 "real_time_factor": (nv.t / wall if wall > 0 else None)},
-        history={k_: (np.asarray(v) if k_ in ("t", "x", "y", "clearance", "d_rob") else v)
+        history={k_: (np.asarray(v) if k_ in ("t", "x", "y", "clearance", "d_rob", "trajectory") else v)
                  for k_, v in nv.hist.items()} if nv.record else {},
         planner=nv.planner if nv.record else None, world=nv.world if nv.record else None,
         known=dict(nv.known) if nv.record else {})

@@ -178,7 +178,7 @@ def _cmd_proofs(args: argparse.Namespace) -> int:
         print_json(out)
     else:
         for r in results:
-            sys.stdout.write(f"{r.verdict:5s} {r.id:30s} {r.reference:28s} {r.evidence}\n")
+            sys.stdout.write(f"{r.verdict:5s} {r.kind:8s} {r.id:30s} {r.reference:28s} {r.evidence}\n")
         sys.stdout.write(f"{out['summary']}\n")
     return EXIT_OK if out["summary"]["FAIL"] == 0 else EXIT_FINDING
 
@@ -233,10 +233,18 @@ def _cmd_navigate(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from rrtqx_verify.report import run_report
+    from rrtqx.errors import ParameterError
+    from rrtqx_verify.report import SECTIONS, run_report
 
+    sections = None
+    if args.sections:
+        sections = tuple(x.strip() for x in args.sections.split(",") if x.strip())
+        bad = [x for x in sections if x not in SECTIONS]
+        if bad or not sections:
+            raise ParameterError(f"--sections: expected a comma-separated subset of {', '.join(SECTIONS)}; "
+                                 f"found {args.sections!r}")
     return run_report(out_dir=args.out, junit=args.junit, seed=args.seed, mode="full" if args.full else "quick",
-                      scenarios=args.scenario or None)
+                      scenarios=args.scenario or None, sections=sections)
 
 
 def build_parser() -> OneLineParser:
@@ -308,6 +316,8 @@ def build_parser() -> OneLineParser:
     rep.add_argument("--junit", default=None, help="JUnit XML file (default: OUT/junit.xml)")
     rep.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
     rep.add_argument("--scenario", action="append", help="limit to these scenarios (repeatable)")
+    rep.add_argument("--sections", default=None, help="run only these sections (comma-separated): ground_truth, "
+                     "conditions, learning, proofs, planner, navigation, montecarlo, rover_di")
     rep.set_defaults(func=_cmd_report)
     return p
 

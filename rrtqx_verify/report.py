@@ -248,41 +248,53 @@ def _learning_section(rep: Report, out_dir: Path | None, seed: int, mode: str) -
 
 
 def _proofs_section(rep: Report, seed: int) -> None:
-    from proofs_checks import fixedpoint
     from proofs_checks.registry import run_all
 
     t0 = time.perf_counter()
     results, timing = run_all(seed=seed)
     rep.timing["proofs"] = time.perf_counter() - t0
     rep.sections["proofs"] = [r.as_dict() for r in results]
-    broken = fixedpoint.check_control_actor(seed=seed, actor_sign=-1.0)
-    rep.checks.append(Check(
-        id="proofs.can_fail", reference="(36)",
-        claim="the fixed-point check FAILs on a deliberately broken control actor law (flipped sign)",
-        measured=broken.verdict, threshold="FAIL", verdict="PASS" if broken.verdict == "FAIL" else "FAIL",
-        evidence=broken.evidence))
+    for r in results:  # the proofs checks whose FAIL can only mean our code is wrong gate with the toolbox
+        if r.kind == "toolbox":
+            rep.checks.append(Check(id=f"proofs.{r.id}", reference=r.reference, claim=r.claim, measured=r.measured,
+                                    threshold=r.threshold, verdict=r.verdict, evidence=r.evidence))
+
 
 
 #: Sizes of the navigation experiments: (Monte-Carlo trials, theta steps, beta steps) per mode.
 NAVIGATION_SIZES = {"quick": (4, 24, 10), "full": (30, 72, 40)}
 
 
-def _navigation_section(rep: Report, out_dir: Path | None, seed: int, mode: str) -> None:
-    from rrtqx.experiments.montecarlo import run_montecarlo, with_dynamic
-    from rrtqx.experiments.plots import save_figure3, save_figure4, save_figure5
-    from rrtqx.experiments.sweep import run_sweep
+def _navigation_single_section(rep: Report, out_dir: Path | None, seed: int, mode: str) -> None:
+    """One navigation of paper-vi-b (Figure 3) and its clearance against shapely."""
+    from rrtqx.experiments.plots import save_figure3
     from rrtqx.navigation import navigate
 
-    trials, nth, nbe = NAVIGATION_SIZES[mode]
-    sc = load_scenario("paper-vi-b")
     t0 = time.perf_counter()
-    nav = navigate(sc, seed=seed, record=True)
+    nav = navigate(load_scenario("paper-vi-b"), seed=seed, record=True)
     rep.timing["navigation.single"] = time.perf_counter() - t0
-    real_time_factor = nav.sim_time / max(nav.timing.get("wall_time_s", 1e-9), 1e-9)
+    rep.checks.append(_clearance_check(nav))
+    rep.timing["navigation.real_time_factor"] = nav.sim_time / max(nav.timing.get("wall_time_s", 1e-9), 1e-9)
     figs = []
     if out_dir is not None:
         save_figure3(nav, out_dir / "figure3.png")
         figs.append("figure3.png")
+    single = {k: getattr(nav, k) for k in ("reached_goal", "collisions", "min_clearance", "time_to_goal", "replans",
+                                             "control_updates", "mean_inter_event_time", "max_kinodynamic_distance",
+                                             "sim_time")}
+    rep.sections["navigation"] = {"single": single, "figures": figs}
+
+
+def _navigation_section(rep: Report, out_dir: Path | None, seed: int, mode: str) -> None:
+    """Monte-Carlo (Figure 4), the sweep (Figure 5), the baselines and Table I."""
+    from rrtqx.experiments.montecarlo import run_montecarlo, with_dynamic
+    from rrtqx.experiments.plots import save_figure4, save_figure5
+    from rrtqx.experiments.sweep import run_sweep
+
+    trials, nth, nbe = NAVIGATION_SIZES[mode]
+    sc = load_scenario("paper-vi-b")
+    nav_sec = rep.sections.setdefault("navigation", {"single": None, "figures": []})
+    figs = nav_sec["figures"]
     t0 = time.perf_counter()
     mc = run_montecarlo(sc, trials, seed=seed, executor="process", workers=2, keep_history=out_dir is not None)
     rep.timing["navigation.montecarlo"] = time.perf_counter() - t0
@@ -302,11 +314,8 @@ def _navigation_section(rep: Report, out_dir: Path | None, seed: int, mode: str)
     for d in (mc, mcv, sw):
         d.pop("timing", None)
     an = sw.get("analysis", {})
-    single = {k: getattr(nav, k) for k in ("reached_goal", "collisions", "min_clearance", "time_to_goal", "replans",
-                                             "control_updates", "mean_inter_event_time", "max_kinodynamic_distance")}
-    rep.sections["navigation"] = {"single": single, "montecarlo": mc["totals"], "montecarlo_vanish": mcv["totals"],
-                                  "sweep": {"theta_steps": nth, "beta_steps": nbe, "analysis": an}, "figures": figs}
-    rep.timing["navigation.real_time_factor"] = real_time_factor
+    nav_sec.update({"montecarlo": mc["totals"], "montecarlo_vanish": mcv["totals"],
+                    "sweep": {"theta_steps": nth, "beta_steps": nbe, "analysis": an}})
     T, V = mc["totals"], mcv["totals"]
     rep.claims.append(Claim(
         id="figure4.collision_free", reference="Section VI-B, Figures 3 and 4",
@@ -343,15 +352,44 @@ def _navigation_section(rep: Report, out_dir: Path | None, seed: int, mode: str)
         id="table1.rrtqx", reference="Table I",
         claim="RRT-Q∞^X: approximate energy optimality, real-time, intermittent feedback, model-free, bounded "
               "disturbances, dynamic environments, relaxed PE",
-        paper="all", reproduced=(f"model-free by construction (import wall tested); intermittent ({nav.control_updates} updates "
-                                 f"in {nav.sim_time:.0f} s); real time: see timing.navigation.real_time_factor; collision-free under d = 0.3 sin t "
+        paper="all", reproduced=(f"model-free by construction (import wall tested); intermittent ({_single(nav_sec, 'control_updates')} "
+                                 f"updates in {_single(nav_sec, 'sim_time')} s); real time: see timing.navigation.real_time_factor; "
+                                 f"collision-free under d = 0.3 sin t "
                                  f"and vanishing trees; relaxed PE: see remark5; optimality: see figure2.convergence"),
         verdict="INCONSISTENT" if any(c.id == "figure2.convergence" and c.verdict == "NOT REPRODUCED" for c in rep.claims)
         else "CONSISTENT",
         evidence="the learner of Section IV does not converge to the saddle point (fixed-point residuals), and the "
                  "buffer rank of Remark 5 leaves Lambda singular, so 'approximate energy optimality' and 'relaxed PE' "
                  "do not hold for the printed learner; " + rep.sections["navigation"]["baselines_note"]))
-    _rover_di_section(rep, out_dir, seed, mode)
+
+
+def _single(nav_sec: dict, key: str):
+    s = nav_sec.get("single")
+    return "—" if not s else (f"{s[key]:.0f}" if isinstance(s[key], float) else s[key])
+
+
+def _clearance_check(nav) -> Check:
+    """The reported minimum clearance against shapely along the whole trajectory, chords included."""
+    from shapely.geometry import LineString, Polygon
+    from shapely.ops import unary_union
+
+    xy = np.asarray(nav.history["trajectory"], float)
+    trees = unary_union([Polygon(o.vertices) for o in nav.world.present.values()])
+    if xy.shape[0] < 2 or trees.is_empty:
+        return Check(id="navigation.clearance_geometry", reference="Section VI-B, Figure 4",
+                     claim="the reported clearance is the true one", measured=None, threshold=None, verdict="FAIL",
+                     evidence="evaluated nothing: no trajectory or no tree")
+    r = nav.robot_radius
+    chord_min = float(LineString(xy).distance(trees)) - r
+    seg = float(np.max(np.hypot(*np.diff(xy, axis=0).T)))
+    gap = nav.min_clearance - chord_min
+    ok = -1e-9 <= gap <= seg + 1e-9 and nav.world.changes == 0
+    return Check(id="navigation.clearance_geometry", reference="Section VI-B, Figure 4",
+                 claim="the reported minimum clearance is the shapely distance of the whole trajectory (chords included)",
+                 measured=gap, threshold=[0.0, seg], verdict="PASS" if ok else "FAIL",
+                 evidence=(f"{xy.shape[0]} positions: shapely distance of the polyline to the true trees minus the radius "
+                           f"{chord_min:.6g}, reported {nav.min_clearance:.6g}; the reported one is measured at the samples, "
+                           f"so it may exceed the polyline's by at most the longest step ({seg:.3g})"))
 
 
 def _paper_navigation_baselines(rep: Report, sc, trials: int, seed: int, sw: dict) -> None:
@@ -437,9 +475,13 @@ def _rover_di_section(rep: Report, out_dir: Path | None, seed: int, mode: str) -
         evidence="; ".join(v["failures"]) or f"rrtqx-verify navigate rover-di --trials {trials}"))
 
 
+#: The sections of the report, in order (``--sections`` picks a subset).
+SECTIONS = ("ground_truth", "conditions", "learning", "proofs", "planner", "navigation", "montecarlo", "rover_di")
+
+
 def build_report(mode: str = "quick", seed: int = 0, scenarios: list[str] | None = None,
-                 out_dir: Path | None = None) -> Report:
-    """Run every section of the report and collect its claims and checks.
+                 out_dir: Path | None = None, sections: tuple[str, ...] | None = None) -> Report:
+    """Run the sections of the report and collect their claims and checks.
 
     Parameters
     ----------
@@ -448,23 +490,59 @@ def build_report(mode: str = "quick", seed: int = 0, scenarios: list[str] | None
     seed : int
         Seed of every random choice.
     scenarios : list of str, optional
-        Restrict the ground-truth section to these scenarios.
+        Restrict the ground-truth section to these scenarios (and run no other section).
     out_dir : pathlib.Path, optional
         Where the figures go (none are drawn without it).
+    sections : tuple of str, optional
+        Run only these sections of :data:`SECTIONS` (default all).
     """
     rep = Report(mode=mode, seed=seed)
     t0 = time.perf_counter()
-    names = scenarios or REPORT_SCENARIOS
-    for name in names:
-        _ground_truth_section(rep, name)
-    if scenarios is None:
+    want = set(SECTIONS if sections is None else sections)
+    if scenarios is not None:
+        want = {"ground_truth"}
+    if "ground_truth" in want:
+        for name in scenarios or REPORT_SCENARIOS:
+            _guarded(rep, f"ground_truth.{name}", _ground_truth_section, rep, name)
+    if "conditions" in want:
         for name in REPORT_SCENARIOS:
-            _conditions_section(rep, name)
-        _learning_section(rep, out_dir, seed, mode)
-        _proofs_section(rep, seed)
-        _navigation_section(rep, out_dir, seed, mode)
+            _guarded(rep, f"conditions.{name}", _conditions_section, rep, name)
+    steps = (("learning", _learning_section, (rep, out_dir, seed, mode)), ("proofs", _proofs_section, (rep, seed)),
+             ("planner", _planner_section, (rep, seed)),
+             ("navigation", _navigation_single_section, (rep, out_dir, seed, mode)),
+             ("montecarlo", _navigation_section, (rep, out_dir, seed, mode)),
+             ("rover_di", _rover_di_section, (rep, out_dir, seed, mode)))
+    for name, fn, args in steps:
+        if name in want:
+            _guarded(rep, name, fn, *args)
+    rep.sections["run"] = sorted(want, key=SECTIONS.index)
     rep.timing["total"] = time.perf_counter() - t0
     return rep
+
+
+def _planner_section(rep: Report, seed: int) -> None:
+    """RRT^X against an independent Dijkstra and shapely, on a disc and a polygon world with churn."""
+    from rrtqx_verify.planner_check import planner_checks
+
+    t0 = time.perf_counter()
+    for c in planner_checks(seed):
+        rep.checks.append(Check(id=c.id, reference=c.reference, claim=c.claim, measured=c.measured,
+                                threshold=c.threshold, verdict=c.verdict, evidence=c.evidence))
+    rep.timing["planner"] = time.perf_counter() - t0
+
+
+def _guarded(rep: Report, name: str, section, *args) -> None:
+    """Run one section; a crash inside it is a FAIL check naming the exception, and the report goes on."""
+    try:
+        section(*args)
+    except Exception as exc:  # noqa: BLE001
+        import traceback
+
+        where = traceback.extract_tb(exc.__traceback__)[-1]
+        rep.checks.append(Check(
+            id=f"report.{name}", reference="the report", claim=f"the section {name} runs to its end",
+            measured=f"{type(exc).__name__}: {exc}", threshold="no exception", verdict="FAIL",
+            evidence=f"crashed in {Path(where.filename).name}:{where.lineno} ({where.name}): {type(exc).__name__}: {exc}"))
 
 
 def _fmt(v: Any) -> str:
@@ -486,38 +564,46 @@ def render_markdown(rep: Report) -> str:
              f"`rrtqx-verify report --{rep.mode} --seed {rep.seed} --out DIR`.")
     L.append("")
     n_fail = len(rep.failed)
-    n_inc = sum(c.verdict not in ("CONSISTENT", "REPRODUCED") for c in rep.claims)
+    n_inc = _n_findings(rep)
     L.append(f"**{len(rep.checks)} checks: {sum(c.verdict == 'PASS' for c in rep.checks)} pass, "
              f"{n_fail} fail, {sum(c.verdict == 'WARN' for c in rep.checks)} warn. "
-             f"{len(rep.claims)} claims of the paper: {n_inc} not consistent or not (fully) reproduced.**")
+             f"{len(rep.claims)} claims of the paper and the proofs checks: {n_inc} findings (not consistent, not "
+             f"(fully) reproduced, or failing).**")
     L.append("")
-    L.append("## The paper's claims")
+    L.append("Two kinds of rows: **findings about the paper** (a claim as printed, beside what is reproduced; they never "
+             "change the exit code) and **toolbox checks** (a FAIL means this toolbox is wrong; any FAIL makes the "
+             "command exit 1).")
     L.append("")
-    L.append("| claim | reference | paper | reproduced | verdict |")
-    L.append("|---|---|---|---|---|")
+    L.append("## The paper's claims (findings about the paper; they do not gate)")
+    L.append("")
+    L.append("| claim | reference | paper | reproduced | verdict | kind |")
+    L.append("|---|---|---|---|---|---|")
     for c in rep.claims:
-        L.append(f"| {c.claim} | {c.reference} | {_fmt(c.paper)} | {_fmt(c.reproduced)} | **{c.verdict}** |")
+        L.append(f"| {_cell(c.claim)} | {_cell(c.reference)} | {_cell(c.paper)} | {_cell(c.reproduced)} | **{c.verdict}** | "
+                 f"finding |")
     L.append("")
     for c in rep.claims:
         if c.verdict not in ("CONSISTENT", "REPRODUCED"):
             L.append(f"- *Finding* (`{c.id}`, {c.verdict}): {c.evidence}.")
     L.append("")
-    L.append("## Checks of the toolbox")
+    L.append("## Checks of the toolbox (they gate: a FAIL exits 1)")
     L.append("")
-    L.append("| id | reference | claim | measured | threshold | verdict |")
-    L.append("|---|---|---|---|---|---|")
+    L.append("| id | reference | claim | measured | threshold | verdict | kind |")
+    L.append("|---|---|---|---|---|---|---|")
     for c in rep.checks:
-        L.append(f"| `{c.id}` | {c.reference} | {c.claim} | {_fmt(c.measured)} | {_fmt(c.threshold)} | **{c.verdict}** |")
+        L.append(f"| `{c.id}` | {_cell(c.reference)} | {_cell(c.claim)} | {_cell(c.measured)} | {_cell(c.threshold)} | "
+                 f"**{c.verdict}** | toolbox |")
     L.append("")
     if "proofs" in rep.sections:
         L.append("## Numerical checks of the paper's lemmas and theorems")
         L.append("")
-        L.append("A FAIL here is a finding about the claim as printed, not a failure of the toolbox.")
+        L.append("Each row says its kind: a *finding* FAIL is the claim as printed not holding (it does not gate); a "
+                 "*toolbox* row can only fail when our code is wrong, and it is listed among the toolbox checks above.")
         L.append("")
-        L.append("| id | reference | verdict | evidence |")
-        L.append("|---|---|---|---|")
+        L.append("| id | reference | verdict | kind | evidence |")
+        L.append("|---|---|---|---|---|")
         for r in rep.sections["proofs"]:
-            L.append(f"| `{r['id']}` | {r['reference']} | **{r['verdict']}** | {r['evidence']} |")
+            L.append(f"| `{r['id']}` | {_cell(r['reference'])} | **{r['verdict']}** | {r['kind']} | {_cell(r['evidence'])} |")
         L.append("")
     if "conditions" in rep.sections:
         L.append("## Conditions of Theorems 2 and 3 (`rrtqx-verify gains`)")
@@ -537,14 +623,15 @@ def render_markdown(rep: Report) -> str:
         nv = rep.sections["navigation"]
         L.append("## Navigation (Figures 3, 4, 5)")
         L.append("")
-        L.append(f"- One navigation of `paper-vi-b`: {nv['single']}.")
-        L.append(f"- Monte-Carlo: {nv['montecarlo']}.")
-        L.append(f"- Monte-Carlo, trees vanish and reappear: {nv['montecarlo_vanish']}.")
-        a = nv["sweep"]["analysis"]
-        L.append(f"- Figure 5 sweep ({nv['sweep']['theta_steps']} x {nv['sweep']['beta_steps']}): Spearman(beta, mean D_kin) "
-                 f"{_fmt(a.get('spearman_beta_vs_mean'))}, top/bottom quarter {_fmt(a.get('ratio_top_to_bottom_quarter_beta'))}, "
-                 f"theta harmonics {a.get('theta_harmonic_power_share')}.")
-        L.append("")
+        if nv.get("single"):
+            L.append(f"- One navigation of `paper-vi-b`: {nv['single']}.")
+        if "montecarlo" in nv:
+            L.append(f"- Monte-Carlo: {nv['montecarlo']}.")
+            L.append(f"- Monte-Carlo, trees vanish and reappear: {nv['montecarlo_vanish']}.")
+            a = nv["sweep"]["analysis"]
+            L.append(f"- Figure 5 sweep ({nv['sweep']['theta_steps']} x {nv['sweep']['beta_steps']}): Spearman(beta, "
+                     f"mean D_kin) {_fmt(a.get('spearman_beta_vs_mean'))}, top/bottom quarter "
+                     f"{_fmt(a.get('ratio_top_to_bottom_quarter_beta'))}, theta harmonics {a.get('theta_harmonic_power_share')}.")
         if "baselines" in nv:
             L.append("")
             L.append("| paper-vi-b, same worlds | reached | collision-free | min clearance | game cost | input energy | "
@@ -664,6 +751,31 @@ def _rover_di_markdown(rd: dict) -> list[str]:
     return L
 
 
+def _n_findings(rep: Report) -> int:
+    """Claims not reproduced plus the failing proofs checks that are findings about the paper."""
+    return (sum(c.verdict not in ("CONSISTENT", "REPRODUCED") for c in rep.claims)
+            + sum(r["verdict"] == "FAIL" and r["kind"] == "finding" for r in rep.sections.get("proofs", [])))
+
+
+def _render_markdown_guarded(rep: Report) -> str:
+    """The Markdown view; a crash while rendering is a FAIL check and a minimal view with every check."""
+    try:
+        return render_markdown(rep)
+    except Exception as exc:  # noqa: BLE001
+        rep.checks.append(Check(id="report.render", reference="the report", claim="report.md renders",
+                                measured=f"{type(exc).__name__}: {exc}", threshold="no exception", verdict="FAIL",
+                                evidence=f"crashed while rendering: {type(exc).__name__}: {exc}"))
+        L = ["# RRT-Q∞^X verification report (minimal: the full view failed to render)", "",
+             "| id | verdict | evidence |", "|---|---|---|"]
+        L += [f"| `{c.id}` | **{c.verdict}** | {_cell(c.evidence)} |" for c in rep.checks]
+        return "\n".join(L) + "\n"
+
+
+def _cell(v: Any) -> str:
+    """A value for a Markdown table cell (pipes escaped)."""
+    return _fmt(v).replace("|", "\\|").replace("\n", " ")
+
+
 def render_junit(rep: Report) -> str:
     """JUnit XML: one test case per check (WARN as skipped with its evidence)."""
     suite = ET.Element("testsuite", name="rrtqx-verify", tests=str(len(rep.checks)),
@@ -690,7 +802,7 @@ def report_json(rep: Report) -> dict[str, Any]:
             "failed": len(rep.failed),
             "warned": sum(c.verdict == "WARN" for c in rep.checks),
             "claims": len(rep.claims),
-            "findings": sum(c.verdict not in ("CONSISTENT", "REPRODUCED") for c in rep.claims),
+            "findings": _n_findings(rep),
         },
         "claims": [asdict(c) for c in rep.claims],
         "checks": [asdict(c) for c in rep.checks],
@@ -700,7 +812,7 @@ def report_json(rep: Report) -> dict[str, Any]:
 
 
 def run_report(out_dir: str, junit: str | None = None, seed: int = 0, mode: str = "quick",
-               scenarios: list[str] | None = None) -> int:
+               scenarios: list[str] | None = None, sections: tuple[str, ...] | None = None) -> int:
     """Build the report and write ``report.md``, ``report.json`` and the JUnit XML atomically.
 
     Returns
@@ -717,10 +829,11 @@ def run_report(out_dir: str, junit: str | None = None, seed: int = 0, mode: str 
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
-        rep = build_report(mode=mode, seed=seed, scenarios=scenarios, out_dir=stage)
+        rep = build_report(mode=mode, seed=seed, scenarios=scenarios, out_dir=stage, sections=sections)
+        md = _render_markdown_guarded(rep)
         atomic_write_text(stage / "report.json", dumps_json(report_json(rep)) + "\n")
         atomic_write_text(stage / "junit.xml", render_junit(rep))
-        atomic_write_text(stage / "report.md", render_markdown(rep))
+        atomic_write_text(stage / "report.md", md)
         out.mkdir(parents=True, exist_ok=True)
         # figures first, the report last: a reader never sees a report whose figures are missing
         names = sorted(p.name for p in stage.iterdir())
@@ -732,7 +845,9 @@ def run_report(out_dir: str, junit: str | None = None, seed: int = 0, mode: str 
                 os.replace(stage / nm, out / nm)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
+    if rep.failed:
+        print("rrtqx-verify report: failed: " + ", ".join(c.id for c in rep.failed), file=sys.stderr)
     print(f"rrtqx-verify report: {len(rep.checks)} checks, {len(rep.failed)} failed; "
-          f"{sum(c.verdict not in ('CONSISTENT', 'REPRODUCED') for c in rep.claims)} findings about the paper; "
+          f"{_n_findings(rep)} findings about the paper; "
           f"written to {out}/report.md", file=sys.stderr)
     return EXIT_FINDING if rep.failed else EXIT_OK

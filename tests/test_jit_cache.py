@@ -62,3 +62,36 @@ def test_the_closed_loop_drivers_declare_their_kernels():
                        (_consistent_kernel.consistent_observe, [_trigger_kernel])):
         stamp = disp._cache._cache_file._source_stamp
         assert isinstance(stamp, tuple) and stamp[1] == source_fingerprint(mods)
+
+
+SCRIPT = """
+from rrtqx.scenario import load_scenario
+from rrtqx.game import run_game
+print(run_game(load_scenario("paper-vi-b-game"), "paper", 1, seed=0).events[0])
+"""
+
+
+def test_an_edited_kernel_in_a_copy_of_the_package_is_recompiled(tmp_path):
+    """Warm the cache, edit the trigger kernel that the cached closed-loop driver calls, see the edit."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    import shutil
+
+    pkg = tmp_path / "pkg"
+    shutil.copytree(os.path.join(root, "rrtqx"), pkg / "rrtqx",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    env = {**os.environ, "PYTHONPATH": str(pkg), "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+
+    def events() -> int:
+        out = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env, check=True,
+                             cwd=tmp_path)
+        return int(out.stdout.strip().splitlines()[-1])
+
+    before = events()
+    assert before > 0 and events() == before  # the second run comes from the cache
+    f = pkg / "rrtqx" / "learning" / "_trigger_kernel.py"
+    text = f.read_text()
+    old = "ev = gap >= upper_bar * thr and (t - last_event_t[bi]) >= dwell * (1.0 - 1e-9)"
+    assert text.count(old) == 1
+    time.sleep(0.01)
+    f.write_text(text.replace(old, "ev = False"))
+    assert events() == 0

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import sys
 
-from rrtqx._cli import EXIT_OK, print_json
+from rrtqx._cli import EXIT_FINDING, EXIT_OK, print_json
 from rrtqx.errors import ParameterError
 from rrtqx.experiments.executors import EXECUTORS
 from rrtqx.scenario import load_scenario
@@ -125,7 +125,22 @@ def run_navigate(args) -> int:
               f"replans={out['replans']} control_updates={out['control_updates']} "
               f"D_rob^kin={out['max_kinodynamic_distance']:.3f} wall={t['wall_time_s']:.2f}s "
               f"real_time_factor={t['real_time_factor']:.1f}")
+    bad = _navigation_finding(out)
+    if bad:
+        print(f"rrtqx navigate {sc.name}: {bad}", file=sys.stderr)
+        return EXIT_FINDING
     return EXIT_OK
+
+
+def _navigation_finding(s: dict) -> str | None:
+    """One line when a navigation did not do its job (a failure, a collision, the goal not reached)."""
+    if s.get("failure"):
+        return s["failure"]
+    if s["collisions"]:
+        return f"{s['collisions']} collision(s), minimum clearance {s['min_clearance']:.3g}"
+    if not s["reached_goal"]:
+        return f"the goal was not reached in {s['sim_time']:.4g} s (final distance {s['final_distance_to_goal']:.3g})"
+    return None
 
 
 def run_montecarlo_cmd(args) -> int:
@@ -154,6 +169,11 @@ def run_montecarlo_cmd(args) -> int:
         tt = out["totals"]
         print(f"{sc.name}: {tt['trials']} trials, reached_goal {tt['reached_goal']}, collision_free "
               f"{tt['collision_free']}, min_clearance {tt['min_clearance']:.3f}, wall {out['timing']['wall_time_s']:.1f}s")
+    tt = out["totals"]
+    if tt["collision_free"] < tt["trials"] or tt["reached_goal"] < tt["trials"]:
+        print(f"rrtqx montecarlo {sc.name}: {tt['trials'] - tt['collision_free']} of {tt['trials']} trials collide, "
+              f"{tt['trials'] - tt['reached_goal']} do not reach the goal", file=sys.stderr)
+        return EXIT_FINDING
     return EXIT_OK
 
 

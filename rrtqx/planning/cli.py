@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from rrtqx._cli import EXIT_OK, print_json
+from rrtqx._cli import EXIT_FINDING, EXIT_OK, print_json
 from rrtqx.errors import ScenarioError
 from rrtqx.io import atomic_write_text, dumps_json
 from rrtqx.planning.rrtx import RRTX
@@ -110,4 +110,7 @@ def run_plan(args) -> int:
             if extra:
                 print(f"{what} written to {extra}")
     sys.stdout.flush()
+    if path is None:  # a finding: the planner found no path with these samples
+        print(f"rrtqx plan: no path after {args.samples} samples ({planner.n} nodes)", file=sys.stderr)
+        return EXIT_FINDING
     return EXIT_OK

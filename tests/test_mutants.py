@@ -1,0 +1,106 @@
+"""The catalogue of named mutants: each breaks one thing in a copy of the package, and the quick report must fail.
+
+Every mutant is a textual edit of one source file in a temporary copy of ``rrtqx``,
+``rrtqx_verify`` and ``proofs_checks`` (the checkout is never touched). The quick report runs on the
+copy (``PYTHONPATH`` first, a fresh numba cache) over the sections that hold the checks meant to
+catch it, and must exit 1 naming at least one of them. An unmutated copy over the same kind of
+sections exits 0, so a failure is the mutant's doing, not the copying's.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("rrtqx", "rrtqx_verify", "proofs_checks")
+
+
+@dataclass(frozen=True)
+class Mutant:
+    path: str
+    old: str
+    new: str
+    sections: str
+    caught_by: tuple[str, ...]
+
+
+MUTANTS = {
+    "critic_35_sign": Mutant("rrtqx/learning/_kernels.py", "Wflat[a] -= alpha_c * dt * grad[a]",
+                             "Wflat[a] += alpha_c * dt * grad[a]", "proofs", ("proofs.laws.paper",)),
+    "control_actor_36_sign": Mutant("rrtqx/learning/_kernels.py", "s += (Ga[j, i] + Kc[j, i]) * x[bi, i]",
+                                    "s += (Ga[j, i] - Kc[j, i]) * x[bi, i]", "proofs",
+                                    ("proofs.laws.paper", "proofs.fixedpoint.control_actor")),
+    "disturbance_actor_37_sign": Mutant("rrtqx/learning/_kernels.py", "ed[j] = s - s2", "ed[j] = s + s2", "proofs",
+                                        ("proofs.laws.paper", "proofs.fixedpoint.disturbance_actor")),
+    "trigger_never_fires": Mutant("rrtqx/learning/_trigger_kernel.py",
+                                  "ev = gap >= upper_bar * thr and (t - last_event_t[bi]) >= dwell * (1.0 - 1e-9)",
+                                  "ev = False", "proofs", ("proofs.laws.paper", "proofs.fixedpoint.control_actor")),
+    "trigger_always_fires": Mutant("rrtqx/learning/_trigger_kernel.py",
+                                   "ev = gap >= upper_bar * thr and (t - last_event_t[bi]) >= dwell * (1.0 - 1e-9)",
+                                   "ev = True", "proofs", ("proofs.laws.paper",)),
+    "consistent_critic_never_learns": Mutant("rrtqx/learning/consistent.py", "            if sol.ok:\n",
+                                             "            if False:\n", "learning",
+                                             ("learning.rover-di-game.consistent",
+                                              "learning.paper-vi-b-game.consistent")),
+    "riccati_missing_FF_term": Mutant("rrtqx/problem.py", "return self.F @ self.F.T / self.gamma**2 - self.B",
+                                      "return 0.0 * self.F @ self.F.T / self.gamma**2 - self.B", "proofs",
+                                      ("proofs.truth.closed_form", "proofs.truth.care_limit", "proofs.truth.gamma_T")),
+    "navigation_zero_control": Mutant("rrtqx/navigation.py", "        u = self.ctl.control()\n",
+                                      "        u = 0.0 * self.ctl.control()\n", "rover_di", ("navigation.rover-di",)),
+    "clearance_off_by_a_constant": Mutant("rrtqx/navigation.py",
+                                          "c = self.world.clearance(self.x[:2]) - self.nav.robot_radius",
+                                          "c = self.world.clearance(self.x[:2]) - self.nav.robot_radius + 0.5",
+                                          "navigation", ("navigation.clearance_geometry",)),
+    "segment_test_one_end_only": Mutant("rrtqx/planning/geometry.py", "    t = np.clip(t, 0.0, 1.0)\n    cx = p[:, 0]",
+                                        "    t = 0.0 * t\n    cx = p[:, 0]", "planner", ("planner.edges",)),
+    "rrtx_removal_skips_the_orphans": Mutant("rrtqx/planning/rrtx.py", "        for v in touched.tolist():\n",
+                                             "        for v in touched.tolist()[:0]:\n", "planner",
+                                             ("planner.dijkstra",)),
+}
+
+
+def _copy(tmp: Path) -> Path:
+    dst = tmp / "pkg"
+    for name in PACKAGES:
+        shutil.copytree(ROOT / name, dst / name, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    return dst
+
+
+def _report(tmp: Path, pkg: Path, sections: str) -> tuple[int, dict, str]:
+    env = {**os.environ, "PYTHONPATH": str(pkg), "NUMBA_CACHE_DIR": str(tmp / "numba-cache")}
+    out = tmp / "out"
+    r = subprocess.run([sys.executable, "-m", "rrtqx_verify.cli", "report", "--quick", "--seed", "0", "--sections",
+                        sections, "--out", str(out)], capture_output=True, text=True, env=env, cwd=tmp, timeout=900)
+    rep = json.loads((out / "report.json").read_text()) if (out / "report.json").exists() else {}
+    return r.returncode, rep, r.stderr
+
+
+@pytest.mark.slow
+def test_the_unmutated_copy_passes(tmp_path):
+    rc, rep, err = _report(tmp_path, _copy(tmp_path), "proofs,planner,navigation")
+    assert rc == 0, err[-2000:]
+    assert rep["summary"]["failed"] == 0 and rep["summary"]["checks"] >= 10
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(MUTANTS))
+def test_mutant_is_caught_by_the_quick_report(name, tmp_path):
+    m = MUTANTS[name]
+    pkg = _copy(tmp_path)
+    f = pkg / m.path
+    text = f.read_text()
+    assert text.count(m.old) == 1, f"{name}: the mutated text must occur exactly once in {m.path}"
+    f.write_text(text.replace(m.old, m.new))
+    rc, rep, err = _report(tmp_path, pkg, m.sections)
+    failed = {c["id"] for c in rep.get("checks", []) if c["verdict"] == "FAIL"}
+    assert rc == 1, (name, err[-2000:])
+    assert failed & set(m.caught_by), (name, sorted(failed))
+    assert "failed: " in err  # the report names the failing checks in one line
