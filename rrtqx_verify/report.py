@@ -204,8 +204,9 @@ def _learning_section(rep: Report, out_dir: Path | None, seed: int, mode: str) -
         id="figure2.events", reference="Section VI-A, Figure 2 (c), (d)",
         claim="the intermittent control is updated 61 times, with inter-event times min 0.11 s and mean 0.24 s",
         paper=f"{PAPER_FIGURE2['events']}, {PAPER_FIGURE2['min_inter_event_time']} s, {PAPER_FIGURE2['mean_inter_event_time']} s",
-        reproduced=f"{a['events']}, {a['min_inter_event_time']:.3g} s, {a['mean_inter_event_time']:.3g} s",
+        reproduced=f"{a['events']}, {_fmt(a['min_inter_event_time'])} s, {_fmt(a['mean_inter_event_time'])} s",
         verdict=("REPRODUCED" if abs(a["events"] - 61) <= 6 else "SAME ORDER" if 30 <= a["events"] <= 122 else "NOT REPRODUCED"),
+        # (a learner whose trigger never fires shows 0 events and no inter-event time: NOT REPRODUCED, never a crash)
         evidence=("paper-vi-a as printed, the paper's learner, initial weights N(0, 0.01^2) (the scale is not printed; with "
                   "N(0, 1) the threshold (41) turns negative and an event fires at every sample); note that gamma = 0.1 "
                   "admits no saddle point, so there is nothing to converge to")))
@@ -213,16 +214,17 @@ def _learning_section(rep: Report, out_dir: Path | None, seed: int, mode: str) -
     rep.claims.append(Claim(
         id="figure2.convergence", reference="Section VI-A, Figure 2 (e)-(g); Theorem 3",
         claim="the critic, control actor and disturbance actor weights converge (to the saddle point)",
-        paper="converge", reproduced=(f"paper's learner on paper-vi-b-game: gain error {b['gain_error']:.3g} "
-                                      f"(projection floor {b['projection_floor']:.3g}), cost {b['cost']:.4g} vs saddle value "
-                                      f"{b['saddle_value']:.4g}; on rover-di-game: {rd['status']}"),
+        paper="converge", reproduced=(f"paper's learner on paper-vi-b-game: gain error {_fmt(b['gain_error'])} "
+                                      f"(projection floor {_fmt(b['projection_floor'])}), cost {_fmt(b['cost'])} vs saddle "
+                                      f"value {_fmt(b['saddle_value'])}; on rover-di-game: {rd['status']}"),
         verdict="NOT REPRODUCED" if not b["verdict"]["converged"] else "REPRODUCED",
-        evidence=("the critic law's fixed-point residuals at the truth are non-zero (e_c1 %.3g, e_c2 %.3g): (35) cannot converge "
+        evidence=("the critic law's fixed-point residuals at the truth are non-zero (e_c1 %s, e_c2 %s): (35) cannot converge "
                   "to the saddle point; on the double integrator rover-di-game the paper's learner %s. The consistent "
-                  "learner reaches gain error %.2g (integrated %.2g), disturbance gain error %.2g after 8 episodes on "
-                  "paper-vi-b-game" % (b["fixed_point_residuals"]["critic_e_c1"], b["fixed_point_residuals"]["critic_e_c2"],
-                                       rd["failure"] or "runs", c["gain_error"], c["gain_error_integrated"],
-                                       c["disturbance_gain_error"]))))
+                  "learner reaches gain error %s (integrated %s), disturbance gain error %s after 8 episodes on "
+                  "paper-vi-b-game" % (_fmt((b["fixed_point_residuals"] or {}).get("critic_e_c1")),
+                                       _fmt((b["fixed_point_residuals"] or {}).get("critic_e_c2")),
+                                       rd["failure"] or "runs", _fmt(c["gain_error"]), _fmt(c["gain_error_integrated"]),
+                                       _fmt(c["disturbance_gain_error"])))))
     for key in ("paper-vi-b-game.consistent", "rover-di-game.consistent", "paper-vi-b-game.consistent.online",
                 "rover-di-game.consistent.online"):
         d = runs[key]

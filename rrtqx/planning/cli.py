@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -49,6 +50,15 @@ def register(subparsers) -> None:
     p.set_defaults(func=run_plan)
 
 
+def _check_output(opt: str, target: str) -> None:
+    """Raise ScenarioError unless ``target`` can be written: its folder exists and it is not a folder."""
+    path = Path(target)
+    if path.is_dir():
+        raise ScenarioError(f"{opt}: {target} is a directory, expected a file name")
+    if not path.parent.is_dir():
+        raise ScenarioError(f"{opt}: folder {str(path.parent)!r} does not exist")
+
+
 def run_plan(args) -> int:
     """Run ``rrtqx plan`` for parsed ``args``; return the exit code.
 
@@ -64,10 +74,19 @@ def run_plan(args) -> int:
         raise ScenarioError(f"--epsilon: expected a finite number >= 0; found {args.epsilon}")
     if args.delta is not None and not (math.isfinite(args.delta) and args.delta > 0):
         raise ScenarioError(f"--delta: expected a finite number > 0; found {args.delta}")
+    if args.seed < 0:
+        raise ScenarioError(f"--seed: expected an integer >= 0; found {args.seed}")
+    for opt, target in (("--export", args.export), ("--plot", args.plot)):
+        if target:
+            _check_output(opt, target)
     world = load_world(args.world)
     check_endpoint(world, args.start, "--start")
     check_endpoint(world, args.goal, "--goal")
     events = load_events(args.events, world) if args.events else []
+    late = [ev for ev in events if ev.after_samples > args.samples]
+    if late:
+        raise ScenarioError(f"{args.events}[{late[0].index}].after_samples: {late[0].after_samples} is after the "
+                            f"last sample (--samples {args.samples}); {len(late)} event(s) would never be applied")
     planner = RRTX(world.bounds, args.goal, args.start, delta=args.delta, epsilon=args.epsilon,
                    rng=np.random.default_rng(args.seed), obstacles=world.obstacles)
     pending = list(events)

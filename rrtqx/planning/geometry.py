@@ -4,10 +4,16 @@ The obstacle space of the paper (Section II, below (6)) is a finite union of clo
 :math:`\\mathcal{X}_{obs} = \\cup_l \\mathcal{X}_{obs,l}`; the free space is its open complement.
 Here an obstacle is a closed disc (:class:`Circle`) or a closed convex polygon
 (:class:`ConvexPolygon`).  A straight edge of RRT^X is *blocked* when the closed segment meets
-the closed obstacle (touching counts as a collision).  The tests are exact up to floating point
-rounding: segment/disc by the distance from the centre to the segment, segment/polygon by
-Cyrus-Beck clipping of the segment against the polygon's half-planes.  Nothing is sampled along
-the segment.
+the closed obstacle (touching counts as a collision).  Touching must never be called free, so
+the tests are conservative by a documented tolerance: every obstacle is tested as if it were
+larger by ``TOUCH_TOL`` times its scale (a disc of radius r centred at c by
+``TOUCH_TOL * (r + |c|_inf)``, a polygon's half-planes by ``TOUCH_TOL * max |vertex|_inf``), which
+covers the rounding of the exact tests (a few ulps of the coordinates) with a margin of about
+10^6: a segment that touches, or passes closer than that, is blocked; one that passes farther
+is free.  The tests themselves are exact: segment/disc by the distance from the centre to the
+segment, segment/polygon by Cyrus-Beck clipping of the segment against the polygon's
+half-planes.  Nothing is sampled along the segment.  Distances (:meth:`Circle.distance`,
+:meth:`ConvexPolygon.distance`) are exact, without the tolerance.
 
 :class:`ObstacleSet` keeps the obstacles in flat numpy arrays and answers many segment queries
 at once; a coarse grid of the workspace lists, per cell, the obstacles that a short segment
@@ -32,9 +38,15 @@ __all__ = [
     "minkowski_sum",
     "segments_hit_disc",
     "segments_hit_polygon",
+    "TOUCH_TOL",
 ]
 
+#: relative tolerance by which the collision tests are conservative (see the module docstring)
+TOUCH_TOL = 1e-9
+
 _EPS_AREA = 1e-12
+#: most cells a side of the obstacle prefilter grid
+_GRID_SIDE = 512
 
 
 def _as_points(arr, name: str) -> np.ndarray:
@@ -140,22 +152,24 @@ class Circle:
         self.id = str(id)
         self.center = c
         self.radius = r
+        #: the radius the collision tests use: larger by the touching tolerance
+        self.hit_radius = r + TOUCH_TOL * (r + float(np.abs(c).max()))
 
     # bounding circle used by the spatial prefilter
     @property
     def bounding_circle(self) -> tuple[np.ndarray, float]:
-        """Centre and radius of a disc that contains the obstacle."""
-        return self.center, self.radius
+        """Centre and radius of a disc that contains the obstacle (touching tolerance included)."""
+        return self.center, self.hit_radius
 
     def contains(self, xy) -> np.ndarray:
-        """True for points in the closed disc (vectorised over (n, 2) points)."""
+        """True for points in the closed disc, touching tolerance included (vectorised over (n, 2) points)."""
         pts = _as_points(xy, "xy")
         d = pts - self.center
-        return np.einsum("ij,ij->i", d, d) <= self.radius * self.radius
+        return np.einsum("ij,ij->i", d, d) <= self.hit_radius * self.hit_radius
 
     def segments_hit(self, p, q) -> np.ndarray:
         """Exact segment test; see :func:`segments_hit_disc`."""
-        return segments_hit_disc(_as_points(p, "p"), _as_points(q, "q"), self.center, self.radius)
+        return segments_hit_disc(_as_points(p, "p"), _as_points(q, "q"), self.center, self.hit_radius)
 
     def distance(self, xy) -> np.ndarray:
         """Euclidean distance from points to the disc (0 inside)."""
@@ -244,8 +258,10 @@ class ConvexPolygon:
         n /= np.linalg.norm(n, axis=1)[:, None]
         self.normals = n
         self.offsets = np.einsum("ij,ij->i", n, v)
+        #: the offsets the collision tests use: every half-plane pushed out by the touching tolerance
+        self.hit_offsets = self.offsets + TOUCH_TOL * float(np.abs(v).max())
         c = v.mean(axis=0)
-        self._bc = (c, float(np.max(np.linalg.norm(v - c, axis=1))))
+        self._bc = (c, float(np.max(np.linalg.norm(v - c, axis=1))) + 2.0 * TOUCH_TOL * float(np.abs(v).max()))
 
     @property
     def bounding_circle(self) -> tuple[np.ndarray, float]:
@@ -253,13 +269,13 @@ class ConvexPolygon:
         return self._bc
 
     def contains(self, xy) -> np.ndarray:
-        """True for points in the closed polygon (vectorised over (n, 2) points)."""
+        """True for points in the closed polygon, touching tolerance included (vectorised over (n, 2) points)."""
         pts = _as_points(xy, "xy")
-        return np.all(pts @ self.normals.T <= self.offsets[None, :], axis=1)
+        return np.all(pts @ self.normals.T <= self.hit_offsets[None, :], axis=1)
 
     def segments_hit(self, p, q) -> np.ndarray:
         """Exact segment test; see :func:`segments_hit_polygon`."""
-        return segments_hit_polygon(_as_points(p, "p"), _as_points(q, "q"), self.normals, self.offsets)
+        return segments_hit_polygon(_as_points(p, "p"), _as_points(q, "q"), self.normals, self.hit_offsets)
 
     def distance(self, xy) -> np.ndarray:
         """Euclidean distance from points to the polygon (0 inside)."""
@@ -271,7 +287,8 @@ class ConvexPolygon:
         t = np.clip(t, 0.0, 1.0)
         closest = a[None] + t[..., None] * ab[None]
         d = np.linalg.norm(pts[:, None, :] - closest, axis=2).min(axis=1)
-        return np.where(self.contains(pts), 0.0, d)
+        inside = np.all(pts @ self.normals.T <= self.offsets[None, :], axis=1)
+        return np.where(inside, 0.0, d)
 
     def minkowski_regular(self, p: int, radius: float, *, circumscribed: bool = True,
                           new_id: str | None = None) -> "ConvexPolygon":
@@ -456,8 +473,8 @@ class ObstacleSet:
         self._circles = [o for o in obs if isinstance(o, Circle)]
         self._polys = [o for o in obs if isinstance(o, ConvexPolygon)]
         self._cc = np.array([o.center for o in self._circles]).reshape(-1, 2)
-        self._cr = np.array([o.radius for o in self._circles], dtype=float)
-        self._cpy = [(float(o.center[0]), float(o.center[1]), o.radius) for o in self._circles]
+        self._cr = np.array([o.hit_radius for o in self._circles], dtype=float)
+        self._cpy = [(float(o.center[0]), float(o.center[1]), o.hit_radius) for o in self._circles]
         kmax = max((len(o.vertices) for o in self._polys), default=0)
         P = len(self._polys)
         self._pn = np.zeros((P, kmax, 2))
@@ -465,7 +482,7 @@ class ObstacleSet:
         for i, o in enumerate(self._polys):
             k = len(o.vertices)
             self._pn[i, :k] = o.normals
-            self._pb[i, :k] = o.offsets
+            self._pb[i, :k] = o.hit_offsets
         self._pbc = np.array([o.bounding_circle[0] for o in self._polys]).reshape(-1, 2)
         self._pbr = np.array([o.bounding_circle[1] for o in self._polys], dtype=float)
         self._grid = None
@@ -474,7 +491,9 @@ class ObstacleSet:
 
     def _build_grid(self) -> None:
         (x0, x1), (y0, y1) = self._bounds
-        h = max(self._reach, 1e-9)
+        # cells of side >= reach (any side is correct: obstacles are listed in every cell within
+        # reach of them); at most _GRID_SIDE cells a side, so a tiny delta cannot blow the grid up
+        h = max(self._reach, max(x1 - x0, y1 - y0) / _GRID_SIDE)
         self._gh = h
         self._gx0, self._gy0 = x0, y0
         nx = max(1, int(math.ceil((x1 - x0) / h)))
@@ -493,7 +512,7 @@ class ObstacleSet:
                     yield i * ny + j
 
         for k, o in enumerate(self._circles):
-            for key in cells_of(o.center, o.radius):
+            for key in cells_of(o.center, o.hit_radius):
                 grid.setdefault(key, ([], []))[0].append(k)
         for k, o in enumerate(self._polys):
             c, r = o.bounding_circle

@@ -49,7 +49,10 @@ Parent search.
     saturation (Otte: ``if U is empty, U <- {v_nearest}``), so no edge is longer than delta.
     The radius test of Algorithm 6 is not applied to the nearest node.
 Start and robot.
-    The start is a node created at construction with g = lmc = infinity and no edges; it is
+    The start is node 1, inserted at construction like a sample whose only older node is the
+    goal: when the goal is within r of it (r = delta then) and the segment is free, the start
+    joins the tree through the goal at once (a start on the goal costs 0, one within delta
+    costs the direct segment).  Otherwise it is a node with g = lmc = infinity and no edges,
     treated as a member of ``near(v, r)`` of every later sample v within r of it, so the first
     such sample with a free edge makes itself the start's parent through rewireNeighbors, and
     from then on the start is an ordinary indexed node.  ``v_bot`` is the node the robot
@@ -86,10 +89,27 @@ from rrtqx.planning.queue import IndexedHeap
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-__all__ = ["RRTX"]
+__all__ = ["RRTX", "bounds_scale_problem"]
 
 INF = math.inf
 GOAL = 0
+#: admissible range of the workspace's sides and coordinates: the segment tests square distances,
+#: which must neither overflow nor lose all precision to underflow
+_SCALE_MIN, _SCALE_MAX = 1e-100, 1e100
+
+
+def bounds_scale_problem(b: np.ndarray) -> str | None:
+    """Why the finite box ``b`` (rows [min, max]) cannot be a workspace, or None when it can.
+
+    The segment tests square distances, so every side and every coordinate must lie between
+    ``1e-100`` and ``1e100`` in magnitude (sides) or below ``1e100`` (coordinates).
+    """
+    with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+        ext = b[:, 1] - b[:, 0]
+    if np.all(ext >= _SCALE_MIN) and np.all(ext <= _SCALE_MAX) and float(np.abs(b).max()) <= _SCALE_MAX:
+        return None
+    return (f"expected sides between {_SCALE_MIN:g} and {_SCALE_MAX:g} and coordinates below {_SCALE_MAX:g} "
+            f"(squared distances must neither overflow nor underflow); found sides {ext.tolist()}: rescale the world")
 
 
 class RRTX:
@@ -139,7 +159,11 @@ class RRTX:
         if b.shape != (2, 2) or not np.all(np.isfinite(b)) or not np.all(b[:, 1] > b[:, 0]):
             raise ParameterError(f"bounds: expected [[xmin, xmax], [ymin, ymax]] with min < max; found {bounds!r}")
         self.bounds = b
+        problem = bounds_scale_problem(b)
+        if problem:
+            raise ParameterError(f"bounds: {problem}")
         ext = b[:, 1] - b[:, 0]
+        mu = float(ext.prod())
         self.delta = float(delta) if delta is not None else float(ext.min()) / 20.0
         if not (self.delta > 0 and math.isfinite(self.delta)):
             raise ParameterError(f"delta: expected > 0; found {delta!r}")
@@ -148,7 +172,6 @@ class RRTX:
             raise ParameterError(f"epsilon: expected >= 0; found {epsilon!r}")
         d = 2
         if ball_constant is None:
-            mu = float(ext.prod())
             ball_constant = 1.1 * (2.0 * (1.0 + 1.0 / d) * mu / math.pi) ** (1.0 / d)
         self.ball_constant = float(ball_constant)
         if not (self.ball_constant > 0 and math.isfinite(self.ball_constant)):
@@ -204,11 +227,16 @@ class RRTX:
         self._bot_edge_valid = True
         if start_xy is not None:
             sx, sy = self._check_point(start_xy, "start")
-            s = self._new_node(sx, sy)
-            self._start = s
-            self._start_indexed = False
-            self._bot = s
             self._robot = np.array([sx, sy])
+            dg = math.hypot(sx - gx, sy - gy)
+            # the goal is the one node older than the start: offer it now (Algorithm 2 for the start)
+            s = self._extend(sx, sy, np.array([GOAL], dtype=np.intp), np.array([dg])) \
+                if dg <= self.shrinking_ball_radius() else -1
+            if s < 0:
+                s = self._new_node(sx, sy)
+                self._start_indexed = False
+            self._start = s
+            self._bot = s
 
     # ================================================================== basics
     def _check_point(self, xy, name):

@@ -25,6 +25,7 @@ import numpy as np
 
 from rrtqx.errors import RrtqxError, ScenarioError
 from rrtqx.planning.geometry import Circle, ConvexPolygon
+from rrtqx.planning.rrtx import bounds_scale_problem
 
 __all__ = ["World", "Event", "load_world", "load_events", "parse_world", "parse_events",
            "parse_obstacle", "check_endpoint"]
@@ -54,6 +55,7 @@ class Event:
     after_samples: int
     add: object | None = None
     remove: str | None = None
+    index: int = -1  #: position in the EVENTS file (for messages)
 
 
 def _read_json(path) -> tuple[object, str]:
@@ -152,6 +154,9 @@ def parse_world(obj, name: str = "<world>") -> World:
     bounds = np.array([_point(b[0], f"{name}.bounds[0]"), _point(b[1], f"{name}.bounds[1]")])
     if not np.all(bounds[:, 1] > bounds[:, 0]):
         raise ScenarioError(f"{name}.bounds: expected min < max on both axes; found {bounds.tolist()}")
+    problem = bounds_scale_problem(bounds)
+    if problem:
+        raise ScenarioError(f"{name}.bounds: {problem}")
     obs_list = obj.get("obstacles", [])
     if not isinstance(obs_list, list):
         raise ScenarioError(f"{name}.obstacles: expected a list; found {json.dumps(obs_list)}")
@@ -207,12 +212,12 @@ def parse_events(obj, world: World, name: str = "<events>") -> list[Event]:
             raise ScenarioError(f"{where}.after_samples: expected an integer >= 0; found {json.dumps(k)}")
         acts = [a for a in e if a != "after_samples"]
         if acts == ["add"]:
-            events.append((k, i, Event(k, add=parse_obstacle(e["add"], f"{where}.add"))))
+            events.append((k, i, Event(k, add=parse_obstacle(e["add"], f"{where}.add"), index=i)))
         elif acts == ["remove"]:
             rid = e["remove"]
             if not isinstance(rid, str):
                 raise ScenarioError(f"{where}.remove: expected an obstacle id string; found {json.dumps(rid)}")
-            events.append((k, i, Event(k, remove=rid)))
+            events.append((k, i, Event(k, remove=rid, index=i)))
         else:
             raise ScenarioError(f"{where}: expected exactly one of 'add', 'remove' besides 'after_samples'; found {acts}")
     events.sort(key=lambda t: (t[0], t[1]))

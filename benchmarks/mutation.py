@@ -1,0 +1,129 @@
+"""Mutation testing with cosmic-ray: how many mutants of the learning, the truth and the geometry the tests kill.
+
+For each target (``rrtqx/learning``, ``rrtqx_verify/riccati.py``, ``rrtqx/planning/geometry.py``)
+cosmic-ray enumerates every mutant of its operators (``cosmic-ray init``: about 6,400, 1,600 and
+2,400 of them). Running all of them against a test subset would take days on two cores, so this
+runs a seeded uniform sample of ``--sample`` mutants per target through cosmic-ray's own worker
+(:func:`cosmic_ray.mutating.mutate_and_test`) against a fast subset of the tests, and reports the
+killed share with a 95 % Wilson interval. Everything runs in a temporary copy of the checkout
+(cosmic-ray edits files in place); the checkout is never touched.
+
+Surviving mutants are listed (file, line, operator) with the line they change, for a person to
+classify as equivalent or as a missing test.
+
+Run: ``python benchmarks/mutation.py [--sample 40] [--seed 0] [--targets learning,riccati,geometry]``;
+needs ``pip install cosmic-ray``. Last line: ``RATIO mutation_score=... (killed / (killed + survived))``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import random
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: target -> (module path, the fast test subset that should kill its mutants)
+TARGETS = {
+    "learning": ("rrtqx/learning", "tests/test_consistent.py tests/test_learning.py tests/test_consistent_mutants.py "
+                 "tests/test_proofs_and_gains.py::test_flipped_sign_makes_the_fixed_point_checks_fail"),
+    "riccati": ("rrtqx_verify/riccati.py", "tests/test_riccati.py"),
+    "geometry": ("rrtqx/planning/geometry.py", "tests/planning/test_geometry_queue_neighbors.py "
+                 "tests/planning/test_checker_can_fail.py"),
+}
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a proportion k / n."""
+    if n == 0:
+        return 0.0, 1.0
+    p = k / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return max(0.0, c - h), min(1.0, c + h)
+
+
+def run_target(work: Path, name: str, sample: int, seed: int, timeout: float) -> dict:
+    from cosmic_ray.mutating import mutate_and_test
+    from cosmic_ray.work_db import WorkDB, use_db
+
+    module, tests = TARGETS[name]
+    cfg = work / f"{name}.toml"
+    cfg.write_text(f'[cosmic-ray]\nmodule-path = "{module}"\ntimeout = {timeout}\nexcluded-modules = []\n'
+                   f'test-command = "{sys.executable} -m pytest -x -q -p no:cacheprovider {tests}"\n\n'
+                   '[cosmic-ray.distributor]\nname = "local"\n')
+    db_path = work / f"{name}.sqlite"
+    subprocess.run(["cosmic-ray", "init", str(cfg), str(db_path)], cwd=work, check=True, capture_output=True)
+    with use_db(str(db_path), WorkDB.Mode.open) as db:
+        items = list(db.pending_work_items)
+    picked = random.Random(seed).sample(items, min(sample, len(items)))
+    counts = {"killed": 0, "survived": 0, "incompetent": 0, "no_test": 0}
+    survivors = []
+    t0 = time.perf_counter()
+    cwd = os.getcwd()
+    os.chdir(work)
+    try:
+        for item in picked:
+            r = mutate_and_test(item.mutations, f"{sys.executable} -m pytest -x -q -p no:cacheprovider {tests}", timeout)
+            outcome = str(r.test_outcome.value if r.test_outcome is not None else r.worker_outcome.value).lower()
+            key = "killed" if "killed" in outcome else "survived" if "survived" in outcome else \
+                "incompetent" if "incompetent" in outcome else "no_test"
+            counts[key] += 1
+            if key == "survived":
+                m = item.mutations[0]
+                line = Path(m.module_path).read_text().splitlines()[m.start_pos[0] - 1].strip()
+                survivors.append(f"{m.module_path}:{m.start_pos[0]} {m.operator_name} #{m.occurrence}: {line}")
+    finally:
+        os.chdir(cwd)
+    counts["total_mutants"] = len(items)
+    counts["sampled"] = len(picked)
+    counts["wall_s"] = time.perf_counter() - t0
+    counts["survivors"] = survivors
+    return counts
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sample", type=int, default=40, help="mutants per target (default 40)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--targets", default="learning,riccati,geometry")
+    ap.add_argument("--timeout", type=float, default=240.0, help="seconds per mutant's test run")
+    args = ap.parse_args()
+    if shutil.which("cosmic-ray") is None:
+        sys.exit("benchmarks/mutation.py: cosmic-ray is not installed (pip install cosmic-ray)")
+    tmp = Path(tempfile.mkdtemp(prefix="rrtqx-mutation-"))
+    try:
+        for name in ("rrtqx", "rrtqx_verify", "proofs_checks", "tests"):
+            shutil.copytree(ROOT / name, tmp / name, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+        shutil.copy(ROOT / "pyproject.toml", tmp / "pyproject.toml")
+        os.environ["PYTHONPATH"] = str(tmp)
+        os.environ["NUMBA_CACHE_DIR"] = str(tmp / ".numba-cache")
+        killed = survived = 0
+        print(f"{'target':10s} {'mutants':>8s} {'sampled':>8s} {'killed':>7s} {'survived':>9s} {'incomp.':>8s} "
+              f"{'score':>6s} {'95% CI':>14s} {'wall s':>8s}")
+        for name in args.targets.split(","):
+            c = run_target(tmp, name, args.sample, args.seed, args.timeout)
+            k, s = c["killed"], c["survived"]
+            killed, survived = killed + k, survived + s
+            lo, hi = wilson(k, k + s)
+            print(f"{name:10s} {c['total_mutants']:8d} {c['sampled']:8d} {k:7d} {s:9d} {c['incompetent']:8d} "
+                  f"{k / max(k + s, 1):6.2f} [{lo:.2f}, {hi:.2f}] {c['wall_s']:8.0f}", flush=True)
+            for line in c["survivors"]:
+                print("    survived: " + line)
+        lo, hi = wilson(killed, killed + survived)
+        print(f"all: {killed} killed, {survived} survived; 95% interval of the score [{lo:.2f}, {hi:.2f}]")
+        print(f"RATIO mutation_score={killed / max(killed + survived, 1):.3f}")
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
