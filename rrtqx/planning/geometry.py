@@ -456,69 +456,126 @@ class ObstacleSet:
         return list(self._obs)
 
     def add(self, obs) -> None:
-        """Add an obstacle (ParameterError on a duplicate id)."""
+        """Add an obstacle (ParameterError on a duplicate id); the cost is the obstacle's grid cells."""
         if obs.id in self._obs:
             raise ParameterError(f"duplicate obstacle id {obs.id!r}")
         self._obs[obs.id] = obs
-        self._rebuild()
+        self._insert(obs)
 
     def remove(self, obs_id: str):
         """Remove and return the obstacle with this id (KeyError if absent)."""
         o = self._obs.pop(obs_id)
-        self._rebuild()
+        kind, k = self._slot.pop(obs_id)
+        if kind == 0:
+            self._circles[k] = None
+            self._cc[k] = np.nan
+            self._cr[k] = np.nan
+            self._cpy[k] = (math.nan, math.nan, math.nan)
+            self._free_c.append(k)
+        else:
+            self._polys[k] = None
+            self._pn[k] = 0.0
+            self._pb[k] = np.nan
+            self._pbc[k] = np.nan
+            self._pbr[k] = np.nan
+            self._free_p.append(k)
+        self._grid_cells(o, k, kind, add=False)
         return o
 
+    # Obstacles live in stable slots of flat arrays (a removed obstacle leaves a NaN slot that the
+    # next addition reuses; NaN compares false, so a free slot never hits), and the grid lists
+    # slots per cell: adding or removing one obstacle touches its own cells only.
     def _rebuild(self) -> None:
-        obs = list(self._obs.values())
-        self._circles = [o for o in obs if isinstance(o, Circle)]
-        self._polys = [o for o in obs if isinstance(o, ConvexPolygon)]
-        self._cc = np.array([o.center for o in self._circles]).reshape(-1, 2)
-        self._cr = np.array([o.hit_radius for o in self._circles], dtype=float)
-        self._cpy = [(float(o.center[0]), float(o.center[1]), o.hit_radius) for o in self._circles]
-        kmax = max((len(o.vertices) for o in self._polys), default=0)
-        P = len(self._polys)
-        self._pn = np.zeros((P, kmax, 2))
-        self._pb = np.ones((P, kmax))  # padded half-planes 0.x <= 1 never bind
-        for i, o in enumerate(self._polys):
-            k = len(o.vertices)
-            self._pn[i, :k] = o.normals
-            self._pb[i, :k] = o.hit_offsets
-        self._pbc = np.array([o.bounding_circle[0] for o in self._polys]).reshape(-1, 2)
-        self._pbr = np.array([o.bounding_circle[1] for o in self._polys], dtype=float)
+        self._circles: list = []
+        self._polys: list = []
+        self._slot: dict[str, tuple[int, int]] = {}
+        self._free_c: list[int] = []
+        self._free_p: list[int] = []
+        self._cc = np.zeros((0, 2))
+        self._cr = np.zeros(0)
+        self._cpy: list[tuple[float, float, float]] = []
+        self._pn = np.zeros((0, 3, 2))
+        self._pb = np.zeros((0, 3))
+        self._pbc = np.zeros((0, 2))
+        self._pbr = np.zeros(0)
         self._grid = None
         if self._bounds is not None and self._reach > 0:
-            self._build_grid()
+            self._init_grid()
+        for o in self._obs.values():
+            self._insert(o)
 
-    def _build_grid(self) -> None:
+    def _insert(self, o) -> None:
+        if isinstance(o, Circle):
+            k = self._free_c.pop() if self._free_c else len(self._circles)
+            if k == len(self._circles):
+                self._circles.append(None)
+                self._cpy.append(None)
+                self._cc = np.vstack([self._cc, np.zeros((1, 2))])
+                self._cr = np.append(self._cr, 0.0)
+            self._circles[k] = o
+            self._cc[k] = o.center
+            self._cr[k] = o.hit_radius
+            self._cpy[k] = (float(o.center[0]), float(o.center[1]), o.hit_radius)
+            self._slot[o.id] = (0, k)
+            self._grid_cells(o, k, 0, add=True)
+            return
+        nv = len(o.vertices)
+        if nv > self._pn.shape[1]:  # widen the padded half-plane arrays (0.x <= 1 never binds)
+            P, kmax = self._pn.shape[0], nv
+            pn, pb = np.zeros((P, kmax, 2)), np.ones((P, kmax))
+            pn[:, :self._pn.shape[1]] = self._pn
+            pb[:, :self._pb.shape[1]] = self._pb
+            self._pn, self._pb = pn, pb
+        k = self._free_p.pop() if self._free_p else len(self._polys)
+        if k == len(self._polys):
+            self._polys.append(None)
+            self._pn = np.concatenate([self._pn, np.zeros((1,) + self._pn.shape[1:])])
+            self._pb = np.concatenate([self._pb, np.ones((1, self._pb.shape[1]))])
+            self._pbc = np.vstack([self._pbc, np.zeros((1, 2))])
+            self._pbr = np.append(self._pbr, 0.0)
+        self._polys[k] = o
+        self._pn[k] = 0.0
+        self._pb[k] = 1.0
+        self._pn[k, :nv] = o.normals
+        self._pb[k, :nv] = o.hit_offsets
+        c, r = o.bounding_circle
+        self._pbc[k] = c
+        self._pbr[k] = r
+        self._slot[o.id] = (1, k)
+        self._grid_cells(o, k, 1, add=True)
+
+    def _init_grid(self) -> None:
         (x0, x1), (y0, y1) = self._bounds
         # cells of side >= reach (any side is correct: obstacles are listed in every cell within
         # reach of them); at most _GRID_SIDE cells a side, so a tiny delta cannot blow the grid up
         h = max(self._reach, max(x1 - x0, y1 - y0) / _GRID_SIDE)
         self._gh = h
         self._gx0, self._gy0 = x0, y0
-        nx = max(1, int(math.ceil((x1 - x0) / h)))
-        ny = max(1, int(math.ceil((y1 - y0) / h)))
-        self._gnx, self._gny = nx, ny
-        grid: dict[int, tuple[list[int], list[int]]] = {}
-        L = self._reach
+        self._gnx = max(1, int(math.ceil((x1 - x0) / h)))
+        self._gny = max(1, int(math.ceil((y1 - y0) / h)))
+        self._grid: dict[int, tuple[list[int], list[int]]] = {}
 
-        def cells_of(c, r):
-            i0 = max(0, int(math.floor((c[0] - r - L - x0) / h)))
-            i1 = min(nx - 1, int(math.floor((c[0] + r + L - x0) / h)))
-            j0 = max(0, int(math.floor((c[1] - r - L - y0) / h)))
-            j1 = min(ny - 1, int(math.floor((c[1] + r + L - y0) / h)))
-            for i in range(i0, i1 + 1):
-                for j in range(j0, j1 + 1):
-                    yield i * ny + j
-
-        for k, o in enumerate(self._circles):
-            for key in cells_of(o.center, o.hit_radius):
-                grid.setdefault(key, ([], []))[0].append(k)
-        for k, o in enumerate(self._polys):
-            c, r = o.bounding_circle
-            for key in cells_of(c, r):
-                grid.setdefault(key, ([], []))[1].append(k)
-        self._grid = {key: (np.array(a, dtype=np.intp), np.array(b, dtype=np.intp)) for key, (a, b) in grid.items()}
+    def _grid_cells(self, o, k: int, kind: int, *, add: bool) -> None:
+        """List (or unlist) slot k in every cell from which a segment of length <= reach can meet o."""
+        if self._grid is None:
+            return
+        c, r = o.bounding_circle
+        h, L, nx, ny = self._gh, self._reach, self._gnx, self._gny
+        i0 = max(0, int(math.floor((c[0] - r - L - self._gx0) / h)))
+        i1 = min(nx - 1, int(math.floor((c[0] + r + L - self._gx0) / h)))
+        j0 = max(0, int(math.floor((c[1] - r - L - self._gy0) / h)))
+        j1 = min(ny - 1, int(math.floor((c[1] + r + L - self._gy0) / h)))
+        grid = self._grid
+        for i in range(i0, i1 + 1):
+            for j in range(j0, j1 + 1):
+                key = i * ny + j
+                if add:
+                    grid.setdefault(key, ([], []))[kind].append(k)
+                else:
+                    cell = grid[key]
+                    cell[kind].remove(k)
+                    if not cell[0] and not cell[1]:
+                        del grid[key]
 
     def _cell_candidates(self, x: float, y: float):
         """Obstacle indices (circles, polygons) that a segment of length <= reach from (x, y) can hit,
@@ -537,7 +594,7 @@ class ObstacleSet:
             if cand is not None:
                 ci, pi = cand
                 cpy = self._cpy
-                for k in ci.tolist():
+                for k in ci:
                     cx, cy, r = cpy[k]
                     if (cx - x) * (cx - x) + (cy - y) * (cy - y) <= r * r:
                         return False
@@ -586,7 +643,7 @@ class ObstacleSet:
                 if len(ci):
                     cpy = self._cpy
                     dx = dy = dd = None
-                    for k in ci.tolist():
+                    for k in ci:
                         cx, cy, r = cpy[k]
                         wx, wy = cx - x, cy - y
                         if math.sqrt(wx * wx + wy * wy) - r > max_len:
@@ -602,7 +659,7 @@ class ObstacleSet:
                         hit = h if hit is None else (hit | h)
                 if len(pi):
                     p = np.broadcast_to(np.array([x, y]), (n, 2))
-                    for k in pi.tolist():
+                    for k in pi:
                         c, r = self._pbc[k], self._pbr[k]
                         if math.hypot(c[0] - x, c[1] - y) - r > max_len:
                             continue
@@ -655,4 +712,4 @@ class ObstacleSet:
         return hit
 
 
-_EMPTY = (np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp))
+_EMPTY: tuple[list[int], list[int]] = ([], [])

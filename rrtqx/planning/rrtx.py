@@ -189,6 +189,7 @@ class RRTX:
         self._children: list[set] = []
         self._n0: list[np.ndarray] = []
         self._nr: list[list] = []          # newer w with v in N0(w): Nr-(v), and Nr+(v) before culls
+        self._nr_pid: list[list] = []      # the pair ids of the edges {w, v} of _nr[v], in the same order
         self._culled_out: list[set] = []   # w in _nr[v] culled from Nr+(v)
         self._culled_in: list[set] = []    # u in N0(v) with v culled from Nr+(u)
         self._blocked: list[set] = []
@@ -271,6 +272,7 @@ class RRTX:
         self._children.append(set())
         self._n0.append(_EMPTY_IDS)
         self._nr.append([])
+        self._nr_pid.append([])
         self._culled_out.append(set())
         self._culled_in.append(set())
         self._blocked.append(set())
@@ -568,9 +570,10 @@ class RRTX:
         self._off[v] = k0
         self._n0len[v] = m
         self._npairs = k0 + m
-        nr = self._nr
-        for u in ids.tolist():
+        nr, nrp = self._nr, self._nr_pid
+        for j, u in enumerate(ids.tolist()):
             nr[u].append(v)
+            nrp[u].append(k0 + j)
         m = self._nr_max
         m[ids] = np.maximum(m[ids], d)
         self._index.add(v)
@@ -593,12 +596,19 @@ class RRTX:
     def _pairs_of(self, nodes: np.ndarray) -> np.ndarray:
         """Ids of the pairs (undirected edges of the graph) with an end point in ``nodes``, sorted.
 
-        One vectorised pass over the pair store (an event-time query, not on the growth path).
+        Local: node v's pairs are its own N0 pairs (``_off[v]`` onwards) and the pairs of the
+        newer nodes that chose it (``_nr_pid[v]``), so the cost is the number of edges at
+        ``nodes``, whatever the size of the graph.
         """
-        mask = np.zeros(self.n, dtype=bool)
-        mask[np.asarray(nodes, dtype=np.intp)] = True
-        k = self._npairs
-        return _nz(mask[self._pa[:k]] | mask[self._pb[:k]])
+        nodes = np.asarray(nodes, dtype=np.intp)
+        if not len(nodes):
+            return _EMPTY_IDS
+        off, ln = self._off[nodes], self._n0len[nodes]
+        tot = int(ln.sum())
+        own = np.repeat(off - np.cumsum(ln) + ln, ln) + np.arange(tot) if tot else _EMPTY_IDS
+        nrp = self._nr_pid
+        newer = [k for v in nodes.tolist() for k in nrp[v]]
+        return _unique_ids(np.concatenate([own, np.array(newer, dtype=np.intp)]), self._npairs)
 
     # ================================================================== Algorithm 1/2 main loop
     def _next_sample(self) -> tuple[int, float, float]:
@@ -807,12 +817,17 @@ class RRTX:
         for u in sorted(boundary):
             g[u] = INF
             self._verify_queue(u)
+        X = self._X
         for v in orphans:
             g[v] = INF
             self._lmc[v] = INF
             p = int(self._parent[v])
             if p >= 0:
                 self._children[p].discard(v)
+                # the old parent edge was exempt from culling: the cull bound must cover it again
+                do = math.hypot(X[v, 0] - X[p, 0], X[v, 1] - X[p, 1])
+                if do > self._nr_max[v]:
+                    self._nr_max[v] = do
             self._parent[v] = -1
         orphans.clear()
         oset.clear()
@@ -837,26 +852,30 @@ class RRTX:
         4. An orphan that was in Q (a decrease of its lmc not yet passed on to its in-neighbours)
            is put back on Q with g = infinity, so its pop rewires its in-neighbours as the
            queue-based repair would.
-        No edge is culled here (culling is lazy; the exported graph is what is used).
+        5. The nodes the queue-based repair would pop, the boundary nodes with a finite lmc and
+           the re-attached orphans, are culled (Algorithm 3) as their pops would cull them, so
+           that at epsilon = 0 with the queue drained both repairs leave the same graph, tree and
+           cull sets (tested over churn sequences).
         """
         n = self.n
         par = self._parent[:n]
-        om = np.zeros(n, dtype=bool)
-        om[self._orphans] = True
-        # 1. descendants: om[v] |= om[ancestor], doubling the reach each round
-        anc = np.where(par >= 0, par, np.arange(n))
-        while True:
-            om |= om[anc]
-            nxt = anc[anc]
-            if np.array_equal(nxt, anc):
-                break
-            anc = nxt
-        om[GOAL] = False
-        O = _nz(om)
+        # 1. descendants: breadth first over the children sets (the cost is the size of V^c_T)
+        children = self._children
+        orphans = [v for v in self._orphans if v != GOAL]
+        seen = set(orphans)
+        k = 0
+        while k < len(orphans):
+            for c in children[orphans[k]]:
+                if c not in seen:
+                    seen.add(c)
+                    orphans.append(c)
+            k += 1
+        O = np.array(sorted(orphans), dtype=np.intp)
+        om = self._orphan_mask(O)
         Q = self._Q
         requeue = []
-        for v in Q.items():
-            if om[v]:
+        for v in O.tolist():
+            if v in Q:
                 Q.remove(v)
                 requeue.append(v)
         X = self._X
@@ -868,7 +887,6 @@ class RRTX:
         dx = X[Oh, 0] - X[oph, 0]
         dy = X[Oh, 1] - X[oph, 1]
         self._nr_max[Oh] = np.maximum(self._nr_max[Oh], np.sqrt(dx * dx + dy * dy))
-        children = self._children
         for v, p in zip(Oh.tolist(), oph.tolist()):
             if not om[p]:
                 children[p].discard(v)
@@ -879,10 +897,14 @@ class RRTX:
         lmc[O] = INF
         par[O] = -1
         # 3. the orphans' out-edges with their current costs
-        npairs = self._npairs
-        a, b = self._pa[:npairs], self._pb[:npairs]
-        pid = _nz((om[a] | om[b]) & ~self._pblk[:npairs])
-        a, b = a[pid], b[pid]
+        pid = self._pairs_of(O)
+        a, b = self._pa[pid], self._pb[pid]
+        # the nodes the queue would pop (and cull): the boundary with a finite lmc, found before
+        # the blocked edges are dropped (N+(v) counts them), and the old parents
+        out = np.concatenate([b[om[a]], a[om[b] & ~self._pcull[pid]], oph])
+        popped = out[~om[out] & (lmc[out] < INF)]
+        keep = ~self._pblk[pid]
+        pid, a, b = pid[keep], a[keep], b[keep]
         m1 = om[a]                                # b in N0+(a)
         m2 = om[b] & ~self._pcull[pid]            # a in Nr+(b)
         frm = np.concatenate([a[m1], b[m2]])      # orphan v
@@ -915,6 +937,10 @@ class RRTX:
             par[v_r] = p_r
             for v, p in zip(v_r.tolist(), p_r.tolist()):
                 children[p].add(v)
+            popped = np.concatenate([popped, v_r])
+        # every node the queue-based repair pops is culled there (Algorithms 5, 14): so here
+        for v in _unique_ids(popped, n).tolist():
+            self._cull_neighbors(v)
         # 4.
         for v in requeue:
             if lmc[v] < INF:
@@ -922,6 +948,15 @@ class RRTX:
                 Q.push(v, self._key(v))
         self._orphans.clear()
         self._orphan_set.clear()
+        om[O] = False  # the mask is kept all-False between repairs
+
+    def _orphan_mask(self, O: np.ndarray) -> np.ndarray:
+        """A boolean mask over the nodes, True on ``O`` (a reused buffer: no O(n) allocation per event)."""
+        m = getattr(self, "_om_buf", None)
+        if m is None or len(m) < self.n:
+            m = self._om_buf = np.zeros(max(self.n, 2 * len(m) if m is not None else 1024), dtype=bool)
+        m[O] = True
+        return m
 
     def update_obstacles(self, add: Iterable = (), remove: Iterable = (), replace: Iterable = ()) -> None:
         """Algorithm 8: apply vanished obstacles, then appeared ones, and repair the tree.
@@ -1267,7 +1302,8 @@ def _nz(mask):
 
 
 def _unique_ids(ids: np.ndarray, n: int) -> np.ndarray:
-    """Sorted unique values of an array of ids in [0, n) (a mask, faster than np.unique)."""
-    mask = np.zeros(n, dtype=bool)
-    mask[ids] = True
-    return _nz(mask)
+    """Sorted unique values of an array of ids in [0, n) (cost in the number of ids, not in n)."""
+    a = np.sort(np.asarray(ids, dtype=np.intp))
+    if len(a) > 1:
+        a = a[np.concatenate([[True], a[1:] != a[:-1]])]
+    return a

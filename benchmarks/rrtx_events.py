@@ -1,0 +1,74 @@
+"""Cost of an obstacle event far from everything: RRT^X promises work in the affected region only.
+
+World: [-50, 50]^2 with the 30 discs of the issue-4 forest (seed 1), goal (0, -40), start
+(-40, 40), epsilon 0.5, the default delta.  The tree is grown to 10k, 40k and 160k nodes (one
+tree, measured at each size on the way); at each size a small disc (radius 0.5) is added at
+(45, 45), far from the path, and removed again, ``--repeats`` times at distinct nearby spots.
+Each repeat's wall time of add + remove (``update_obstacles`` both times, the repair included)
+is recorded; the median is reported.
+
+Usage: ``python benchmarks/rrtx_events.py [--repeats 21] [--sizes 10000,40000,160000]``.
+Last line: ``RATIO event_cost_160k_over_10k=... event_ms_40k=...`` (the targets: <= 2 and <= 2 ms).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+from rrtqx.planning.geometry import Circle
+from rrtqx.planning.rrtx import RRTX
+
+
+def forest(seed: int = 1, n: int = 30, start=(-40.0, 40.0), goal=(0.0, -40.0)):
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        c = rng.uniform(-50, 50, 2)
+        r = float(rng.uniform(2, 4))
+        if min(np.hypot(*(c - start)), np.hypot(*(c - goal))) < r + 1:
+            continue
+        out.append(Circle(f"t{len(out)}", c, r))
+    return out
+
+
+def event_ms(pl: RRTX, repeats: int) -> list[float]:
+    rng = np.random.default_rng(7)
+    times = []
+    for k in range(repeats):
+        c = np.array([45.0, 45.0]) + rng.uniform(-2, 2, 2)
+        t0 = time.perf_counter()
+        pl.add_obstacle(Circle(f"far{k}", c, 0.5))
+        pl.remove_obstacle(f"far{k}")
+        times.append(1e3 * (time.perf_counter() - t0))
+    return times
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=21)
+    ap.add_argument("--sizes", default="10000,40000,160000")
+    args = ap.parse_args()
+    sizes = [int(s) for s in args.sizes.split(",")]
+    pl = RRTX([[-50, 50], [-50, 50]], (0.0, -40.0), (-40.0, 40.0), epsilon=0.5, rng=np.random.default_rng(0),
+              obstacles=forest())
+    med = {}
+    for n in sizes:
+        t0 = time.perf_counter()
+        pl.grow_to(n)
+        grow = time.perf_counter() - t0
+        ms = event_ms(pl, args.repeats)
+        med[n] = statistics.median(ms)
+        print(f"{pl.n:7d} nodes (grown in {grow:6.1f} s): add + remove of a far disc median {med[n]:7.3f} ms, "
+              f"min {min(ms):.3f}, max {max(ms):.3f}; invariant violations {len(pl.invariant_report(check_edges=False))}",
+              flush=True)
+    lo, hi = sizes[0], sizes[-1]
+    mid = 40000 if 40000 in med else sizes[len(sizes) // 2]
+    print(f"RATIO event_cost_{hi // 1000}k_over_{lo // 1000}k={med[hi] / med[lo]:.2f} event_ms_{mid // 1000}k={med[mid]:.3f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,97 @@
+"""One repair semantics: the batch repair of the orphaned region gives the same graph and tree as
+the paper's queue-based repair (culling included) at epsilon 0, over churn sequences."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rrtqx.planning.geometry import Circle, ConvexPolygon, regular_polygon
+from rrtqx.planning.rrtx import RRTX
+
+GROW = 600
+
+
+def _obstacles(seed):
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(10):
+        c = rng.uniform(-40, 40, 2)
+        if i % 3 == 2:
+            out.append(ConvexPolygon(f"o{i}", regular_polygon(int(rng.integers(3, 7)), float(rng.uniform(2, 7))) + c))
+        else:
+            out.append(Circle(f"o{i}", c, float(rng.uniform(2, 7))))
+    return out
+
+
+def _state(pl: RRTX):
+    n = pl.n
+    culled = [sorted(pl._culled_out[v]) for v in range(n)]
+    return pl.parent, pl.g, pl.lmc, culled, sorted(map(tuple, np.stack(pl.edges()[:2], 1).tolist()))
+
+
+def _pair(seed, robot):
+    obs = _obstacles(seed)
+    start = [-45.0, -45.0] if robot else None
+    a, b = (RRTX([[-50, 50], [-50, 50]], [45.0, 45.0], start, epsilon=0.0, rng=np.random.default_rng(seed),
+                 obstacles=obs[:3]) for _ in range(2))
+    b.batch_repair = False
+    return obs, a, b
+
+
+@pytest.mark.parametrize("robot", [False, True])
+@pytest.mark.parametrize("seed", range(2))
+def test_batch_and_queue_repairs_agree_at_epsilon_zero(seed, robot):
+    obs, a, b = _pair(seed, robot)
+    rng = np.random.default_rng(50 + seed)
+    present = [o.id for o in obs[:3]]
+    pending = list(obs[3:])
+    for step in range(10):
+        for pl in (a, b):
+            pl.grow(GROW)
+        if pending and (rng.random() < 0.6 or not present):
+            o = pending.pop(0)
+            for pl in (a, b):
+                pl.add_obstacle(o)
+            present.append(o.id)
+        else:
+            oid = present.pop(int(rng.integers(len(present))))
+            for pl in (a, b):
+                pl.remove_obstacle(oid)
+        for pl in (a, b):
+            pl.reduce_inconsistency(full=True)
+        sa, sb = _state(a), _state(b)
+        assert np.array_equal(sa[0], sb[0]), f"step {step}: parents differ at {np.flatnonzero(sa[0] != sb[0])[:8]}"
+        assert np.allclose(sa[1], sb[1], rtol=1e-12, atol=1e-12, equal_nan=False), f"step {step}: g differs"
+        assert np.allclose(sa[2], sb[2], rtol=1e-12, atol=1e-12), f"step {step}: lmc differs"
+        diff = [v for v in range(a.n) if sa[3][v] != sb[3][v]]
+        assert not diff, f"step {step}: culled sets differ at nodes {diff[:8]}"
+        assert sa[4] == sb[4], f"step {step}: the graphs differ"
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_the_robot_sees_the_same_cost_without_a_full_drain(seed):
+    """With a robot the queue repair stops once v_bot is consistent: g(v_bot) must already agree,
+    and after growth resumes and the queues are drained the two trees must be the same."""
+    obs, a, b = _pair(seed, robot=True)
+    rng = np.random.default_rng(70 + seed)
+    present = [o.id for o in obs[:3]]
+    pending = list(obs[3:])
+    for step in range(10):
+        for pl in (a, b):
+            pl.grow(GROW)
+        if pending and (rng.random() < 0.6 or not present):
+            o = pending.pop(0)
+            for pl in (a, b):
+                pl.add_obstacle(o)
+            present.append(o.id)
+        else:
+            oid = present.pop(int(rng.integers(len(present))))
+            for pl in (a, b):
+                pl.remove_obstacle(oid)
+        ca, cb = a.path_cost(), b.path_cost()
+        assert (ca is None) == (cb is None) and (ca is None or abs(ca - cb) <= 1e-9 * max(1.0, ca)), (step, ca, cb)
+    for pl in (a, b):
+        pl.reduce_inconsistency(full=True)
+    sa, sb = _state(a), _state(b)
+    assert np.array_equal(sa[0], sb[0]) and np.allclose(sa[1], sb[1]) and sa[3] == sb[3] and sa[4] == sb[4]
