@@ -5,7 +5,8 @@ World: [-50, 50]^2 with the 30 discs of the issue-4 forest (seed 1), goal (0, -4
 tree, measured at each size on the way); at each size a small disc (radius 0.5) is added at
 (45, 45), far from the path, and removed again, ``--repeats`` times at distinct nearby spots.
 Each repeat's wall time of add + remove (``update_obstacles`` both times, the repair included)
-is recorded; the median is reported.
+is recorded, and the number of graph edges the addition cut (the affected region RRT^X must
+touch); the medians are reported, with the cost per cut edge.
 
 Usage: ``python benchmarks/rrtx_events.py [--repeats 21] [--sizes 10000,40000,160000]``.
 Last line: ``RATIO event_cost_160k_over_10k=... event_ms_40k=...`` (the targets: <= 2 and <= 2 ms).
@@ -35,16 +36,20 @@ def forest(seed: int = 1, n: int = 30, start=(-40.0, 40.0), goal=(0.0, -40.0)):
     return out
 
 
-def event_ms(pl: RRTX, repeats: int) -> list[float]:
+def event_ms(pl: RRTX, repeats: int) -> tuple[list[float], list[int]]:
+    """Wall times (ms) of add + remove, and the edges each addition cut (the affected region)."""
     rng = np.random.default_rng(7)
-    times = []
+    times, cut = [], []
     for k in range(repeats):
         c = np.array([45.0, 45.0]) + rng.uniform(-2, 2, 2)
+        b0 = pl._n_blocked
         t0 = time.perf_counter()
         pl.add_obstacle(Circle(f"far{k}", c, 0.5))
+        b1 = pl._n_blocked
         pl.remove_obstacle(f"far{k}")
         times.append(1e3 * (time.perf_counter() - t0))
-    return times
+        cut.append(b1 - b0)
+    return times, cut
 
 
 def main() -> None:
@@ -55,19 +60,23 @@ def main() -> None:
     sizes = [int(s) for s in args.sizes.split(",")]
     pl = RRTX([[-50, 50], [-50, 50]], (0.0, -40.0), (-40.0, 40.0), epsilon=0.5, rng=np.random.default_rng(0),
               obstacles=forest())
-    med = {}
+    med, aff = {}, {}
     for n in sizes:
         t0 = time.perf_counter()
         pl.grow_to(n)
         grow = time.perf_counter() - t0
-        ms = event_ms(pl, args.repeats)
-        med[n] = statistics.median(ms)
-        print(f"{pl.n:7d} nodes (grown in {grow:6.1f} s): add + remove of a far disc median {med[n]:7.3f} ms, "
-              f"min {min(ms):.3f}, max {max(ms):.3f}; invariant violations {len(pl.invariant_report(check_edges=False))}",
-              flush=True)
+        event_ms(pl, 2)  # warm
+        ms, cut = event_ms(pl, args.repeats)
+        med[n], aff[n] = statistics.median(ms), statistics.median(cut)
+        print(f"{pl.n:7d} nodes (grown in {grow:6.1f} s): add + remove of a far disc median {med[n]:7.3f} ms "
+              f"(min {min(ms):.3f}, max {max(ms):.3f}), edges cut per addition median {aff[n]:.0f}, "
+              f"{1e3 * med[n] / max(aff[n], 1):.2f} us per cut edge; invariant violations "
+              f"{len(pl.invariant_report(check_edges=False))}", flush=True)
     lo, hi = sizes[0], sizes[-1]
     mid = 40000 if 40000 in med else sizes[len(sizes) // 2]
-    print(f"RATIO event_cost_{hi // 1000}k_over_{lo // 1000}k={med[hi] / med[lo]:.2f} event_ms_{mid // 1000}k={med[mid]:.3f}")
+    print(f"the affected region (edges cut) grows {aff[hi] / max(aff[lo], 1):.2f}x from {lo} to {hi} nodes")
+    print(f"RATIO event_cost_{hi // 1000}k_over_{lo // 1000}k={med[hi] / med[lo]:.2f} event_ms_{mid // 1000}k={med[mid]:.3f} "
+          f"affected_{hi // 1000}k_over_{lo // 1000}k={aff[hi] / max(aff[lo], 1):.2f}")
 
 
 if __name__ == "__main__":

@@ -3,7 +3,7 @@
 ::
 
     rrtqx plan WORLD --start X Y --goal X Y --samples N [--seed S] [--epsilon E]
-               [--events EVENTS.json] [--export GRAPH.json] [--plot FILE.png] [--json]
+               [--robot-radius R] [--events EVENTS.json] [--export GRAPH.json] [--plot FILE.png] [--json]
 """
 
 from __future__ import annotations
@@ -19,7 +19,8 @@ from rrtqx._cli import EXIT_FINDING, EXIT_OK, print_json
 from rrtqx.errors import ScenarioError
 from rrtqx.io import atomic_write_text, dumps_json
 from rrtqx.planning.rrtx import RRTX
-from rrtqx.planning.world_io import check_endpoint, load_events, load_world
+from rrtqx.planning.geometry import grown
+from rrtqx.planning.world_io import World, check_endpoint, load_events, load_world
 
 __all__ = ["register", "run_plan"]
 
@@ -43,6 +44,9 @@ def register(subparsers) -> None:
     p.add_argument("--epsilon", type=float, default=0.5, metavar="E", help="consistency threshold (default 0.5)")
     p.add_argument("--delta", type=float, default=None, metavar="D",
                    help="saturation distance (default: shortest side of the bounds / 20)")
+    p.add_argument("--robot-radius", type=float, default=0.0, metavar="R",
+                   help="radius of a disc robot: obstacles grow by R (discs exactly, polygons by a circumscribed "
+                        "16-gon), and start and goal must be R clear (default 0, a point)")
     p.add_argument("--events", metavar="EVENTS.json", help="obstacle additions/removals applied while growing")
     p.add_argument("--export", metavar="GRAPH.json", help="write the planner's graph as JSON")
     p.add_argument("--plot", metavar="FILE.png", help="write a PNG of the tree, path and obstacles")
@@ -74,15 +78,21 @@ def run_plan(args) -> int:
         raise ScenarioError(f"--epsilon: expected a finite number >= 0; found {args.epsilon}")
     if args.delta is not None and not (math.isfinite(args.delta) and args.delta > 0):
         raise ScenarioError(f"--delta: expected a finite number > 0; found {args.delta}")
+    if not (math.isfinite(args.robot_radius) and args.robot_radius >= 0):
+        raise ScenarioError(f"--robot-radius: expected a finite number >= 0; found {args.robot_radius}")
     if args.seed < 0:
         raise ScenarioError(f"--seed: expected an integer >= 0; found {args.seed}")
     for opt, target in (("--export", args.export), ("--plot", args.plot)):
         if target:
             _check_output(opt, target)
     world = load_world(args.world)
+    world = World(world.bounds, [grown(o, args.robot_radius) for o in world.obstacles], world.source)
     check_endpoint(world, args.start, "--start")
     check_endpoint(world, args.goal, "--goal")
     events = load_events(args.events, world) if args.events else []
+    for ev in events:
+        if ev.add is not None:
+            ev.add = grown(ev.add, args.robot_radius)
     late = [ev for ev in events if ev.after_samples > args.samples]
     if late:
         raise ScenarioError(f"{args.events}[{late[0].index}].after_samples: {late[0].after_samples} is after the "

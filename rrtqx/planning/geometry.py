@@ -39,6 +39,7 @@ __all__ = [
     "segments_hit_disc",
     "segments_hit_polygon",
     "TOUCH_TOL",
+    "grown",
 ]
 
 #: relative tolerance by which the collision tests are conservative (see the module docstring)
@@ -332,6 +333,31 @@ class ConvexPolygon:
 
     def __repr__(self) -> str:
         return f"ConvexPolygon({self.id!r}, vertices={self.vertices.tolist()})"
+
+
+#: vertices of the regular polygon that circumscribes the robot's disc when a polygon is grown
+ROBOT_POLYGON_VERTICES = 16
+
+
+def grown(obs, radius: float):
+    """The obstacle as the centre of a disc robot of ``radius`` sees it (configuration space).
+
+    A disc grows exactly (radius + R); a convex polygon grows by the Minkowski sum with a regular
+    :data:`ROBOT_POLYGON_VERTICES`-gon that circumscribes the robot's disc, a convex polygon that
+    contains the exact sum (conservative by at most ``R (1 / cos(pi / 16) - 1)``, 2 % of R).
+
+    Raises
+    ------
+    ParameterError
+        A negative or non-finite radius.
+    """
+    if not (math.isfinite(radius) and radius >= 0):
+        raise ParameterError(f"robot radius: expected a finite number >= 0; found {radius!r}")
+    if radius == 0:
+        return obs
+    if isinstance(obs, Circle):
+        return obs.inflated(radius)
+    return obs.minkowski_regular(ROBOT_POLYGON_VERTICES, radius, circumscribed=True)
 
 
 def convex_hull(points) -> np.ndarray:

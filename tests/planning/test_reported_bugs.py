@@ -100,3 +100,29 @@ def test_a_tiny_delta_does_not_blow_up_the_obstacle_grid():
     grown_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before
     assert grown_kb < 200_000, f"{grown_kb} kB for 50 samples"
     assert len(pl.obstacles._grid) <= 512 * 512
+
+
+@pytest.mark.parametrize("radius", [0.5, 2.0])
+def test_a_robot_radius_keeps_the_path_that_far_from_every_obstacle(capsys, tmp_path, radius):
+    from shapely.geometry import LineString, Point, Polygon
+
+    world = {"bounds": [[-20, 20], [-20, 20]],
+             "obstacles": [{"id": "c", "circle": {"center": [0, 0], "radius": 4}},
+                           {"id": "p", "polygon": [[6, -10], [10, -10], [10, 6], [6, 6]]}]}
+    p = tmp_path / "w.json"
+    p.write_text(json.dumps(world))
+    code, out, err = run(capsys, ["plan", str(p), "--start", "-15", "-15", "--goal", "15", "15", "--samples", "3000",
+                                  "--robot-radius", str(radius), "--json", "--epsilon", "0"])
+    assert code == 0, err
+    path = LineString(json.loads(out)["path"])
+    clear = min(path.distance(Point(0, 0)) - 4.0, path.distance(Polygon(world["obstacles"][1]["polygon"])))
+    assert clear >= radius * (1 - 1e-9), clear
+    code, out, err = run(capsys, ["plan", str(p), "--start", "-4.5", "0", "--goal", "15", "15", "--samples", "10",
+                                  "--robot-radius", str(radius)])
+    assert code == 2 and "--start" in err
+
+
+def test_a_negative_robot_radius_is_bad_input(capsys, world):
+    code, out, err = run(capsys, ["plan", str(world), "--start", "20", "20", "--goal", "-20", "-20",
+                                  "--samples", "10", "--robot-radius", "-1"])
+    assert code == 2 and "--robot-radius" in err
