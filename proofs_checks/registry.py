@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import signal
-import threading
 import time
 from collections.abc import Callable
-from contextlib import contextmanager
 from dataclasses import dataclass
 
 from proofs_checks import (fact1, fixedpoint, laws, lemma1, lemma2, remark2, remark5, theorem1, theorem2, theorem3,
                            truth, zeno)
 from proofs_checks.common import CheckResult
+from rrtqx._timelimit import time_limit
 
 __all__ = ["Entry", "REGISTRY", "run_all"]
 
@@ -66,23 +64,8 @@ REGISTRY: tuple[Entry, ...] = (
 CHECK_TIME_LIMIT = 300
 
 
-@contextmanager
 def _time_limit(seconds: float):
-    """Raise TimeoutError in this (main) thread after ``seconds``; a no-op elsewhere."""
-    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "SIGALRM"):
-        yield
-        return
-
-    def _raise(_sig, _frame):
-        raise TimeoutError(f"the check ran longer than {seconds:g} s")
-
-    old = signal.signal(signal.SIGALRM, _raise)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
+    return time_limit(seconds, "the check")
 
 
 def run_all(scenario_name: str | None = None, seed: int = 0) -> tuple[list[CheckResult], dict[str, float]]:

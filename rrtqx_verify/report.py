@@ -29,6 +29,7 @@ import numpy as np
 
 from proofs_checks.common import CheckResult as Check
 from rrtqx._cli import EXIT_FINDING, EXIT_OK
+from rrtqx._timelimit import time_limit
 from rrtqx.io import atomic_write_text, dumps_json, to_jsonable
 from rrtqx.scenario import list_presets, load_scenario
 
@@ -533,10 +534,17 @@ def _planner_section(rep: Report, seed: int) -> None:
     rep.timing["planner"] = time.perf_counter() - t0
 
 
+#: Seconds one section may run (per mode) before it counts as hung: a FAIL naming the limit, and the
+#: report goes on (the quick report's sections take 1-60 s, the full report's up to a few minutes).
+SECTION_TIME_LIMIT = {"quick": 600, "full": 1500}
+
+
 def _guarded(rep: Report, name: str, section, *args) -> None:
-    """Run one section; a crash inside it is a FAIL check naming the exception, and the report goes on."""
+    """Run one section; a crash inside it, or a run past :data:`SECTION_TIME_LIMIT`, is a FAIL check
+    naming the exception, and the report goes on."""
     try:
-        section(*args)
+        with time_limit(SECTION_TIME_LIMIT[rep.mode], f"the section {name}"):
+            section(*args)
     except Exception as exc:  # noqa: BLE001
         import traceback
 

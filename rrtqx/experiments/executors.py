@@ -75,11 +75,20 @@ def map_tasks(fn: Callable[[Any], Any], tasks: Sequence[Any], *, executor: str =
     if executor == "process":
         results: list = [None] * len(tasks)
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=ctx) as pool:
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=ctx)
+        try:
             futs = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
             for f in as_completed(futs):
                 results[futs[f]] = f.result()
                 tick(1)
+        except BaseException:
+            # interrupted (a time limit, Ctrl-C) or a task failed: stop the workers now, do not wait
+            procs = list(getattr(pool, "_processes", {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            for pr in procs:
+                pr.terminate()
+            raise
+        pool.shutdown(wait=True)
         return results
     return _map_dask(fn, tasks, workers, scheduler, tick)
 
