@@ -33,8 +33,9 @@ without counting it; with ``record_gains`` the controller's gain over the game c
 
 Failures: a state beyond ``DIVERGENCE_FACTOR`` times the world's extent (or not finite) ends the
 navigation there with ``status = "diverged"``, and a kinodynamic distance whose augmentation would
-exceed the world's extent (the inflated trees cover the world) with ``status = "blocked"``; both
-with a one-line ``failure``. Costs are those of the steps before; no number is computed from the
+exceed the world's extent (the inflated trees cover the world), or that grows a tree that never
+moves over the goal (the augmentation never shrinks, so no path can reach the goal again), with
+``status = "blocked"``; both with a one-line ``failure``. Costs are those of the steps before; no number is computed from the
 diverged state.
 
 Robot radius (``[navigation] robot_radius``): the planner inflates the trees by the radius plus
@@ -450,7 +451,15 @@ class _Navigator:
                 self.aug_r = r_new
                 if self.known:
                     t0 = time.perf_counter()
-                    self.planner.update_obstacles(replace=[augment(o, r_new, self.ps.p_kin) for o in self.known.values()])
+                    grown_known = [augment(o, r_new, self.ps.p_kin) for o in self.known.values()]
+                    enclosing = [a.id for a in grown_known if a.id not in self.world.schedules
+                                 and a.contains(self.goal_xy)[0]]
+                    if enclosing:  # a static tree grown over the goal: the augmentation never shrinks
+                        self.failure = (f"the augmentation (8) of radius {r_new:.4g} (D_rob^kin = {drob:.4g}) grows "
+                                        f"tree {enclosing[0]} over the goal in BVP {self.bvp['index'] + 1} at t = "
+                                        f"{self.t:.4g} s: no path can reach it again")
+                        return drob
+                    self.planner.update_obstacles(replace=grown_known)
                     self.planner.update_robot(self.robot_xy())
                     self.sync_target()
                     self.plan_wall += time.perf_counter() - t0

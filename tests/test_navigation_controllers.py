@@ -92,8 +92,18 @@ def test_paper_learner_on_rover_di_runs_and_is_measured():
                              navigation=dataclasses.replace(sc.navigation, max_time=30.0))
     r = navigate(sc, seed=0, record=False)
     assert r.controller == "paper" and not r.reached_goal
-    assert r.status in ("diverged", "blocked") and r.failure.split()[0] in ("diverged", "D_rob^kin")
+    assert r.status in ("diverged", "blocked") and r.failure.split()[0] in ("diverged", "D_rob^kin", "the")
     json.dumps(r.summary(), allow_nan=False)  # no number from the diverged state
+
+
+def test_a_static_tree_grown_over_the_goal_ends_the_run_at_once():
+    """The augmentation never shrinks: once a tree that never moves is grown over the goal, the run is
+    blocked (seed 0: the paper's learner on rover-di reaches that in its first BVP)."""
+    sc = load_scenario("rover-di")
+    sc = dataclasses.replace(sc, learning=dataclasses.replace(sc.learning, learner="paper"))
+    r = navigate(sc, seed=0, record=False)
+    assert r.status == "blocked" and "over the goal" in r.failure, r.failure
+    assert r.sim_time < 10.0  # simulated seconds: it did not drive on to max_time
 
 
 def test_a_forest_that_does_not_fit_is_bad_input(tmp_path, capsys):

@@ -141,3 +141,40 @@ def test_tolerance_scales_with_the_obstacle():
     assert c.segments_hit([1e6 - 2, 1.0 + 1e-4], [1e6 + 2, 1.0 + 1e-4])[0]  # within 1e-3: the band
     assert not c.segments_hit([1e6 - 2, 1.0 + 1e-2], [1e6 + 2, 1.0 + 1e-2])[0]
     assert c.distance([[1e6, 2.0]])[0] == pytest.approx(1.0)
+
+
+def test_bounding_circles_contain_and_fit_the_obstacle():
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        P = _random_obstacles(rng, 1, "b")[0]
+        c, r = P.bounding_circle
+        pts = P.vertices if isinstance(P, ConvexPolygon) else P.center + P.radius * np.array([[1.0, 0.0]])
+        far = float(np.hypot(*(pts - c).T).max())
+        assert far <= r <= far * (1 + 1e-6) + 1e-6
+
+
+@pytest.mark.parametrize("D", [0.0, 0.5, 3.0])
+def test_an_inflated_disc_is_the_exact_minkowski_sum(D):
+    c = Circle("c", [3.0, -2.0], 1.5).inflated(D)
+    assert c.radius == 1.5 + D and np.allclose(c.center, [3.0, -2.0]) and c.id == "c"
+    assert Circle("c", [0, 0], 1).inflated(D, new_id="k").id == "k"
+    with pytest.raises(ParameterError):
+        Circle("c", [0, 0], 1).inflated(-1.0)
+
+
+def test_a_reused_slot_forgets_the_larger_polygon_it_held():
+    S = ObstacleSet([ConvexPolygon("big", regular_polygon(10, 3.0) + [10, 20])], bounds=BOUNDS, reach=3.0)
+    S.remove("big")
+    tri = ConvexPolygon("tri", [[8, 18], [14, 18], [11, 24]])
+    S.add(tri)  # takes the freed slot; its padded half-planes must never bind
+    inside = np.array([[11.0, 20.0], [9.0, 18.5], [13.0, 18.5]])
+    assert S.points_in(inside).all() and not S.point_free(11.0, 20.0)
+    assert S.segments_hit([[0.0, 20.0]], [[20.0, 20.0]])[0]
+    assert not S.free_from(11.0, 17.0, np.array([[11.0, 19.0]]), 2.0)[0]
+
+
+def test_queries_from_outside_the_grid_take_the_exact_path():
+    S = ObstacleSet([Circle("c", [19.0, 0.0], 1.0)], bounds=BOUNDS, reach=3.0)
+    assert not S.free_from(21.5, 0.0, np.array([[19.5, 0.0]]), 2.0)[0]  # from outside the bounds
+    assert S.free_from(21.5, 5.0, np.array([[21.5, 7.0]]), 2.0)[0]
+    assert not S.point_free(19.0, 0.5) and S.point_free(25.0, 0.0)
