@@ -32,7 +32,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: target -> (module path, the fast test subset that should kill its mutants)
 TARGETS = {
-    "learning": ("rrtqx/learning", "tests/test_consistent.py tests/test_learning.py tests/test_consistent_mutants.py "
+    "learning": ("rrtqx/learning", "tests/test_learning_units.py tests/test_consistent.py tests/test_learning.py "
+                 "tests/test_consistent_mutants.py "
                  "tests/test_proofs_and_gains.py::test_flipped_sign_makes_the_fixed_point_checks_fail"),
     "riccati": ("rrtqx_verify/riccati.py", "tests/test_riccati.py"),
     "geometry": ("rrtqx/planning/geometry.py", "tests/planning/test_geometry_queue_neighbors.py "

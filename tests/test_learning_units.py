@@ -1,0 +1,117 @@
+"""Unit checks of the learners' smaller pieces, each against an independent formula: the probe
+signals (compiled and Python), the paper learner's Q-structure matrix and its probed input, the
+consistent learner's kernel (20) and its critic gains against the ground truth."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rrtqx.game import run_game
+from rrtqx.learning._consistent_kernel import actor_gain, probe_into
+from rrtqx.learning.excitation import initial_amplitude, probe_value
+from rrtqx.learning.paper import PaperLearner
+from rrtqx.scenario import load_scenario
+from rrtqx_verify.riccati import solve_riccati
+
+from test_learning import tiny_config
+
+
+def test_the_compiled_probe_is_the_documented_multisine():
+    rng = np.random.default_rng(0)
+    B, m, H = 3, 2, 5
+    omega = rng.uniform(0.5, 9.0, (B, m, H))
+    phase = rng.uniform(0, 2 * np.pi, (B, m, H))
+    amp = np.array([0.0, 0.7, 2.5])
+    u_hold = rng.normal(size=(B, m))
+    for t in (0.0, 0.37, 4.2):
+        u = np.empty((B, m))
+        probe_into(u, u_hold, amp, omega, phase, t)
+        want = u_hold + np.array([probe_value(amp[b], omega[b], phase[b], t) for b in range(B)])
+        indep = u_hold + amp[:, None] * np.sqrt(2.0 / H) * np.sin(omega * t + phase).sum(axis=-1)
+        assert np.allclose(u, want, rtol=1e-13, atol=1e-13) and np.allclose(want, indep, rtol=1e-13, atol=1e-13)
+
+
+def test_the_probe_is_rms_amplitude_per_channel():
+    rng = np.random.default_rng(1)
+    omega = rng.uniform(1, 30, (1, 8))
+    phase = rng.uniform(0, 2 * np.pi, (1, 8))
+    t = np.linspace(0, 400, 200001)
+    v = np.array([probe_value(1.7, omega, phase, s)[0] for s in t[::50]])
+    assert np.sqrt(np.mean(v**2)) == pytest.approx(1.7, rel=0.08)
+
+
+def test_the_cost_balanced_amplitude():
+    M, R = np.diag([10.0, 2.0]), np.diag([0.5, 1.5])
+    x = np.array([1.0, -3.0])
+    assert initial_amplitude(M, R, x) == pytest.approx(np.sqrt((10 + 18) / 2.0))
+    assert initial_amplitude(M, R, np.zeros(2)) == 0.0
+
+
+def test_actor_gain_interpolates_on_the_hat_basis():
+    rng = np.random.default_rng(2)
+    K, n, m, T = 5, 3, 2, 2.0
+    W0, WT = rng.normal(size=(K, n, m)), rng.normal(size=(K, n, m))
+    nodes = np.linspace(0, T, K)
+    for c in (0.0, 0.3, 1.0):
+        W = WT + c * (W0 - WT)
+        for t in (0.0, 0.61, 1.5, T):
+            out = np.empty((m, n))
+            actor_gain(W0, WT, c, t, T, out)
+            want = np.array([[np.interp(t, nodes, W[:, i, j]) for i in range(n)] for j in range(m)])
+            assert np.allclose(out, want, rtol=1e-12, atol=1e-12)
+
+
+def test_paper_structure_matrix_and_probed_input():
+    cfg = tiny_config(n=2, m=1, q=1, M=np.diag([2.0, 3.0]), R=np.array([[0.5]]), P_T=np.eye(2) * 0.4,
+                      probe_amplitude=0.8)
+    lr = PaperLearner(cfg, batch=2, rng=np.random.default_rng(5))
+    D = np.zeros((4, 4))
+    D[:2, :2], D[2, 2], D[3, 3] = cfg.M, 0.5, -9.0
+    assert np.array_equal(lr.D, D)
+    lr.reset(np.array([[1.0, -1.0], [0.5, 2.0]]))
+    lr.recording[:] = np.array([True, False])
+    lr.t = 0.37
+    u = lr.control()
+    probe = 0.8 * np.sin(lr.probe_w * 0.37 + lr.probe_phi).sum(axis=-1) / 2.0
+    assert np.allclose(u[0], lr.u_hold[0] + probe[0]) and np.allclose(u[1], lr.u_hold[1])
+
+
+@pytest.fixture(scope="module")
+def learned():
+    sc = load_scenario("rover-di-game")
+    run = run_game(sc, "consistent", 8, seed=1)
+    return sc, run.learner_obj
+
+
+def test_the_q_kernel_has_the_structure_of_20(learned):
+    sc, lr = learned
+    g2 = sc.problem.gamma**2
+    n, m, q = sc.problem.n, sc.problem.m, sc.problem.q
+    for t in (0.0, 3.3, 9.0):
+        Q = lr.kernel(t)[0]
+        K, L = (g[0] for g in lr.critic_gains(t))
+        assert np.allclose(Q, Q.T)
+        assert np.allclose(Q[n + m:, n + m:], -g2 * np.eye(q)) and np.allclose(Q[n:n + m, n:n + m], sc.problem.R)
+        assert np.allclose(np.linalg.solve(Q[n:n + m, n:n + m], Q[n:n + m, :n]), K)
+        assert np.allclose(-np.linalg.solve(Q[n + m:, n + m:], Q[n + m:, :n]), L)
+
+
+def test_the_critic_gains_are_the_saddle_point_gains(learned):
+    sc, lr = learned
+    sol = solve_riccati(sc.problem, np.linspace(0, sc.problem.T, 401), backend="auto")
+    for t in (0.5, 4.0, 8.0):
+        K, L = (g[0] for g in lr.critic_gains(t))
+        Ks, Ls = sol.K_at(t), sol.L_at(t)
+        assert np.linalg.norm(K - Ks) <= 0.02 * np.linalg.norm(Ks)
+        assert np.linalg.norm(L - Ls) <= 0.05 * np.linalg.norm(Ls)
+
+
+def test_the_real_kernels_pass_the_law_checks():
+    """The gating law checks of the report, run here too: one step of each real kernel against an
+    independent step, and the consistent learner's replay buffer against windowed sums."""
+    from proofs_checks import laws
+
+    for check in (laws.check_paper_step, laws.check_consistent_buffer):
+        r = check()
+        assert r.verdict == "PASS", (r.id, r.evidence)
