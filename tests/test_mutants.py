@@ -61,7 +61,7 @@ MUTANTS = {
                                           "navigation", ("navigation.clearance_geometry",)),
     "segment_test_one_end_only": Mutant("rrtqx/planning/geometry.py", "    t = np.clip(t, 0.0, 1.0)\n    cx = p[:, 0]",
                                         "    t = 0.0 * t\n    cx = p[:, 0]", "planner", ("planner.edges",)),
-    "rrtx_removal_skips_the_orphans": Mutant("rrtqx/planning/rrtx.py", "        for v in touched.tolist():\n",
+    "rrtx_removal_skips_the_orphans": Mutant("rrtqx/planning/rrtx_events.py", "        for v in touched.tolist():\n",
                                              "        for v in touched.tolist()[:0]:\n", "planner",
                                              ("planner.dijkstra",)),
 }

@@ -1,0 +1,228 @@
+"""RRT^X, results, export and audit: the path and its cost, the graph as JSON, and the check of the
+invariants I1-I9 of ``shared/reference/RRTX.md``.
+
+The methods are those of :class:`rrtqx.planning.rrtx.RRTX`; see its module for the choices made.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rrtqx.planning.rrtx_core import GOAL, INF, _nz
+
+__all__ = ["ExportAndAudit"]
+
+
+class ExportAndAudit:
+    """Path, export and the invariant audit (a base of :class:`rrtqx.planning.rrtx.RRTX`)."""
+
+    # ================================================================== results
+    def path(self) -> np.ndarray | None:
+        """The current path from the robot to the goal, shape (k, 2), or None.
+
+        Follows parents from v_bot; the first point is the robot's position.
+        """
+        if self._bot is None:
+            return None
+        b = self._bot
+        if self._lmc[b] == INF:
+            return None
+        pts = [self._robot.copy()]
+        if not self._at_node:
+            pts.append(self._X[b].copy())
+        v = b
+        for _ in range(self.n + 1):
+            p = self._parent[v]
+            if p < 0:
+                break
+            pts.append(self._X[p].copy())
+            v = int(p)
+        if v != GOAL:
+            return None
+        return np.array(pts)
+
+    def path_cost(self) -> float | None:
+        """Length of :meth:`path` (None when there is no path)."""
+        p = self.path()
+        if p is None:
+            return None
+        return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+
+    def cost_to_go(self) -> float:
+        """``|x_bot - v_bot| + g(v_bot)`` (infinity without a path)."""
+        if self._bot is None:
+            return INF
+        return float(math.hypot(*(self._robot - self._X[self._bot])) + self._g[self._bot])
+
+    def edges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """All directed out-neighbour edges v -> u of N+(v) with their current costs.
+
+        Returns
+        -------
+        src, dst : ndarray of int
+        cost : ndarray of float (infinity when blocked)
+        """
+        S, D, C = [], [], []
+        for v in range(self.n):
+            ids = self.out_neighbors(v)
+            if len(ids):
+                S.append(np.full(len(ids), v, dtype=np.intp))
+                D.append(ids)
+                C.append(self._dist_to(v, ids))
+        if not S:
+            z = np.zeros(0, dtype=np.intp)
+            return z, z, np.zeros(0)
+        return np.concatenate(S), np.concatenate(D), np.concatenate(C)
+
+    def export_graph(self) -> dict:
+        """The planner's graph in the issue's JSON shape (inf -> None via rrtqx.io).
+
+        Returns
+        -------
+        dict
+            ``{"goal", "epsilon", "nodes": [{"id", "xy", "g", "lmc", "parent"}],
+            "edges": [{"from", "to", "cost"}], "obstacles": [...]}``.
+        """
+        nodes = []
+        for v in range(self.n):
+            g = float(self._g[v]); l = float(self._lmc[v]); p = int(self._parent[v])
+            nodes.append({"id": v, "xy": [float(self._X[v, 0]), float(self._X[v, 1])],
+                          "g": g if g < INF else None, "lmc": l if l < INF else None,
+                          "parent": p if p >= 0 else None})
+        s, d, c = self.edges()
+        edges = [{"from": int(a), "to": int(b), "cost": (float(w) if w < INF else None)}
+                 for a, b, w in zip(s.tolist(), d.tolist(), c.tolist())]
+        return {"goal": GOAL, "epsilon": self.epsilon, "nodes": nodes, "edges": edges,
+                "obstacles": [o.to_json() for o in self.obstacles]}
+
+    # ================================================================== audit
+    def invariant_report(self, *, check_edges: bool = True, tol: float = 1e-9) -> list[str]:
+        """Check the invariants I1-I9 of ``shared/reference/RRTX.md``; return violations.
+
+        Parameters
+        ----------
+        check_edges : bool
+            Also check exactly that every finite-cost edge and every tree edge is
+            collision-free and every blocked edge meets an obstacle (O(|E|)).
+        tol : float
+            Relative float tolerance.
+
+        Returns
+        -------
+        list of str
+            One message per violation; empty when everything holds.
+        """
+        errs: list[str] = []
+        n = self.n
+        g, lmc, par = self._g[:n], self._lmc[:n], self._parent[:n]
+        eps = self.epsilon
+        inQ = set(self._Q.items())
+
+        def close(a, b):
+            return a == b or abs(a - b) <= tol * (1.0 + abs(a) + abs(b))
+
+        if g[GOAL] != 0.0 or lmc[GOAL] != 0.0 or par[GOAL] != -1:
+            errs.append("goal: g, lmc must be 0 and the goal has no parent")
+        # I9 heap
+        errs += self._Q.check(self._key)
+        if self._orphans or self._orphan_set:
+            errs.append("orphan set is not empty outside updateObstacles")
+        out = [set(self.out_neighbors(v).tolist()) for v in range(n)]
+        inn = [self.in_neighbors(v).tolist() for v in range(n)]
+        for v in range(n):
+            # I1 / epsilon-consistency
+            if v not in inQ:
+                if eps == 0.0:
+                    if not close(g[v], lmc[v]):
+                        errs.append(f"I1: node {v} not in Q but g={g[v]} != lmc={lmc[v]}")
+                elif g[v] > lmc[v] + eps * (1 + tol):
+                    errs.append(f"eps: node {v} not in Q but g-lmc={g[v] - lmc[v]} > eps={eps}")
+            # I7 mirror
+            if len(inn[v]) != len(set(inn[v])):
+                errs.append(f"I7: in-list of {v} has duplicates")
+            for u in inn[v]:
+                if v not in out[u]:
+                    errs.append(f"I7: {u} in N-({v}) but {v} not in N+({u})")
+            for u in out[v]:
+                if u == v:
+                    errs.append(f"I7: self loop at {v}")
+            p = int(par[v])
+            # I4
+            if lmc[v] < INF and v != GOAL:
+                if p < 0:
+                    errs.append(f"I4: node {v} has finite lmc but no parent")
+                else:
+                    if p not in out[v]:
+                        errs.append(f"I4: parent {p} of {v} not in N+({v})")
+                    dp = self.edge_cost(v, p)
+                    if dp == INF:
+                        errs.append(f"I4: parent edge {v}->{p} is blocked")
+                    elif eps == 0.0 and v not in inQ and p not in inQ:
+                        if not close(lmc[v], dp + lmc[p]):
+                            errs.append(f"I4: lmc({v})={lmc[v]} != d+lmc(parent)={dp + lmc[p]}")
+                    elif lmc[v] + tol * (1 + lmc[v]) < dp + lmc[p]:
+                        errs.append(f"I4: lmc({v})={lmc[v]} < d+lmc(parent)={dp + lmc[p]}")
+            if lmc[v] == INF and p >= 0:
+                errs.append(f"I5: node {v} has infinite lmc but a parent {p}")
+            # I6
+            for c in self._children[v]:
+                if par[c] != v:
+                    errs.append(f"I6: {c} in children({v}) but parent is {par[c]}")
+            if p >= 0 and v not in self._children[p]:
+                errs.append(f"I6: parent of {v} is {p} but {v} not in children({p})")
+            # I2 (epsilon = 0, drained)
+            if eps == 0.0 and not inQ and v != GOAL:
+                ids = np.fromiter(out[v], dtype=np.intp, count=len(out[v]))
+                best = float(np.min(self._dist_to(v, ids) + lmc[ids])) if len(ids) else INF
+                if not close(best, lmc[v]):
+                    errs.append(f"I2: lmc({v})={lmc[v]} != min over N+ = {best}")
+        # I5 forest
+        for v in range(n):
+            u, steps = v, 0
+            while par[u] >= 0 and steps <= n:
+                u = int(par[u]); steps += 1
+            if steps > n:
+                errs.append(f"I5: cycle through node {v}")
+                break
+            if lmc[v] < INF and u != GOAL:
+                errs.append(f"I5: parents of {v} end at {u}, not the goal")
+        # blocked bookkeeping
+        cnt = 0
+        for v in range(n):
+            for u in self._blocked[v]:
+                cnt += 1
+                if v not in self._blocked[u]:
+                    errs.append(f"blocked: {v}-{u} not symmetric")
+        if cnt != 2 * self._n_blocked:
+            errs.append(f"blocked: count {self._n_blocked} != {cnt // 2}")
+        # the flat pair store (used by the batch repair) mirrors N0, the blocked and culled sets
+        for a in range(n):
+            o, m = int(self._off[a]), int(self._n0len[a])
+            if m != len(self._n0[a]) or (m and (np.any(self._pa[o:o + m] != a)
+                                                or np.any(self._pb[o:o + m] != self._n0[a]))):
+                errs.append(f"pairs: N0({a}) does not match the pair store")
+        for k in range(self._npairs):
+            a, b = int(self._pa[k]), int(self._pb[k])
+            if bool(self._pblk[k]) != (b in self._blocked[a]):
+                errs.append(f"pairs: blocked flag of {a}-{b} disagrees with the blocked sets")
+            if bool(self._pcull[k]) != (a in self._culled_out[b]):
+                errs.append(f"pairs: cull flag of {a} in Nr+({b}) disagrees with the culled sets")
+        if self._npairs != sum(len(x) for x in self._n0[:n]):
+            errs.append("pairs: count differs from the sum of |N0|")
+        if check_edges and n > 1:
+            s, d, c = self.edges()
+            hit = self.obstacles.segments_hit(self._X[s], self._X[d]) if len(s) else np.zeros(0, bool)
+            for a, b in zip(s[np.isfinite(c) & hit].tolist(), d[np.isfinite(c) & hit].tolist()):
+                errs.append(f"edges: finite-cost edge {a}->{b} meets an obstacle")
+            for a, b in zip(s[~np.isfinite(c) & ~hit].tolist(), d[~np.isfinite(c) & ~hit].tolist()):
+                errs.append(f"edges: blocked edge {a}->{b} meets no obstacle")
+            kids = _nz(par >= 0)
+            if len(kids):
+                th = self.obstacles.segments_hit(self._X[kids], self._X[par[kids]])
+                for v in kids[th].tolist():
+                    errs.append(f"tree: edge {v}->{par[v]} meets an obstacle")
+        return errs
+
+
