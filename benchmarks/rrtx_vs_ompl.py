@@ -13,8 +13,12 @@ Measured, in one process, each a median over repeats:
      a collision-free path, vs OMPL planning from scratch (same world + disc) until its cost is
      within 2% of that path's cost (capped; a capped run counts as the cap).  20 drops.
 
-Usage:  python benchmarks/rrtx_vs_ompl.py [--quick]
-Last line:  RATIO rrtx_vs_ompl_nodes_per_s=... rrtx_vs_ompl_replan=...
+  2b. the honest anchor: the same RRTstar in C++ with a native validator of the same exact
+     predicate (``benchmarks/native/rrtstar_forest.cpp``, built here against the system's
+     libompl-dev: ``apt install g++ libompl-dev``); without it the anchor is skipped, said so.
+
+Usage:  python benchmarks/rrtx_vs_ompl.py [--quick]   (needs ``pip install ompl``)
+Last line:  RATIO rrtx_vs_ompl_nodes_per_s=... rrtx_vs_ompl_replan=... [rrtx_vs_ompl_native_nodes_per_s=...]
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ import argparse
 import statistics
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -130,6 +135,42 @@ def ompl_time_to_cost(C, R, target, cap):
     return (el if ok else cap), best, ok
 
 
+# ---------------------------------------------------------------------------------- native anchor
+NATIVE_SRC = Path(__file__).resolve().parent / "native" / "rrtstar_forest.cpp"
+
+
+def build_native() -> tuple[Path | None, str]:
+    """Compile the C++ RRTstar benchmark against the system's libompl-dev (cached by source hash)."""
+    import hashlib
+    import shutil
+    import subprocess
+    import tempfile
+
+    cxx = shutil.which("g++") or shutil.which("c++")
+    inc = sorted(Path("/usr/include").glob("ompl-*"))
+    if cxx is None or not inc:
+        return None, "needs a C++ compiler and OMPL's C++ library (apt install g++ libompl-dev)"
+    key = hashlib.sha256(NATIVE_SRC.read_bytes() + str(inc[-1]).encode()).hexdigest()[:16]
+    exe = Path(tempfile.gettempdir()) / f"rrtqx-rrtstar-forest-{key}"
+    if not exe.exists():
+        cmd = [cxx, "-O2", "-std=c++17", f"-I{inc[-1]}", "-I/usr/include/eigen3", str(NATIVE_SRC), "-o",
+               str(exe) + ".tmp", "-lompl"]
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if r.returncode != 0:
+            return None, "the C++ build failed: " + (r.stderr.strip().splitlines() or ["?"])[-1]
+        Path(str(exe) + ".tmp").replace(exe)
+    return exe, ""
+
+
+def native_nodes(exe: Path, C, R, T):
+    import subprocess
+
+    discs_txt = "\n".join(f"{c[0]!r} {c[1]!r} {r!r}" for c, r in zip(C, R))
+    out = subprocess.run([str(exe), str(T), *map(str, START), *map(str, GOAL), str(DELTA)], input=discs_txt,
+                         capture_output=True, text=True, check=True).stdout.split()
+    return int(out[1]), float(out[3]), float(out[5])
+
+
 # ---------------------------------------------------------------------------------- RRT^X side
 def rrtx(C, R, seed, eps):
     return RRTX(BOUNDS, GOAL, START, delta=DELTA, epsilon=eps, rng=np.random.default_rng(seed),
@@ -200,6 +241,20 @@ def main(argv=None) -> int:
         print(f"T={T:.2f}s  RRT^X {n} nodes in {el:.2f}s (cost {c:.3f})   OMPL RRTstar {n2} nodes in {el2:.2f}s (cost {c2:.3f})")
     ratio_nodes = statistics.median(rx) / statistics.median(om)
     print(f"median nodes/s: RRT^X {statistics.median(rx):.0f}, OMPL {statistics.median(om):.0f}, ratio {ratio_nodes:.2f}")
+    print("\n## 2b. the honest anchor: OMPL RRTstar with a native C++ validator (same exact predicate)")
+    exe, why = build_native()
+    ratio_native = None
+    if exe is None:
+        print(f"native anchor skipped: {why}")
+    else:
+        nat = []
+        for s in range(reps):
+            n3, el3, c3 = native_nodes(exe, C, R, T)
+            nat.append(n3 / el3)
+            print(f"T={T:.2f}s  OMPL RRTstar (C++ validator) {n3} nodes in {el3:.2f}s (cost {c3:.3f})")
+        ratio_native = statistics.median(rx) / statistics.median(nat)
+        print(f"median nodes/s: RRT^X {statistics.median(rx):.0f}, OMPL native {statistics.median(nat):.0f}, "
+              f"ratio {ratio_native:.2f}")
 
     # 3. replanning
     print(f"\n## 3. replanning at 10,000 nodes, {drops} drops (OMPL cap {args.cap:.0f} s)")
@@ -233,7 +288,8 @@ def main(argv=None) -> int:
     print(f"median replanning: RRT^X {1e3 * statistics.median(rt):.2f} ms, OMPL {statistics.median(ot):.2f} s"
           f" ({capped} capped runs counted at the cap), ratio {ratio_replan:.0f}")
     print(f"\n20,000 samples wall time {t20:.2f} s (< 10 s: {t20 < 10})")
-    print(f"RATIO rrtx_vs_ompl_nodes_per_s={ratio_nodes:.2f} rrtx_vs_ompl_replan={ratio_replan:.1f}")
+    native = "" if ratio_native is None else f" rrtx_vs_ompl_native_nodes_per_s={ratio_native:.2f}"
+    print(f"RATIO rrtx_vs_ompl_nodes_per_s={ratio_nodes:.2f} rrtx_vs_ompl_replan={ratio_replan:.1f}{native}")
     return 0
 
 
