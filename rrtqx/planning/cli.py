@@ -2,7 +2,7 @@
 
 ::
 
-    rrtqx plan WORLD --start X Y --goal X Y --samples N [--seed S] [--epsilon E]
+    rrtqx plan WORLD --start X Y [Z] --goal X Y [Z] --samples N [--seed S] [--epsilon E]
                [--robot-radius R] [--events EVENTS.json] [--export GRAPH.json] [--plot FILE.png] [--json]
 """
 
@@ -37,8 +37,10 @@ def register(subparsers) -> None:
         description="Grow an RRT^X shortest-path tree rooted at the goal in a WORLD (JSON), apply "
                     "obstacle EVENTS while it grows, and print the path from the start to the goal.")
     p.add_argument("world", metavar="WORLD", help="world JSON: bounds and obstacles")
-    p.add_argument("--start", nargs=2, type=float, metavar=("X", "Y"), required=True, help="start position")
-    p.add_argument("--goal", nargs=2, type=float, metavar=("X", "Y"), required=True, help="goal position (tree root)")
+    p.add_argument("--start", nargs="+", type=float, metavar="X", required=True,
+                   help="start position: X Y in a planar world, X Y Z in a 3-D one")
+    p.add_argument("--goal", nargs="+", type=float, metavar="X", required=True,
+                   help="goal position (tree root): X Y, or X Y Z")
     p.add_argument("--samples", type=int, required=True, metavar="N", help="number of random samples")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the sample sequence (default 0)")
     p.add_argument("--epsilon", type=float, default=0.5, metavar="E", help="consistency threshold (default 0.5)")

@@ -30,8 +30,11 @@ import numpy as np
 from rrtqx.errors import DimensionError, ParameterError
 
 __all__ = [
+    "Box",
     "Circle",
     "ConvexPolygon",
+    "ConvexPolytope",
+    "Sphere",
     "ObstacleSet",
     "convex_hull",
     "regular_polygon",
@@ -50,23 +53,23 @@ _EPS_AREA = 1e-12
 _GRID_SIDE = 512
 
 
-def _as_points(arr, name: str) -> np.ndarray:
+def _as_points(arr, name: str, dim: int = 2) -> np.ndarray:
     a = np.asarray(arr, dtype=float)
     if a.ndim == 1:
         a = a.reshape(1, -1)
-    if a.ndim != 2 or a.shape[1] != 2:
-        raise DimensionError(f"{name}: expected points of shape (n, 2); found {np.shape(arr)}")
+    if a.ndim != 2 or a.shape[1] != dim:
+        raise DimensionError(f"{name}: expected points of shape (n, {dim}); found {np.shape(arr)}")
     return a
 
 
 def segments_hit_disc(p: np.ndarray, q: np.ndarray, center, radius: float) -> np.ndarray:
-    """Exact test of closed segments ``[p_i, q_i]`` against one closed disc.
+    """Exact test of closed segments ``[p_i, q_i]`` against one closed disc (or ball, in any dimension).
 
     Parameters
     ----------
-    p, q : ndarray, shape (n, 2)
+    p, q : ndarray, shape (n, d)
         Segment end points.
-    center : array_like, shape (2,)
+    center : array_like, shape (d,)
         Disc centre.
     radius : float
         Disc radius (>= 0).
@@ -84,13 +87,12 @@ def segments_hit_disc(p: np.ndarray, q: np.ndarray, center, radius: float) -> np
     with np.errstate(invalid="ignore", divide="ignore"):
         t = np.where(dd > 0.0, t / dd, 0.0)
     t = np.clip(t, 0.0, 1.0)
-    cx = p[:, 0] + t * d[:, 0] - c[0]
-    cy = p[:, 1] + t * d[:, 1] - c[1]
-    return cx * cx + cy * cy <= radius * radius
+    e = p + t[:, None] * d - c
+    return np.einsum("ij,ij->i", e, e) <= radius * radius
 
 
 def segments_hit_polygon(p: np.ndarray, q: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """Exact test of closed segments against one closed convex polygon {x : n_k . x <= b_k}.
+    """Exact test of closed segments against one closed convex polygon {x : n_k . x <= b_k} (or polytope, any d).
 
     Cyrus-Beck clipping: the segment ``x(t) = p + t (q - p)``, ``t in [0, 1]``, meets the
     polygon iff the interval of ``t`` left by every half-plane is non-empty.
@@ -142,14 +144,16 @@ class Circle:
     """
 
     kind = "circle"
+    dim = 2
 
     def __init__(self, id: str, center, radius: float):
         c = np.asarray(center, dtype=float)
-        if c.shape != (2,) or not np.all(np.isfinite(c)):
-            raise DimensionError(f"circle {id!r}: expected a finite centre [x, y]; found {center!r}")
+        if c.shape != (self.dim,) or not np.all(np.isfinite(c)):
+            coords = "[x, y]" if self.dim == 2 else "[x, y, z]"
+            raise DimensionError(f"{self.kind} {id!r}: expected a finite centre {coords}; found {center!r}")
         r = float(radius)
         if not math.isfinite(r) or r < 0.0:
-            raise ParameterError(f"circle {id!r}: expected a radius >= 0; found {radius!r}")
+            raise ParameterError(f"{self.kind} {id!r}: expected a radius >= 0; found {radius!r}")
         self.id = str(id)
         self.center = c
         self.radius = r
@@ -164,17 +168,18 @@ class Circle:
 
     def contains(self, xy) -> np.ndarray:
         """True for points in the closed disc, touching tolerance included (vectorised over (n, 2) points)."""
-        pts = _as_points(xy, "xy")
+        pts = _as_points(xy, "xy", self.dim)
         d = pts - self.center
         return np.einsum("ij,ij->i", d, d) <= self.hit_radius * self.hit_radius
 
     def segments_hit(self, p, q) -> np.ndarray:
         """Exact segment test; see :func:`segments_hit_disc`."""
-        return segments_hit_disc(_as_points(p, "p"), _as_points(q, "q"), self.center, self.hit_radius)
+        return segments_hit_disc(_as_points(p, "p", self.dim), _as_points(q, "q", self.dim), self.center,
+                                 self.hit_radius)
 
     def distance(self, xy) -> np.ndarray:
         """Euclidean distance from points to the disc (0 inside)."""
-        pts = _as_points(xy, "xy")
+        pts = _as_points(xy, "xy", self.dim)
         return np.maximum(np.linalg.norm(pts - self.center, axis=1) - self.radius, 0.0)
 
     def inflated(self, D: float, new_id: str | None = None) -> "Circle":
@@ -193,11 +198,11 @@ class Circle:
         """
         if D < 0:
             raise ParameterError(f"circle {self.id!r}: inflation radius must be >= 0; found {D}")
-        return Circle(self.id if new_id is None else new_id, self.center, self.radius + D)
+        return type(self)(self.id if new_id is None else new_id, self.center, self.radius + D)
 
     def to_json(self) -> dict:
         """The WORLD-file representation ``{"id", "circle": {"center", "radius"}}``."""
-        return {"id": self.id, "circle": {"center": self.center.tolist(), "radius": self.radius}}
+        return {"id": self.id, self.kind: {"center": self.center.tolist(), "radius": self.radius}}
 
     def shapely(self, resolution: int = 64):
         """A shapely polygon approximating the disc (for plots and independent checks)."""
@@ -206,7 +211,17 @@ class Circle:
         return Point(*self.center).buffer(self.radius, quad_segs=resolution)
 
     def __repr__(self) -> str:
-        return f"Circle({self.id!r}, center={self.center.tolist()}, radius={self.radius})"
+        return f"{type(self).__name__}({self.id!r}, center={self.center.tolist()}, radius={self.radius})"
+
+
+class Sphere(Circle):
+    """A closed ball obstacle in space: a :class:`Circle` with a centre ``[x, y, z]``."""
+
+    kind = "sphere"
+    dim = 3
+
+    def shapely(self, resolution: int = 64):  # pragma: no cover - 3-D has no shapely polygon
+        raise NotImplementedError("a sphere has no planar shapely representation")
 
 
 class ConvexPolygon:
@@ -228,6 +243,7 @@ class ConvexPolygon:
     """
 
     kind = "polygon"
+    dim = 2
 
     def __init__(self, id: str, vertices):
         v = np.asarray(vertices, dtype=float)
@@ -335,6 +351,115 @@ class ConvexPolygon:
         return f"ConvexPolygon({self.id!r}, vertices={self.vertices.tolist()})"
 
 
+class ConvexPolytope:
+    """A closed convex polytope obstacle in space, given by its vertices (their convex hull).
+
+    Its faces are the hull's facets as half-spaces ``{x : n_k . x <= b_k}`` (unit outward
+    normals; coplanar facets merged), so the segment test is the same Cyrus-Beck clipping as the
+    polygon's (:func:`segments_hit_polygon` works in any dimension).
+
+    Parameters
+    ----------
+    id : str
+    vertices : array_like, shape (k, 3)
+        At least 4 points not all in one plane.
+
+    Raises
+    ------
+    ParameterError
+        Fewer than 4 vertices, non-finite ones, or a flat (zero-volume) hull.
+    """
+
+    kind = "polytope"
+    dim = 3
+
+    def __init__(self, id: str, vertices):
+        from scipy.spatial import ConvexHull, QhullError
+
+        v = np.asarray(vertices, dtype=float)
+        if v.ndim != 2 or v.shape[1] != 3:
+            raise DimensionError(f"{self.kind} {id!r}: expected vertices [[x, y, z], ...]; found shape {v.shape}")
+        if v.shape[0] < 4 or not np.all(np.isfinite(v)):
+            raise ParameterError(f"{self.kind} {id!r}: expected at least 4 finite vertices; found {v.shape[0]}")
+        try:
+            hull = ConvexHull(v)
+        except QhullError:
+            raise ParameterError(f"{self.kind} {id!r}: degenerate (the vertices span no volume)") from None
+        scale = float(np.max(np.abs(v - v.mean(axis=0)))) or 1.0
+        if hull.volume <= _EPS_AREA * scale**3:
+            raise ParameterError(f"{self.kind} {id!r}: degenerate (the vertices span no volume)")
+        eq = np.round(hull.equations, 12)
+        eq = hull.equations[np.unique(eq, axis=0, return_index=True)[1]]
+        self.id = str(id)
+        self.vertices = v[hull.vertices]
+        self.normals = eq[:, :3]
+        self.offsets = -eq[:, 3]
+        self.hit_offsets = self.offsets + TOUCH_TOL * float(np.abs(self.vertices).max())
+        c = self.vertices.mean(axis=0)
+        self._bc = (c, float(np.max(np.linalg.norm(self.vertices - c, axis=1)))
+                    + 2.0 * TOUCH_TOL * float(np.abs(self.vertices).max()))
+
+    @property
+    def bounding_circle(self) -> tuple[np.ndarray, float]:
+        """Centre and radius of a ball that contains the obstacle (touching tolerance included)."""
+        return self._bc
+
+    def contains(self, xyz) -> np.ndarray:
+        """True for points in the closed polytope, touching tolerance included (vectorised over (n, 3))."""
+        pts = _as_points(xyz, "xyz", 3)
+        return np.all(pts @ self.normals.T <= self.hit_offsets[None, :], axis=1)
+
+    def segments_hit(self, p, q) -> np.ndarray:
+        """Exact segment test; see :func:`segments_hit_polygon`."""
+        return segments_hit_polygon(_as_points(p, "p", 3), _as_points(q, "q", 3), self.normals, self.hit_offsets)
+
+    def grown(self, radius: float, new_id: str | None = None) -> "ConvexPolytope":
+        """A polytope that contains the Minkowski sum with a ball of ``radius``: the vertices
+        summed with those of a cube circumscribing the ball (conservative by up to sqrt(3) R)."""
+        cube = radius * np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+        return ConvexPolytope(self.id if new_id is None else new_id,
+                              (self.vertices[:, None, :] + cube[None]).reshape(-1, 3))
+
+    def to_json(self) -> dict:
+        """The WORLD-file representation ``{"id", "polytope": [[x, y, z], ...]}``."""
+        return {"id": self.id, "polytope": self.vertices.tolist()}
+
+    def __repr__(self) -> str:
+        return f"ConvexPolytope({self.id!r}, vertices={self.vertices.tolist()})"
+
+
+class Box(ConvexPolytope):
+    """A closed axis-aligned box (a building): ``min <= x <= max`` componentwise."""
+
+    kind = "box"
+
+    def __init__(self, id: str, lo, hi):
+        lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+        if lo.shape != (3,) or hi.shape != (3,) or not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+            raise DimensionError(f"box {id!r}: expected finite corners min [x, y, z] and max [x, y, z]")
+        if not np.all(hi > lo):
+            raise ParameterError(f"box {id!r}: expected min < max on every axis; found {lo.tolist()}, {hi.tolist()}")
+        corners = np.array([[a, b, c] for a in (lo[0], hi[0]) for b in (lo[1], hi[1]) for c in (lo[2], hi[2])])
+        super().__init__(id, corners)
+        self.lo, self.hi = lo, hi
+
+    def distance(self, xyz) -> np.ndarray:
+        """Euclidean distance from points to the box (0 inside)."""
+        pts = _as_points(xyz, "xyz", 3)
+        return np.linalg.norm(np.maximum(np.maximum(self.lo - pts, pts - self.hi), 0.0), axis=1)
+
+    def grown(self, radius: float, new_id: str | None = None) -> "Box":
+        """The box grown by ``radius`` on every side (contains the Minkowski sum with the ball)."""
+        return Box(self.id if new_id is None else new_id, self.lo - radius, self.hi + radius)
+
+    def to_json(self) -> dict:
+        """The WORLD-file representation ``{"id", "box": {"min": [...], "max": [...]}}``."""
+        return {"id": self.id, "box": {"min": self.lo.tolist(), "max": self.hi.tolist()}}
+
+    def __repr__(self) -> str:
+        return f"Box({self.id!r}, min={self.lo.tolist()}, max={self.hi.tolist()})"
+
+
 #: vertices of the regular polygon that circumscribes the robot's disc when a polygon is grown
 ROBOT_POLYGON_VERTICES = 16
 
@@ -342,9 +467,10 @@ ROBOT_POLYGON_VERTICES = 16
 def grown(obs, radius: float):
     """The obstacle as the centre of a disc robot of ``radius`` sees it (configuration space).
 
-    A disc grows exactly (radius + R); a convex polygon grows by the Minkowski sum with a regular
-    :data:`ROBOT_POLYGON_VERTICES`-gon that circumscribes the robot's disc, a convex polygon that
-    contains the exact sum (conservative by at most ``R (1 / cos(pi / 16) - 1)``, 2 % of R).
+    A disc or sphere grows exactly (radius + R); a convex polygon grows by the Minkowski sum with a
+    regular :data:`ROBOT_POLYGON_VERTICES`-gon that circumscribes the robot's disc, a convex polygon
+    that contains the exact sum (conservative by at most ``R (1 / cos(pi / 16) - 1)``, 2 % of R); a
+    box grows by R on every side, a polytope by the sum with a cube circumscribing the ball.
 
     Raises
     ------
@@ -357,6 +483,8 @@ def grown(obs, radius: float):
         return obs
     if isinstance(obs, Circle):
         return obs.inflated(radius)
+    if isinstance(obs, ConvexPolytope):
+        return obs.grown(radius)
     return obs.minkowski_regular(ROBOT_POLYGON_VERTICES, radius, circumscribed=True)
 
 
@@ -444,24 +572,33 @@ class ObstacleSet:
 
     Parameters
     ----------
-    obstacles : iterable of Circle or ConvexPolygon
-        Initial obstacles (ids must be unique).
-    bounds : array_like, shape (2, 2), optional
-        ``[[xmin, xmax], [ymin, ymax]]``; enables the per-cell prefilter for short segments.
+    obstacles : iterable of Circle, ConvexPolygon (2-D) or Sphere, Box, ConvexPolytope (3-D)
+        Initial obstacles (ids must be unique, all of the set's dimension).
+    bounds : array_like, shape (d, 2), optional
+        ``[[xmin, xmax], [ymin, ymax]]`` (and ``[zmin, zmax]`` in space); in the plane it enables
+        the per-cell prefilter for short segments.
     reach : float
         Longest segment the per-cell prefilter must cover (the planner's saturation
         distance delta).
+    dim : int, optional
+        2 or 3; default the rows of ``bounds``, else 2.
     """
 
-    def __init__(self, obstacles: Iterable = (), *, bounds=None, reach: float = 0.0):
+    def __init__(self, obstacles: Iterable = (), *, bounds=None, reach: float = 0.0, dim: int | None = None):
         self._obs: dict[str, object] = {}
         self._bounds = None if bounds is None else np.asarray(bounds, dtype=float)
+        self.dim = int(dim if dim is not None else (len(self._bounds) if self._bounds is not None else 2))
         self._reach = float(reach)
         for o in obstacles:
-            if o.id in self._obs:
-                raise ParameterError(f"duplicate obstacle id {o.id!r}")
+            self._check(o)
             self._obs[o.id] = o
         self._rebuild()
+
+    def _check(self, o) -> None:
+        if o.id in self._obs:
+            raise ParameterError(f"duplicate obstacle id {o.id!r}")
+        if getattr(o, "dim", 2) != self.dim:
+            raise DimensionError(f"obstacle {o.id!r}: a {o.dim}-D {o.kind} in a {self.dim}-D world")
 
     # ------------------------------------------------------------------ bookkeeping
     def __contains__(self, obs_id) -> bool:
@@ -483,8 +620,7 @@ class ObstacleSet:
 
     def add(self, obs) -> None:
         """Add an obstacle (ParameterError on a duplicate id); the cost is the obstacle's grid cells."""
-        if obs.id in self._obs:
-            raise ParameterError(f"duplicate obstacle id {obs.id!r}")
+        self._check(obs)
         self._obs[obs.id] = obs
         self._insert(obs)
 
@@ -517,15 +653,16 @@ class ObstacleSet:
         self._slot: dict[str, tuple[int, int]] = {}
         self._free_c: list[int] = []
         self._free_p: list[int] = []
-        self._cc = np.zeros((0, 2))
+        d = self.dim
+        self._cc = np.zeros((0, d))
         self._cr = np.zeros(0)
         self._cpy: list[tuple[float, float, float]] = []
-        self._pn = np.zeros((0, 3, 2))
+        self._pn = np.zeros((0, 3, d))
         self._pb = np.zeros((0, 3))
-        self._pbc = np.zeros((0, 2))
+        self._pbc = np.zeros((0, d))
         self._pbr = np.zeros(0)
         self._grid = None
-        if self._bounds is not None and self._reach > 0:
+        if self._bounds is not None and self._reach > 0 and d == 2:
             self._init_grid()
         for o in self._obs.values():
             self._insert(o)
@@ -536,19 +673,19 @@ class ObstacleSet:
             if k == len(self._circles):
                 self._circles.append(None)
                 self._cpy.append(None)
-                self._cc = np.vstack([self._cc, np.zeros((1, 2))])
+                self._cc = np.vstack([self._cc, np.zeros((1, self.dim))])
                 self._cr = np.append(self._cr, 0.0)
             self._circles[k] = o
             self._cc[k] = o.center
             self._cr[k] = o.hit_radius
-            self._cpy[k] = (float(o.center[0]), float(o.center[1]), o.hit_radius)
+            self._cpy[k] = (float(o.center[0]), float(o.center[1]), o.hit_radius)  # the planar grid's copy
             self._slot[o.id] = (0, k)
             self._grid_cells(o, k, 0, add=True)
             return
-        nv = len(o.vertices)
+        nv = len(o.normals)
         if nv > self._pn.shape[1]:  # widen the padded half-plane arrays (0.x <= 1 never binds)
             P, kmax = self._pn.shape[0], nv
-            pn, pb = np.zeros((P, kmax, 2)), np.ones((P, kmax))
+            pn, pb = np.zeros((P, kmax, self.dim)), np.ones((P, kmax))
             pn[:, :self._pn.shape[1]] = self._pn
             pb[:, :self._pb.shape[1]] = self._pb
             self._pn, self._pb = pn, pb
@@ -557,7 +694,7 @@ class ObstacleSet:
             self._polys.append(None)
             self._pn = np.concatenate([self._pn, np.zeros((1,) + self._pn.shape[1:])])
             self._pb = np.concatenate([self._pb, np.ones((1, self._pb.shape[1]))])
-            self._pbc = np.vstack([self._pbc, np.zeros((1, 2))])
+            self._pbc = np.vstack([self._pbc, np.zeros((1, self.dim))])
             self._pbr = np.append(self._pbr, 0.0)
         self._polys[k] = o
         self._pn[k] = 0.0
@@ -613,9 +750,10 @@ class ObstacleSet:
         return self._grid.get(i * self._gny + j, _EMPTY)
 
     # ------------------------------------------------------------------ queries
-    def point_free(self, x: float, y: float) -> bool:
-        """True if the point (x, y) lies in no obstacle."""
+    def point_free(self, p) -> bool:
+        """True if the point ``p`` ((x, y), or (x, y, z) in space) lies in no obstacle."""
         if self._grid is not None:
+            x, y = float(p[0]), float(p[1])
             cand = self._cell_candidates(x, y)
             if cand is not None:
                 ci, pi = cand
@@ -628,11 +766,11 @@ class ObstacleSet:
                     if np.any(np.all(self._pn[pi] @ np.array([x, y]) <= self._pb[pi], axis=1)):
                         return False
                 return True
-        return not bool(self.points_in(np.array([[x, y]]))[0])
+        return not bool(self.points_in(np.asarray(p, dtype=float)[None, :])[0])
 
     def points_in(self, pts) -> np.ndarray:
-        """True for points in some obstacle (vectorised over (n, 2) points)."""
-        pts = _as_points(pts, "pts")
+        """True for points in some obstacle (vectorised over (n, d) points)."""
+        pts = _as_points(pts, "pts", self.dim)
         out = np.zeros(len(pts), dtype=bool)
         if len(self._cr):
             d = pts[:, None, :] - self._cc[None]
@@ -642,14 +780,14 @@ class ObstacleSet:
             out |= np.all(s <= self._pb[None], axis=2).any(axis=1)
         return out
 
-    def free_from(self, x: float, y: float, targets: np.ndarray, max_len: float) -> np.ndarray:
-        """Exact test of the segments from (x, y) to each target point.
+    def free_from(self, p0, targets: np.ndarray, max_len: float) -> np.ndarray:
+        """Exact test of the segments from ``p0`` to each target point.
 
         Parameters
         ----------
-        x, y : float
+        p0 : sequence of float, length d
             Common start point of the segments.
-        targets : ndarray, shape (n, 2)
+        targets : ndarray, shape (n, d)
             End points.
         max_len : float
             An upper bound of the segment lengths (selects the fast per-cell prefilter
@@ -662,6 +800,7 @@ class ObstacleSet:
         """
         n = len(targets)
         if self._grid is not None and max_len <= self._reach:
+            x, y = float(p0[0]), float(p0[1])
             cand = self._cell_candidates(x, y)
             if cand is not None:
                 ci, pi = cand
@@ -694,7 +833,7 @@ class ObstacleSet:
                 if hit is None:
                     return np.ones(n, dtype=bool)
                 return ~hit
-        p = np.broadcast_to(np.array([x, y], dtype=float), (n, 2))
+        p = np.broadcast_to(np.asarray(p0, dtype=float), (n, self.dim))
         return ~self.segments_hit(p, targets)
 
     def segments_hit(self, p, q, only=None) -> np.ndarray:
@@ -711,8 +850,8 @@ class ObstacleSet:
         ndarray of bool, shape (n,)
             True where the segment meets some obstacle.
         """
-        p = _as_points(p, "p")
-        q = _as_points(q, "q")
+        p = _as_points(p, "p", self.dim)
+        q = _as_points(q, "q", self.dim)
         hit = np.zeros(len(p), dtype=bool)
         if len(p) == 0:
             return hit

@@ -1,4 +1,4 @@
-"""Sub-linear nearest and near queries over a growing planar point set.
+"""Sub-linear nearest and near queries over a growing point set (plane or space).
 
 A *logarithmic method* (Bentley & Saxe 1980) over :class:`scipy.spatial.cKDTree`: the points
 live in a few static kd-trees whose sizes roughly double from one to the next, plus a small
@@ -27,7 +27,7 @@ class NeighborIndex:
 
     Parameters
     ----------
-    coords : ndarray, shape (capacity, 2)
+    coords : ndarray, shape (capacity, d)
         The planner's coordinate array; only the rows of indexed ids are read.  It may be
         replaced by a larger array with :meth:`set_coords` when the planner grows it.
     leaf_size : int
@@ -92,7 +92,7 @@ class NeighborIndex:
     def prefetch(self, points: np.ndarray, r: float) -> None:
         """Ask every tree for the ids within ``r`` of each of ``points`` (one call per tree).
 
-        Afterwards :meth:`near_prefetched` ``(j, x, y, r')`` with ``r' <= r`` answers the
+        Afterwards :meth:`near_prefetched` ``(j, p, r')`` with ``r' <= r`` answers the
         near query of the j-th point exactly (tree part from the prefetch, pending part by a
         direct scan).
         """
@@ -122,8 +122,8 @@ class NeighborIndex:
             self._pf_flat = np.zeros(0, dtype=np.intp)
             self._pf_off = np.zeros(m + 1, dtype=np.intp)
 
-    def near_prefetched(self, j: int, x: float, y: float, r: float) -> tuple[np.ndarray, np.ndarray]:
-        """Ids within ``r`` of the j-th prefetched point (x, y), and their distances.
+    def near_prefetched(self, j: int, p, r: float) -> tuple[np.ndarray, np.ndarray]:
+        """Ids within ``r`` of the j-th prefetched point ``p``, and their distances.
 
         Returns
         -------
@@ -135,38 +135,36 @@ class NeighborIndex:
         pend = self._pend()
         if len(pend):
             cand = np.concatenate([cand, pend]) if len(cand) else pend
-        return self._filter(cand, x, y, r)
+        return self._filter(cand, p, r)
 
-    def _filter(self, cand: np.ndarray, x: float, y: float, r: float):
+    def _filter(self, cand: np.ndarray, p, r: float):
         if not len(cand):
             return cand, np.zeros(0)
-        P = self._X[cand]
-        dx = P[:, 0] - x
-        dy = P[:, 1] - y
-        d = np.sqrt(dx * dx + dy * dy)
+        D = self._X[cand] - p
+        d = np.sqrt(np.einsum("ij,ij->i", D, D))
         m = d <= r
         return cand[m], d[m]
 
     # ------------------------------------------------------------------ single queries
-    def near(self, x: float, y: float, r: float) -> tuple[np.ndarray, np.ndarray]:
-        """Ids within distance ``r`` of (x, y) and their distances (deterministic order)."""
-        parts = [ids[tree.query_ball_point((x, y), r, return_sorted=False)] for tree, ids in self._trees]
+    def near(self, p, r: float) -> tuple[np.ndarray, np.ndarray]:
+        """Ids within distance ``r`` of the point ``p`` and their distances (deterministic order)."""
+        parts = [ids[tree.query_ball_point(p, r, return_sorted=False)] for tree, ids in self._trees]
         parts.append(self._pend())
-        parts = [p for p in parts if len(p)]
+        parts = [q for q in parts if len(q)]
         cand = np.concatenate(parts) if parts else np.zeros(0, dtype=np.intp)
-        return self._filter(cand, x, y, r)
+        return self._filter(cand, p, r)
 
-    def nearest(self, x: float, y: float) -> tuple[int, float]:
-        """Id of the indexed point nearest to (x, y) and its distance (-1, inf if empty)."""
+    def nearest(self, p) -> tuple[int, float]:
+        """Id of the indexed point nearest to ``p`` and its distance (-1, inf if empty)."""
         best, bd = -1, math.inf
         for tree, ids in self._trees:
-            d, k = tree.query((x, y), k=1)
+            d, k = tree.query(p, k=1)
             if d < bd:
                 bd, best = float(d), int(ids[k])
         pend = self._pend()
         if len(pend):
-            P = self._X[pend]
-            d = np.hypot(P[:, 0] - x, P[:, 1] - y)
+            D = self._X[pend] - p
+            d = np.sqrt(np.einsum("ij,ij->i", D, D))
             k = int(np.argmin(d))
             if d[k] < bd:
                 bd, best = float(d[k]), int(pend[k])

@@ -12,7 +12,9 @@ import numpy as np
 
 from rrtqx.io import atomic_write_bytes
 
-__all__ = ["plot_planner", "save_plot"]
+__all__ = ["plot_planner", "plot_planner_3d", "save_plot"]
+
+_OBSTACLE, _EDGE = "#1f3b8c", "#0b1740"
 
 
 def plot_planner(planner, ax=None, *, title: str | None = None):
@@ -32,6 +34,8 @@ def plot_planner(planner, ax=None, *, title: str | None = None):
     import matplotlib
 
     matplotlib.use("Agg", force=False)
+    if planner.dim == 3:
+        return plot_planner_3d(planner, title=title)
     import matplotlib.pyplot as plt
     from matplotlib.collections import LineCollection
     from matplotlib.patches import Circle as MCircle, Polygon as MPolygon
@@ -63,11 +67,64 @@ def plot_planner(planner, ax=None, *, title: str | None = None):
         ax.plot(*planner.robot_xy, marker="o", color="red", markersize=8, zorder=4, linestyle="none")
     b = planner.bounds
     ax.set_xlim(b[0]); ax.set_ylim(b[1]); ax.set_aspect("equal")
+    ax.set_title(_title(planner, title))
+    return fig
+
+
+def _title(planner, title):
     cost = planner.path_cost()
-    if title is None:
-        title = (f"RRT^X: {planner.n} nodes, path cost {cost:.3f}" if cost is not None
-                 else f"RRT^X: {planner.n} nodes, no path")
-    ax.set_title(title)
+    if title is not None:
+        return title
+    return f"RRT^X: {planner.n} nodes, path cost {cost:.3f}" if cost is not None else f"RRT^X: {planner.n} nodes, no path"
+
+
+def plot_planner_3d(planner, *, title: str | None = None, max_edges: int = 20000):
+    """Draw a 3-D planner: obstacles as shaded solids, the tree (at most ``max_edges`` edges, an
+    even subsample), the path, the goal and the robot.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
+    from scipy.spatial import ConvexHull
+
+    from rrtqx.planning.geometry import Circle
+
+    fig = plt.figure(figsize=(8, 7), dpi=120)
+    ax = fig.add_subplot(projection="3d")
+    X, par = planner.coords, planner.parent
+    kids = np.flatnonzero(par >= 0)
+    if len(kids) > max_edges:
+        kids = kids[:: int(np.ceil(len(kids) / max_edges))]
+    if len(kids):
+        ax.add_collection3d(Line3DCollection(np.stack([X[kids], X[par[kids]]], axis=1), colors="0.25",
+                                             linewidths=0.2, alpha=0.5))
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 24), np.linspace(0, np.pi, 12))
+    for o in planner.obstacles:
+        if isinstance(o, Circle):
+            c, r = o.center, o.radius
+            ax.plot_surface(c[0] + r * np.cos(u) * np.sin(v), c[1] + r * np.sin(u) * np.sin(v), c[2] + r * np.cos(v),
+                            color=_OBSTACLE, alpha=0.55, linewidth=0)
+        else:
+            hull = ConvexHull(o.vertices)
+            ax.add_collection3d(Poly3DCollection(o.vertices[hull.simplices], facecolor=_OBSTACLE, edgecolor=_EDGE,
+                                                 linewidths=0.2, alpha=0.55))
+    path = planner.path()
+    if path is not None:
+        ax.plot(path[:, 0], path[:, 1], path[:, 2], color="crimson", linewidth=2.2)
+    ax.scatter(*planner.xy(planner.goal), marker="*", color="gold", s=140, depthshade=False)
+    if planner.robot_xy is not None:
+        ax.scatter(*planner.robot_xy, marker="o", color="red", s=40, depthshade=False)
+    b = planner.bounds
+    ax.set_xlim(b[0]); ax.set_ylim(b[1]); ax.set_zlim(b[2])
+    ax.set_box_aspect(tuple(b[:, 1] - b[:, 0]))
+    ax.set_xlabel("x"); ax.set_ylabel("y"); ax.set_zlabel("z")
+    ax.set_title(_title(planner, title))
     return fig
 
 

@@ -67,10 +67,10 @@ Start and robot.
     v_bot loses its path), the robot is re-targeted to the node u within delta minimising
     ``|x_bot - u| + lmc(u)`` over free segments.
 Radius.
-    ``r = min(delta, gamma * (log(1 + n) / n) ** (1/2))`` with n = |V| (Otte's code) and, by
-    default, ``gamma = 1.1 * (2 (1 + 1/d) mu(X) / zeta_d) ** (1/d)`` (the RRT* bound of
-    Karaman & Frazzoli with OMPL's rewire factor 1.1); for [-50, 50]^2 this is 107.5, close to
-    Otte's 100.
+    ``r = min(delta, gamma * (log(1 + n) / n) ** (1/d))`` with n = |V| and d = 2 or 3 (Otte's
+    code) and, by default, ``gamma = 1.1 * (2 (1 + 1/d) mu(X) / zeta_d) ** (1/d)``, zeta_d the
+    volume of the unit d-ball (the RRT* bound of Karaman & Frazzoli with OMPL's rewire factor
+    1.1); for [-50, 50]^2 this is 107.5, close to Otte's 100.
 Keys.
     ``key(v) = (min(g, lmc), g)`` compared lexicographically; a queued node's key is refreshed
     whenever its g or lmc changes, so the heap is ordered by current keys (I9).
@@ -100,15 +100,16 @@ __all__ = ["RRTX", "bounds_scale_problem", "GOAL", "INF"]
 
 
 class RRTX(TreeCore, ObstacleEvents, Robot, ExportAndAudit):
-    """The RRT^X planner in a bounded planar workspace with disc and convex-polygon obstacles.
+    """The RRT^X planner in a bounded box of the plane (discs, convex polygons) or of space (spheres,
+    boxes, convex polytopes).
 
     Parameters
     ----------
-    bounds : array_like, shape (2, 2)
-        ``[[xmin, xmax], [ymin, ymax]]``.
-    goal_xy : array_like, shape (2,)
+    bounds : array_like, shape (d, 2)
+        ``[[xmin, xmax], [ymin, ymax]]``, and ``[zmin, zmax]`` in space (d = 3).
+    goal_xy : array_like, shape (d,)
         The goal, root of the tree (node id 0).
-    start_xy : array_like, shape (2,), optional
+    start_xy : array_like, shape (d,), optional
         The robot's start (node id 1).  Without it there is no robot and every
         ``reduce_inconsistency`` drains the queue.
     delta : float, optional
@@ -121,7 +122,7 @@ class RRTX(TreeCore, ObstacleEvents, Robot, ExportAndAudit):
         gamma of the shrinking radius; default as in the module docstring.
     rng : numpy.random.Generator, optional
         Source of the samples (default ``np.random.default_rng(0)``).
-    obstacles : iterable of Circle or ConvexPolygon
+    obstacles : iterable of Circle, ConvexPolygon (plane) or Sphere, Box, ConvexPolytope (space)
         Initial obstacles.
     block_size : int
         Number of samples drawn and near-queried together.
@@ -143,9 +144,11 @@ class RRTX(TreeCore, ObstacleEvents, Robot, ExportAndAudit):
                  ball_constant: float | None = None, rng: np.random.Generator | None = None,
                  obstacles: Iterable = (), block_size: int = 256):
         b = np.asarray(bounds, dtype=float)
-        if b.shape != (2, 2) or not np.all(np.isfinite(b)) or not np.all(b[:, 1] > b[:, 0]):
-            raise ParameterError(f"bounds: expected [[xmin, xmax], [ymin, ymax]] with min < max; found {bounds!r}")
+        if b.shape not in ((2, 2), (3, 2)) or not np.all(np.isfinite(b)) or not np.all(b[:, 1] > b[:, 0]):
+            raise ParameterError(f"bounds: expected [[xmin, xmax], [ymin, ymax]] (and [zmin, zmax] in space) with "
+                                 f"min < max; found {bounds!r}")
         self.bounds = b
+        self.dim = d = len(b)
         problem = bounds_scale_problem(b)
         if problem:
             raise ParameterError(f"bounds: {problem}")
@@ -157,9 +160,9 @@ class RRTX(TreeCore, ObstacleEvents, Robot, ExportAndAudit):
         self.epsilon = float(epsilon)
         if not (self.epsilon >= 0 and math.isfinite(self.epsilon)):
             raise ParameterError(f"epsilon: expected >= 0; found {epsilon!r}")
-        d = 2
         if ball_constant is None:
-            ball_constant = 1.1 * (2.0 * (1.0 + 1.0 / d) * mu / math.pi) ** (1.0 / d)
+            zeta = math.pi ** (d / 2) / math.gamma(d / 2 + 1)  # volume of the unit d-ball
+            ball_constant = 1.1 * (2.0 * (1.0 + 1.0 / d) * mu / zeta) ** (1.0 / d)
         self.ball_constant = float(ball_constant)
         if not (self.ball_constant > 0 and math.isfinite(self.ball_constant)):
             raise ParameterError(f"ball_constant: expected > 0; found {ball_constant!r}")
@@ -168,7 +171,7 @@ class RRTX(TreeCore, ObstacleEvents, Robot, ExportAndAudit):
         self.obstacles = ObstacleSet(obstacles, bounds=b, reach=self.delta)
 
         cap = 1024
-        self._X = np.zeros((cap, 2))
+        self._X = np.zeros((cap, d))
         self._g = np.full(cap, INF)
         self._lmc = np.full(cap, INF)
         self._parent = np.full(cap, -1, dtype=np.intp)
@@ -199,11 +202,11 @@ class RRTX(TreeCore, ObstacleEvents, Robot, ExportAndAudit):
         self._orphan_set: set[int] = set()
         self.samples = 0
         self._r = self.delta
-        self._blk_pts = np.zeros((0, 2))
+        self._blk_pts = np.zeros((0, d))
         self._blk_j = 0
 
-        gx, gy = self._check_point(goal_xy, "goal")
-        v = self._new_node(gx, gy)
+        gp = self._check_point(goal_xy, "goal")
+        v = self._new_node(gp)
         self._g[v] = 0.0
         self._lmc[v] = 0.0
         self._index.add(v)
@@ -214,14 +217,14 @@ class RRTX(TreeCore, ObstacleEvents, Robot, ExportAndAudit):
         self._at_node = True
         self._bot_edge_valid = True
         if start_xy is not None:
-            sx, sy = self._check_point(start_xy, "start")
-            self._robot = np.array([sx, sy])
-            dg = math.hypot(sx - gx, sy - gy)
+            sp = self._check_point(start_xy, "start")
+            self._robot = np.array(sp)
+            dg = math.dist(sp, gp)
             # the goal is the one node older than the start: offer it now (Algorithm 2 for the start)
-            s = self._extend(sx, sy, np.array([GOAL], dtype=np.intp), np.array([dg])) \
+            s = self._extend(sp, np.array([GOAL], dtype=np.intp), np.array([dg])) \
                 if dg <= self.shrinking_ball_radius() else -1
             if s < 0:
-                s = self._new_node(sx, sy)
+                s = self._new_node(sp)
                 self._start_indexed = False
             self._start = s
             self._bot = s

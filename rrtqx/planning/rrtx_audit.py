@@ -20,7 +20,7 @@ class ExportAndAudit:
 
     # ================================================================== results
     def path(self) -> np.ndarray | None:
-        """The current path from the robot to the goal, shape (k, 2), or None.
+        """The current path from the robot to the goal, shape (k, d), or None.
 
         Follows parents from v_bot; the first point is the robot's position.
         """
@@ -54,7 +54,7 @@ class ExportAndAudit:
         """``|x_bot - v_bot| + g(v_bot)`` (infinity without a path)."""
         if self._bot is None:
             return INF
-        return float(math.hypot(*(self._robot - self._X[self._bot])) + self._g[self._bot])
+        return float(math.dist(self._robot, self._X[self._bot]) + self._g[self._bot])
 
     def edges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """All directed out-neighbour edges v -> u of N+(v) with their current costs.
@@ -88,7 +88,7 @@ class ExportAndAudit:
         nodes = []
         for v in range(self.n):
             g = float(self._g[v]); l = float(self._lmc[v]); p = int(self._parent[v])
-            nodes.append({"id": v, "xy": [float(self._X[v, 0]), float(self._X[v, 1])],
+            nodes.append({"id": v, "xy" if self.dim == 2 else "xyz": self._X[v].tolist(),
                           "g": g if g < INF else None, "lmc": l if l < INF else None,
                           "parent": p if p >= 0 else None})
         s, d, c = self.edges()

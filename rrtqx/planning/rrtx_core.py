@@ -14,6 +14,8 @@ import numpy as np
 
 from rrtqx.errors import DimensionError, ParameterError
 
+_COORDS = {2: "[x, y]", 3: "[x, y, z]"}
+
 __all__ = ["INF", "GOAL", "TreeCore", "bounds_scale_problem"]
 
 INF = math.inf
@@ -58,26 +60,26 @@ class TreeCore:
     """The tree and queue procedures of RRT^X (a base of :class:`rrtqx.planning.rrtx.RRTX`)."""
 
     # ================================================================== basics
-    def _check_point(self, xy, name):
+    def _check_point(self, xy, name) -> tuple[float, ...]:
         p = np.asarray(xy, dtype=float)
-        if p.shape != (2,) or not np.all(np.isfinite(p)):
-            raise DimensionError(f"{name}: expected a finite point [x, y]; found {xy!r}")
+        if p.shape != (self.dim,) or not np.all(np.isfinite(p)):
+            raise DimensionError(f"{name}: expected a finite point {_COORDS[self.dim]}; found {xy!r}")
         if not self.in_bounds(p):
             raise ParameterError(f"{name} {p.tolist()} is outside the bounds {self.bounds.tolist()}")
-        if not self.obstacles.point_free(float(p[0]), float(p[1])):
+        if not self.obstacles.point_free(p):
             raise ParameterError(f"{name} {p.tolist()} lies inside an obstacle")
-        return float(p[0]), float(p[1])
+        return tuple(float(c) for c in p)
 
     def in_bounds(self, xy) -> bool:
         """True if the point lies in the closed workspace box."""
         b = self.bounds
-        return bool(b[0, 0] <= xy[0] <= b[0, 1] and b[1, 0] <= xy[1] <= b[1, 1])
+        return bool(all(b[k, 0] <= xy[k] <= b[k, 1] for k in range(self.dim)))
 
-    def _new_node(self, x: float, y: float) -> int:
+    def _new_node(self, xy) -> int:
         v = self.n
         if v >= len(self._X):
             cap = 2 * len(self._X)
-            X = np.zeros((cap, 2)); X[:v] = self._X[:v]; self._X = X
+            X = np.zeros((cap, self.dim)); X[:v] = self._X[:v]; self._X = X
             g = np.full(cap, INF); g[:v] = self._g[:v]; self._g = g
             l = np.full(cap, INF); l[:v] = self._lmc[:v]; self._lmc = l
             p = np.full(cap, -1, dtype=np.intp); p[:v] = self._parent[:v]; self._parent = p
@@ -85,8 +87,7 @@ class TreeCore:
             o = np.zeros(cap, dtype=np.intp); o[:v] = self._off[:v]; self._off = o
             o = np.zeros(cap, dtype=np.intp); o[:v] = self._n0len[:v]; self._n0len = o
             self._index.set_coords(self._X)
-        self._X[v, 0] = x
-        self._X[v, 1] = y
+        self._X[v] = xy
         self._children.append(set())
         self._n0.append(_EMPTY_IDS)
         self._nr.append([])
@@ -153,24 +154,21 @@ class TreeCore:
 
     # ================================================================== Algorithm 7
     def shrinking_ball_radius(self) -> float:
-        """Algorithm 7: ``r = min(delta, gamma (log(1 + n) / n)^(1/2))``, n = |V|.
+        """Algorithm 7: ``r = min(delta, gamma (log(1 + n) / n)^(1/d))``, n = |V|.
 
         Returns
         -------
         float
         """
         n = self.n
-        r = self.ball_constant * math.sqrt(math.log(1.0 + n) / n) if n > 0 else INF
+        r = self.ball_constant * (math.log(1.0 + n) / n) ** (1.0 / self.dim) if n > 0 else INF
         self._r = r if r < self.delta else self.delta
         return self._r
 
     # ================================================================== neighbour lists
     def _dist_to(self, v: int, ids: np.ndarray) -> np.ndarray:
-        P = self._X[ids]
-        x, y = self._X[v]
-        dx = P[:, 0] - x
-        dy = P[:, 1] - y
-        d = np.sqrt(dx * dx + dy * dy)
+        D = self._X[ids] - self._X[v]
+        d = np.sqrt(np.einsum("ij,ij->i", D, D))
         if self._n_blocked:
             bl = self._blocked[v]
             if bl:
@@ -212,7 +210,7 @@ class TreeCore:
         """Current d_pi(v, u): the length, or infinity while the edge is blocked."""
         if u in self._blocked[v]:
             return INF
-        return float(math.hypot(*(self._X[v] - self._X[u])))
+        return float(math.dist(self._X[v], self._X[u]))
 
     # ================================================================== Algorithm 3
     def _cull_neighbors(self, v: int) -> None:
@@ -222,11 +220,8 @@ class TreeCore:
             return  # no running out-edge is longer than r
         nr = self._nr[v]
         ids = np.array(nr, dtype=np.intp)
-        P = self._X[ids]
-        x, y = self._X[v]
-        dx = P[:, 0] - x
-        dy = P[:, 1] - y
-        d2 = dx * dx + dy * dy
+        D = self._X[ids] - self._X[v]
+        d2 = np.einsum("ij,ij->i", D, D)
         far = _nz(d2 > r * r)
         p = self._parent[v]
         c = self._culled_out[v]
@@ -250,7 +245,7 @@ class TreeCore:
             self._children[old].discard(v)
             # the old parent edge may be a running edge longer than r that cull kept
             X = self._X
-            do = math.hypot(X[v, 0] - X[old, 0], X[v, 1] - X[old, 1])
+            do = math.dist(X[v], X[old])
             if do > self._nr_max[v]:
                 self._nr_max[v] = do
         self._parent[v] = p
@@ -350,21 +345,21 @@ class TreeCore:
         return pops
 
     # ================================================================== Algorithms 2, 6
-    def _extend(self, x: float, y: float, ids: np.ndarray, d: np.ndarray) -> int:
-        """Algorithms 2 and 6: findParent over the free near set, insert, record neighbours.
+    def _extend(self, x: tuple, ids: np.ndarray, d: np.ndarray) -> int:
+        """Algorithms 2 and 6: findParent over the free near set of the point ``x``, insert, record
+        neighbours.
 
         Returns the new node id, or -1 when no parent was found.
         """
         if len(ids):
-            free = self.obstacles.free_from(x, y, self._X[ids], float(d.max()))
+            free = self.obstacles.free_from(x, self._X[ids], float(d.max()))
             if not free.all():
                 ids = ids[free]
                 d = d[free]
         s = self._start
         if not self._start_indexed:
-            sx, sy = self._X[s]
-            ds = math.hypot(sx - x, sy - y)
-            if ds <= self._r and self.obstacles.free_from(x, y, self._X[s:s + 1], self.delta)[0]:
+            ds = math.dist(self._X[s], x)
+            if ds <= self._r and self.obstacles.free_from(x, self._X[s:s + 1], self.delta)[0]:
                 ids = np.append(ids, s)
                 d = np.append(d, ds)
         if not len(ids):
@@ -373,7 +368,7 @@ class TreeCore:
         k = int(np.argmin(cand))
         if cand[k] == INF:
             return -1
-        v = self._new_node(x, y)
+        v = self._new_node(x)
         p = int(ids[k])
         self._lmc[v] = cand[k]
         self._parent[v] = p
@@ -429,16 +424,16 @@ class TreeCore:
         return _unique_ids(np.concatenate([own, np.array(newer, dtype=np.intp)]), self._npairs)
 
     # ================================================================== Algorithm 1/2 main loop
-    def _next_sample(self) -> tuple[int, float, float]:
+    def _next_sample(self) -> tuple[int, tuple]:
         if self._blk_j >= len(self._blk_pts):
             self._index.flush()
             b = self.bounds
-            self._blk_pts = self.rng.uniform(b[:, 0], b[:, 1], size=(self._block, 2))
+            self._blk_pts = self.rng.uniform(b[:, 0], b[:, 1], size=(self._block, self.dim))
             self._blk_j = 0
             self._index.prefetch(self._blk_pts, self._r)
         j = self._blk_j
         self._blk_j += 1
-        return j, float(self._blk_pts[j, 0]), float(self._blk_pts[j, 1])
+        return j, tuple(self._blk_pts[j].tolist())
 
     def step(self) -> int:
         """One iteration of Algorithm 2 (lines 4 and 11-21): sample, saturate, extend, rewire.
@@ -449,27 +444,26 @@ class TreeCore:
             The new node id, or -1 when the sample was rejected.
         """
         r = self.shrinking_ball_radius()
-        j, x, y = self._next_sample()
+        j, x = self._next_sample()
         self.samples += 1
         if r > self._pf_r():
-            ids, d = self._index.near(x, y, r)
+            ids, d = self._index.near(x, r)
         else:
-            ids, d = self._index.near_prefetched(j, x, y, r)
+            ids, d = self._index.near_prefetched(j, x, r)
         if not len(ids):
-            nn, dn = self._index.nearest(x, y)
-            px, py = self._X[nn]
+            nn, dn = self._index.nearest(x)
+            pn = self._X[nn]
             if dn > self.delta:
                 s = self.delta / dn
-                x = px + (x - px) * s
-                y = py + (y - py) * s
+                x = tuple((pn + (np.asarray(x) - pn) * s).tolist())
                 dn = self.delta
-            ids, d = self._index.near(x, y, r)
+            ids, d = self._index.near(x, r)
             if not len(ids) or nn not in set(ids.tolist()):
                 ids = np.append(ids, nn)
-                d = np.append(d, math.hypot(px - x, py - y))
-        if not self.obstacles.point_free(x, y):
+                d = np.append(d, math.dist(pn, x))
+        if not self.obstacles.point_free(x):
             return -1
-        v = self._extend(x, y, ids, d)
+        v = self._extend(x, ids, d)
         if v >= 0:
             self.reduce_inconsistency()
         return v

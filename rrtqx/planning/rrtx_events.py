@@ -31,7 +31,7 @@ class ObstacleEvents:
         parts = []
         for o in obstacles:
             c, R = o.bounding_circle
-            ids, _ = self._index.near(float(c[0]), float(c[1]), R + half + 1e-9)
+            ids, _ = self._index.near(c, R + half + 1e-9)
             parts.append(ids)
         nodes = _unique_ids(np.concatenate(parts), self.n) if parts else np.zeros(0, dtype=np.intp)
         pid = self._pairs_of(nodes)
@@ -150,7 +150,7 @@ class ObstacleEvents:
             if p >= 0:
                 self._children[p].discard(v)
                 # the old parent edge was exempt from culling: the cull bound must cover it again
-                do = math.hypot(X[v, 0] - X[p, 0], X[v, 1] - X[p, 1])
+                do = math.dist(X[v], X[p])
                 if do > self._nr_max[v]:
                     self._nr_max[v] = do
             self._parent[v] = -1
@@ -209,9 +209,8 @@ class ObstacleEvents:
         op = par[O]
         has = op >= 0
         Oh, oph = O[has], op[has]
-        dx = X[Oh, 0] - X[oph, 0]
-        dy = X[Oh, 1] - X[oph, 1]
-        self._nr_max[Oh] = np.maximum(self._nr_max[Oh], np.sqrt(dx * dx + dy * dy))
+        D = X[Oh] - X[oph]
+        self._nr_max[Oh] = np.maximum(self._nr_max[Oh], np.sqrt(np.einsum("ij,ij->i", D, D)))
         for v, p in zip(Oh.tolist(), oph.tolist()):
             if not om[p]:
                 children[p].discard(v)
@@ -236,9 +235,8 @@ class ObstacleEvents:
         to = np.concatenate([b[m1], a[m2]])       # u in N+(v)
         ok = om[to] | (lmc[to] < INF)
         frm, to = frm[ok], to[ok]
-        dx = X[to, 0] - X[frm, 0]
-        dy = X[to, 1] - X[frm, 1]
-        w = np.sqrt(dx * dx + dy * dy)
+        D = X[to] - X[frm]
+        w = np.sqrt(np.einsum("ij,ij->i", D, D))
         bnd = _unique_ids(to[~om[to]], n)
         K, B = len(O), len(bnd)
         if B:

@@ -39,14 +39,14 @@ class Robot:
         if self._robot is None:
             raise ParameterError("update_robot: the planner was built without a start (no robot)")
         p = np.asarray(xy, dtype=float)
-        if p.shape != (2,) or not np.all(np.isfinite(p)):
-            raise DimensionError(f"update_robot: expected a finite point [x, y]; found {xy!r}")
+        if p.shape != (self.dim,) or not np.all(np.isfinite(p)):
+            raise DimensionError(f"update_robot: expected a finite point of {self.dim} coordinates; found {xy!r}")
         tol = 1e-9 * (1.0 + float(np.abs(self.bounds).max()))
         b = self._bot
-        if self._at_node and math.hypot(*(p - self._X[b])) > tol and self._parent[b] >= 0:
+        if self._at_node and math.dist(p, self._X[b]) > tol and self._parent[b] >= 0:
             self._bot = int(self._parent[b])
         self._robot = p
-        self._at_node = math.hypot(*(p - self._X[self._bot])) <= tol
+        self._at_node = math.dist(p, self._X[self._bot]) <= tol
         bad = self._lmc[self._bot] == INF
         if not self._at_node and not bad:
             bad = bool(self.obstacles.segments_hit(p, self._X[self._bot])[0])
@@ -60,16 +60,15 @@ class Robot:
         tol = 1e-9 * (1.0 + float(np.abs(self.bounds).max()))
         for _ in range(4):
             self.reduce_inconsistency()
-            x, y = float(self._robot[0]), float(self._robot[1])
-            ids, d = self._index.near(x, y, self.delta)
+            ids, d = self._index.near(self._robot, self.delta)
             b = self._bot
             if b not in set(ids.tolist()):
                 ids = np.append(ids, b)
-                d = np.append(d, math.hypot(*(self._robot - self._X[b])))
+                d = np.append(d, math.dist(self._robot, self._X[b]))
             cost = d + self._lmc[ids]
             ok = np.isfinite(cost)
             if ok.any():
-                free = ~self.obstacles.segments_hit(np.broadcast_to(self._robot, (len(ids), 2)), self._X[ids])
+                free = ~self.obstacles.segments_hit(np.broadcast_to(self._robot, (len(ids), self.dim)), self._X[ids])
                 cost[~free] = INF
             k = int(np.argmin(cost))
             if cost[k] == INF:

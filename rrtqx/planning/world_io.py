@@ -1,10 +1,17 @@
 """WORLD and EVENTS files of ``rrtqx plan``: parsing and validation.
 
-WORLD::
+WORLD, in the plane::
 
     {"bounds": [[xmin, xmax], [ymin, ymax]],
      "obstacles": [{"id": "o1", "circle": {"center": [x, y], "radius": r}},
                    {"id": "o2", "polygon": [[x, y], ...]}]}
+
+and in space (three rows of bounds)::
+
+    {"bounds": [[xmin, xmax], [ymin, ymax], [zmin, zmax]],
+     "obstacles": [{"id": "s1", "sphere": {"center": [x, y, z], "radius": r}},
+                   {"id": "b1", "box": {"min": [x, y, z], "max": [x, y, z]}},
+                   {"id": "p1", "polytope": [[x, y, z], ...]}]}
 
 EVENTS (applied while the tree grows)::
 
@@ -24,7 +31,9 @@ from pathlib import Path
 import numpy as np
 
 from rrtqx.errors import RrtqxError, ScenarioError
-from rrtqx.planning.geometry import Circle, ConvexPolygon
+from rrtqx.planning.geometry import Box, Circle, ConvexPolygon, ConvexPolytope, Sphere
+
+_KINDS = {2: ("circle", "polygon"), 3: ("sphere", "box", "polytope")}
 from rrtqx.planning.rrtx import bounds_scale_problem
 
 __all__ = ["World", "Event", "load_world", "load_events", "parse_world", "parse_events",
@@ -80,30 +89,72 @@ def _number(x, where: str) -> float:
     return float(x)
 
 
-def _point(x, where: str) -> list[float]:
-    if not isinstance(x, list) or len(x) != 2:
-        raise ScenarioError(f"{where}: expected a point [x, y]; found {json.dumps(x)}")
-    return [_number(x[0], f"{where}[0]"), _number(x[1], f"{where}[1]")]
+_COORDS = {2: "[x, y]", 3: "[x, y, z]"}
 
 
-def parse_obstacle(obj, where: str):
-    """Build a Circle or ConvexPolygon from its JSON object.
+def _point(x, where: str, dim: int = 2) -> list[float]:
+    if not isinstance(x, list) or len(x) != dim:
+        raise ScenarioError(f"{where}: expected a point {_COORDS[dim]}; found {json.dumps(x)}")
+    return [_number(x[k], f"{where}[{k}]") for k in range(dim)]
+
+
+def _ball(obj, where: str, oid: str, kind: str, cls, dim: int):
+    c = obj[kind]
+    if not isinstance(c, dict) or set(c) != {"center", "radius"}:
+        raise ScenarioError(f"{where}.{kind}: expected {{\"center\": {_COORDS[dim]}, \"radius\": r}}; "
+                            f"found {json.dumps(c)}")
+    center = _point(c["center"], f"{where}.{kind}.center", dim)
+    r = _number(c["radius"], f"{where}.{kind}.radius")
+    if r < 0:
+        raise ScenarioError(f"{where}.{kind}.radius: expected a radius >= 0; found {r}")
+    return cls(oid, center, r)
+
+
+def _vertices(obj, where: str, oid: str, kind: str, cls, dim: int, least: int):
+    v = obj[kind]
+    if not isinstance(v, list):
+        raise ScenarioError(f"{where}.{kind}: expected a list of vertices [{_COORDS[dim]}, ...]; found {json.dumps(v)}")
+    if len(v) < least:
+        raise ScenarioError(f"{where}.{kind}: expected at least {least} vertices; found {len(v)}")
+    pts = [_point(p, f"{where}.{kind}[{i}]", dim) for i, p in enumerate(v)]
+    try:
+        return cls(oid, pts)
+    except RrtqxError as exc:
+        raise ScenarioError(f"{where}.{kind}: {exc}") from None
+
+
+def _box(obj, where: str, oid: str):
+    b = obj["box"]
+    if not isinstance(b, dict) or set(b) != {"min", "max"}:
+        raise ScenarioError(f"{where}.box: expected {{\"min\": [x, y, z], \"max\": [x, y, z]}}; found {json.dumps(b)}")
+    lo, hi = _point(b["min"], f"{where}.box.min", 3), _point(b["max"], f"{where}.box.max", 3)
+    if not all(h > lo_ for lo_, h in zip(lo, hi)):
+        raise ScenarioError(f"{where}.box: expected min < max on every axis; found min {lo}, max {hi}")
+    return Box(oid, lo, hi)
+
+
+def parse_obstacle(obj, where: str, dim: int = 2):
+    """Build an obstacle from its JSON object.
 
     Parameters
     ----------
     obj : dict
-        ``{"id": ..., "circle": {...}}`` or ``{"id": ..., "polygon": [...]}``.
+        In the plane ``{"id": ..., "circle": {"center", "radius"}}`` or ``{"id": ..., "polygon": [...]}``;
+        in space ``{"id": ..., "sphere": {"center", "radius"}}``, ``{"id": ..., "box": {"min", "max"}}`` or
+        ``{"id": ..., "polytope": [[x, y, z], ...]}`` (a convex polytope by its vertices).
     where : str
         Location used in error messages (file and field).
+    dim : int
+        2 or 3: the world's dimension.
 
     Returns
     -------
-    Circle or ConvexPolygon
+    Circle, ConvexPolygon, Sphere, Box or ConvexPolytope
 
     Raises
     ------
     ScenarioError
-        Missing or non-string id, unknown kind, bad circle or polygon.
+        Missing or non-string id, unknown kind or one of the other dimension, bad shape.
     """
     if not isinstance(obj, dict):
         raise ScenarioError(f"{where}: expected an object; found {json.dumps(obj)}")
@@ -111,27 +162,27 @@ def parse_obstacle(obj, where: str):
     if not isinstance(oid, str) or not oid:
         raise ScenarioError(f"{where}.id: expected a non-empty string; found {json.dumps(oid)}")
     kinds = [k for k in obj if k != "id"]
+    allowed = _KINDS[dim]
+    if len(kinds) == 1 and kinds[0] in _KINDS[5 - dim]:
+        raise ScenarioError(f"{where} (id {oid!r}): a {kinds[0]} in a {dim}-D world; expected one of "
+                            f"{', '.join(repr(k) for k in allowed)}")
     if kinds == ["circle"]:
-        c = obj["circle"]
-        if not isinstance(c, dict) or set(c) != {"center", "radius"}:
-            raise ScenarioError(f"{where}.circle: expected {{\"center\": [x, y], \"radius\": r}}; found {json.dumps(c)}")
-        center = _point(c["center"], f"{where}.circle.center")
-        r = _number(c["radius"], f"{where}.circle.radius")
-        if r < 0:
-            raise ScenarioError(f"{where}.circle.radius: expected a radius >= 0; found {r}")
-        return Circle(oid, center, r)
+        return _ball(obj, where, oid, "circle", Circle, 2)
     if kinds == ["polygon"]:
-        v = obj["polygon"]
-        if not isinstance(v, list):
-            raise ScenarioError(f"{where}.polygon: expected a list of vertices [[x, y], ...]; found {json.dumps(v)}")
-        if len(v) < 3:
-            raise ScenarioError(f"{where}.polygon: expected at least 3 vertices; found {len(v)}")
-        pts = [_point(p, f"{where}.polygon[{i}]") for i, p in enumerate(v)]
+        return _vertices(obj, where, oid, "polygon", ConvexPolygon, 2, 3)
+    if kinds == ["sphere"]:
+        return _ball(obj, where, oid, "sphere", Sphere, 3)
+    if kinds == ["polytope"]:
+        return _vertices(obj, where, oid, "polytope", ConvexPolytope, 3, 4)
+    if kinds == ["box"]:
         try:
-            return ConvexPolygon(oid, pts)
+            return _box(obj, where, oid)
         except RrtqxError as exc:
-            raise ScenarioError(f"{where}.polygon: {exc}") from None
-    raise ScenarioError(f"{where} (id {oid!r}): unknown obstacle kind {kinds!r}; expected exactly one of 'circle', 'polygon'")
+            if isinstance(exc, ScenarioError):
+                raise
+            raise ScenarioError(f"{where}.box: {exc}") from None
+    raise ScenarioError(f"{where} (id {oid!r}): unknown obstacle kind {kinds!r}; expected exactly one of "
+                        f"{', '.join(repr(k) for k in allowed)}")
 
 
 def parse_world(obj, name: str = "<world>") -> World:
@@ -149,11 +200,12 @@ def parse_world(obj, name: str = "<world>") -> World:
     if "bounds" not in obj:
         raise ScenarioError(f"{name}.bounds: missing")
     b = obj["bounds"]
-    if not isinstance(b, list) or len(b) != 2:
-        raise ScenarioError(f"{name}.bounds: expected [[xmin, xmax], [ymin, ymax]]; found {json.dumps(b)}")
-    bounds = np.array([_point(b[0], f"{name}.bounds[0]"), _point(b[1], f"{name}.bounds[1]")])
+    if not isinstance(b, list) or len(b) not in (2, 3):
+        raise ScenarioError(f"{name}.bounds: expected [[xmin, xmax], [ymin, ymax]] (and [zmin, zmax] in space); "
+                            f"found {json.dumps(b)}")
+    bounds = np.array([_point(row, f"{name}.bounds[{k}]") for k, row in enumerate(b)])
     if not np.all(bounds[:, 1] > bounds[:, 0]):
-        raise ScenarioError(f"{name}.bounds: expected min < max on both axes; found {bounds.tolist()}")
+        raise ScenarioError(f"{name}.bounds: expected min < max on every axis; found {bounds.tolist()}")
     problem = bounds_scale_problem(bounds)
     if problem:
         raise ScenarioError(f"{name}.bounds: {problem}")
@@ -162,7 +214,7 @@ def parse_world(obj, name: str = "<world>") -> World:
         raise ScenarioError(f"{name}.obstacles: expected a list; found {json.dumps(obs_list)}")
     obstacles, seen = [], set()
     for i, o in enumerate(obs_list):
-        ob = parse_obstacle(o, f"{name}.obstacles[{i}]")
+        ob = parse_obstacle(o, f"{name}.obstacles[{i}]", len(bounds))
         if ob.id in seen:
             raise ScenarioError(f"{name}.obstacles[{i}].id: duplicate id {ob.id!r}")
         seen.add(ob.id)
@@ -212,7 +264,7 @@ def parse_events(obj, world: World, name: str = "<events>") -> list[Event]:
             raise ScenarioError(f"{where}.after_samples: expected an integer >= 0; found {json.dumps(k)}")
         acts = [a for a in e if a != "after_samples"]
         if acts == ["add"]:
-            events.append((k, i, Event(k, add=parse_obstacle(e["add"], f"{where}.add"), index=i)))
+            events.append((k, i, Event(k, add=parse_obstacle(e["add"], f"{where}.add", len(world.bounds)), index=i)))
         elif acts == ["remove"]:
             rid = e["remove"]
             if not isinstance(rid, str):
@@ -246,16 +298,21 @@ def check_endpoint(world: World, xy, what: str) -> None:
     Parameters
     ----------
     world : World
-    xy : sequence of 2 floats
+    xy : sequence of d floats (the world's dimension)
     what : str
         Name used in the message (``--start`` or ``--goal``).
     """
-    x, y = float(xy[0]), float(xy[1])
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise ScenarioError(f"{what}: expected finite coordinates; found {x} {y}")
     b = world.bounds
-    if not (b[0, 0] <= x <= b[0, 1] and b[1, 0] <= y <= b[1, 1]):
-        raise ScenarioError(f"{what} ({x}, {y}) is outside the bounds {b.tolist()} of {world.source}")
+    d = len(b)
+    if len(xy) != d:
+        raise ScenarioError(f"{what}: expected {d} coordinates {_COORDS[d]} for the {d}-D world {world.source}; "
+                            f"found {len(xy)}")
+    p = np.array([float(c) for c in xy])
+    shown = "(" + ", ".join(str(float(c)) for c in p) + ")"
+    if not np.all(np.isfinite(p)):
+        raise ScenarioError(f"{what}: expected finite coordinates; found {shown}")
+    if not np.all((b[:, 0] <= p) & (p <= b[:, 1])):
+        raise ScenarioError(f"{what} {shown} is outside the bounds {b.tolist()} of {world.source}")
     for o in world.obstacles:
-        if o.contains(np.array([x, y]))[0]:
-            raise ScenarioError(f"{what} ({x}, {y}) lies inside obstacle {o.id!r} of {world.source}")
+        if o.contains(p)[0]:
+            raise ScenarioError(f"{what} {shown} lies inside obstacle {o.id!r} of {world.source}")

@@ -75,7 +75,8 @@ def test_human_summary(capsys, world):
 
 
 BAD_WORLDS = {
-    "unknown kind": ({"bounds": [[0, 1], [0, 1]], "obstacles": [{"id": "a", "box": [0, 0]}]}, "unknown obstacle kind"),
+    "unknown kind": ({"bounds": [[0, 1], [0, 1]], "obstacles": [{"id": "a", "cone": [0, 0]}]}, "unknown obstacle kind"),
+    "3-D kind in 2-D": ({"bounds": [[0, 1], [0, 1]], "obstacles": [{"id": "a", "box": [0, 0]}]}, "a box in a 2-D world"),
     "non-convex": ({"bounds": [[0, 10], [0, 10]], "obstacles": [{"id": "a", "polygon": [[1, 1], [5, 1], [3, 2], [5, 5], [1, 5]]}]}, "convex"),
     "two vertices": ({"bounds": [[0, 10], [0, 10]], "obstacles": [{"id": "a", "polygon": [[1, 1], [5, 1]]}]}, "at least 3 vertices"),
     "negative radius": ({"bounds": [[0, 10], [0, 10]], "obstacles": [{"id": "a", "circle": {"center": [5, 5], "radius": -1}}]}, "radius"),

@@ -37,7 +37,7 @@ def test_segment_polygon_matches_shapely(x0, y0, x1, y1, cx, cy, r, k, ph):
     assert ConvexPolygon("p", v).segments_hit([[x0, y0]], [[x1, y1]])[0] == seg.intersects(poly)
     # the ObstacleSet fast path agrees with the general path
     S = ObstacleSet([ConvexPolygon("p", v)], bounds=[[-10, 10], [-10, 10]], reach=30.0)
-    assert S.free_from(x0, y0, np.array([[x1, y1]]), 30.0)[0] == (not seg.intersects(poly))
+    assert S.free_from((x0, y0), np.array([[x1, y1]]), 30.0)[0] == (not seg.intersects(poly))
 
 
 def test_polygon_validation():
@@ -112,7 +112,7 @@ def test_neighbor_index_matches_brute_force():
             for j, (x, y) in enumerate(q):
                 d = np.hypot(*(X[: i + 1] - (x, y)).T)
                 truth = set(np.flatnonzero(d <= 5.0).tolist())
-                assert set(idx.near(x, y, 5.0)[0].tolist()) == truth
-                assert set(idx.near_prefetched(j, x, y, 5.0)[0].tolist()) == truth
-                nn, dn = idx.nearest(x, y)
+                assert set(idx.near((x, y), 5.0)[0].tolist()) == truth
+                assert set(idx.near_prefetched(j, (x, y), 5.0)[0].tolist()) == truth
+                nn, dn = idx.nearest((x, y))
                 assert np.isclose(dn, d.min())

@@ -43,7 +43,7 @@ def test_exactly_tangent_segments_are_never_free():
         s = ObstacleSet([Circle("o", c[i], r[i])], bounds=[[-70, 70], [-70, 70]], reach=8.0)
         assert s.segments_hit(p[i], q[i])[0]
         if np.hypot(*(q[i] - p[i])) <= 8.0:
-            assert not s.free_from(float(p[i, 0]), float(p[i, 1]), q[i:i + 1], float(np.hypot(*(q[i] - p[i]))))[0]
+            assert not s.free_from(p[i], q[i:i + 1], float(np.hypot(*(q[i] - p[i]))))[0]
 
 
 def test_grazing_segments_just_outside_the_tolerance_are_free():

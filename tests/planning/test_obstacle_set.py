@@ -38,7 +38,7 @@ def _check_all_paths(S: ObstacleSet, obs, rng, reach):
     pts = rng.uniform([-30, -10], [20, 40], (300, 2))
     inside = np.array([any(o.contains(x)[0] for o in obs) for x in pts])
     assert np.array_equal(S.points_in(pts), inside)
-    assert np.array_equal(np.array([not S.point_free(float(x), float(y)) for x, y in pts]), inside)
+    assert np.array_equal(np.array([not S.point_free((float(x), float(y))) for x, y in pts]), inside)
     # shapely agrees away from the boundary band
     shapes = [_shape(o) for o in obs]
     inner = [sh.buffer(-1e-3) for sh in shapes]
@@ -55,7 +55,7 @@ def _check_all_paths(S: ObstacleSet, obs, rng, reach):
     assert np.array_equal(S.segments_hit(p, q, only=obs), exact)
     for i in range(len(p)):
         ln = float(np.hypot(*(q[i] - p[i])))
-        assert S.free_from(float(p[i, 0]), float(p[i, 1]), q[i:i + 1], max(ln, 1e-12))[0] == (not exact[i])
+        assert S.free_from(p[i], q[i:i + 1], max(ln, 1e-12))[0] == (not exact[i])
         if i < 50:
             seg = LineString([p[i], q[i]])
             d = min((sh.distance(seg) for sh in shapes), default=np.inf)
@@ -66,7 +66,7 @@ def _check_all_paths(S: ObstacleSet, obs, rng, reach):
     tg = x0 + rng.normal(0, reach / 3, (60, 2))
     mx = float(np.hypot(*(tg - x0).T).max())
     want = ~_exact_hit(obs, np.repeat(x0[None], 60, 0), tg)
-    assert np.array_equal(S.free_from(float(x0[0]), float(x0[1]), tg, mx), want)
+    assert np.array_equal(S.free_from(x0, tg, mx), want)
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -168,13 +168,13 @@ def test_a_reused_slot_forgets_the_larger_polygon_it_held():
     tri = ConvexPolygon("tri", [[8, 18], [14, 18], [11, 24]])
     S.add(tri)  # takes the freed slot; its padded half-planes must never bind
     inside = np.array([[11.0, 20.0], [9.0, 18.5], [13.0, 18.5]])
-    assert S.points_in(inside).all() and not S.point_free(11.0, 20.0)
+    assert S.points_in(inside).all() and not S.point_free((11.0, 20.0))
     assert S.segments_hit([[0.0, 20.0]], [[20.0, 20.0]])[0]
-    assert not S.free_from(11.0, 17.0, np.array([[11.0, 19.0]]), 2.0)[0]
+    assert not S.free_from((11.0, 17.0), np.array([[11.0, 19.0]]), 2.0)[0]
 
 
 def test_queries_from_outside_the_grid_take_the_exact_path():
     S = ObstacleSet([Circle("c", [19.0, 0.0], 1.0)], bounds=BOUNDS, reach=3.0)
-    assert not S.free_from(21.5, 0.0, np.array([[19.5, 0.0]]), 2.0)[0]  # from outside the bounds
-    assert S.free_from(21.5, 5.0, np.array([[21.5, 7.0]]), 2.0)[0]
-    assert not S.point_free(19.0, 0.5) and S.point_free(25.0, 0.0)
+    assert not S.free_from((21.5, 0.0), np.array([[19.5, 0.0]]), 2.0)[0]  # from outside the bounds
+    assert S.free_from((21.5, 5.0), np.array([[21.5, 7.0]]), 2.0)[0]
+    assert not S.point_free((19.0, 0.5)) and S.point_free((25.0, 0.0))
