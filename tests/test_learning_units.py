@@ -115,3 +115,30 @@ def test_the_real_kernels_pass_the_law_checks():
     for check in (laws.check_paper_step, laws.check_consistent_buffer):
         r = check()
         assert r.verdict == "PASS", (r.id, r.evidence)
+
+
+def test_the_compiled_trigger_is_41_as_documented():
+    """The shared kernel against the documented Python law (41) and the gap (2), sample by sample."""
+    from rrtqx.learning._trigger_kernel import trigger_fires
+    from rrtqx.learning.trigger import TriggerConstants, error_gap_sq, trigger_threshold
+
+    rng = np.random.default_rng(9)
+    B, n, m, q = 64, 3, 2, 1
+    M, R = np.diag([2.0, 3.0, 5.0]), np.diag([0.5, 1.5])
+    beta = rng.uniform(0, 0.95, B)
+    c = TriggerConstants(M, R, 2.0, beta, 1.3, 0.7, 0.8)
+    assert c.lmin_M == 2.0 and c.lmin_R == 0.5 and c.lmax_R == 1.5 and c.gamma2 == 4.0
+    assert c.denominator == pytest.approx(4 * 1.5 * (1.3**2 + 0.7**2))
+    x, xhat = rng.normal(size=(B, n)), rng.normal(size=(B, n))
+    u, d = rng.normal(size=(B, m)), 0.3 * rng.normal(size=(B, q))
+    last = rng.uniform(-1, 1, B)
+    nonpos, gap, thr, ev = np.zeros(B, np.int64), np.zeros(B), np.zeros(B), np.zeros(B, np.bool_)
+    for dwell in (0.0, 0.5):
+        fired = np.array([trigger_fires(b, 1.0, x, xhat, u, d, c.lmin_M, c.lmin_R, c.gamma2, c.one_minus_beta2,
+                                        c.denominator, c.upper_bar, dwell, last, nonpos, gap, thr, ev) for b in range(B)])
+        want_thr = trigger_threshold(c, (x**2).sum(1), (u**2).sum(1), (d**2).sum(1))
+        want_gap = error_gap_sq(xhat, x)
+        assert np.allclose(thr, want_thr) and np.allclose(gap, want_gap)
+        want = (want_gap >= 0.8 * want_thr) & (1.0 - last >= dwell * (1 - 1e-9))
+        assert np.array_equal(fired, want) and np.array_equal(ev, want) and 0 < want.sum() < B
+    assert nonpos.sum() == 2 * int((want_thr <= 0).sum())
