@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="utf-8"?>
-<testsuite name="rrtqx-verify" tests="14" failures="0" errors="0" skipped="0">
+<testsuite name="rrtqx-verify" tests="26" failures="0" errors="0" skipped="0">
   <testcase classname="gamma_star" name="gamma_star.sdp_vs_hamiltonian.paper-vi-a" />
   <testcase classname="gamma_star" name="gamma_star.certificate.paper-vi-a" />
   <testcase classname="gamma_T" name="gamma_T.below_gamma_star.paper-vi-a" />
@@ -12,6 +12,18 @@
   <testcase classname="learning" name="learning.paper-vi-b-game.consistent.online" />
   <testcase classname="learning" name="learning.rover-di-game.consistent.online" />
   <testcase classname="learning" name="learning.consistent.random_games" />
-  <testcase classname="proofs" name="proofs.can_fail" />
+  <testcase classname="proofs" name="proofs.truth.closed_form" />
+  <testcase classname="proofs" name="proofs.truth.care_limit" />
+  <testcase classname="proofs" name="proofs.truth.gamma_T" />
+  <testcase classname="proofs" name="proofs.theorem1" />
+  <testcase classname="proofs" name="proofs.lemma1" />
+  <testcase classname="proofs" name="proofs.lemma2" />
+  <testcase classname="proofs" name="proofs.laws.paper" />
+  <testcase classname="proofs" name="proofs.laws.consistent" />
+  <testcase classname="proofs" name="proofs.fixedpoint.control_actor" />
+  <testcase classname="proofs" name="proofs.fixedpoint.disturbance_actor" />
+  <testcase classname="planner" name="planner.dijkstra" />
+  <testcase classname="planner" name="planner.edges" />
+  <testcase classname="navigation" name="navigation.clearance_geometry" />
   <testcase classname="navigation" name="navigation.rover-di" />
 </testsuite>
