@@ -165,3 +165,13 @@ def test_bad_backend_and_grid():
     sol = solve_riccati(p)
     with pytest.raises(ParameterError, match="t:"):
         sol.P_at(11.0)
+
+
+def test_pdot_is_the_derivative_of_p():
+    """dP/dt of the solution against a central difference of its own P(t) (not of the right-hand side)."""
+    p = load_scenario("paper-vi-b").problem
+    sol = solve_riccati(p, np.linspace(0, p.T, 4001), backend="scipy")
+    h = 1e-4
+    for t in (0.5, 3.0, 7.5):
+        fd = (sol.P_at(t + h) - sol.P_at(t - h)) / (2 * h)
+        assert np.allclose(sol.Pdot_at(t), fd, rtol=1e-4, atol=1e-6 * np.abs(fd).max())
