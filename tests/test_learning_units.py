@@ -142,3 +142,39 @@ def test_the_compiled_trigger_is_41_as_documented():
         want = (want_gap >= 0.8 * want_thr) & (1.0 - last >= dwell * (1 - 1e-9))
         assert np.array_equal(fired, want) and np.array_equal(ev, want) and 0 < want.sum() < B
     assert nonpos.sum() == 2 * int((want_thr <= 0).sum())
+
+
+@pytest.mark.parametrize("blocks", ["known", "learned"])
+def test_paper_critic_gains_read_the_kernel_blocks(blocks):
+    """A critic holding the kernel of known gains K0, L0 gives K0, L0 back, whichever blocks are learned."""
+    from rrtqx.learning.basis import QuadraticFeatures
+
+    n, m, q, g = 2, 1, 1, 3.0
+    cfg = tiny_config(n=n, m=m, q=q, M=np.diag([2.0, 3.0]), R=np.array([[0.5]]), P_T=np.eye(2) * 0.4,
+                      time_basis="constant", blocks=blocks, gamma=g)
+    lr = PaperLearner(cfg, batch=1, rng=np.random.default_rng(6))
+    K0, L0 = np.array([[0.7, -1.2]]), np.array([[0.3, 0.25]])
+    Q = np.zeros((4, 4))
+    Q[:2, :2] = np.eye(2) * 5.0
+    Q[2, 2], Q[3, 3] = 0.5, -g**2
+    Q[2, :2] = Q[:2, 2] = 0.5 * K0[0]
+    Q[3, :2] = Q[:2, 3] = g**2 * L0[0]
+    lr.Wc[0, 0] = QuadraticFeatures(4).kernel_to_weights(Q)
+    assert np.allclose(lr.kernel(1.0)[0], Q)
+    K, L = lr.critic_gains(1.0)
+    assert np.allclose(K[0], K0) and np.allclose(L[0], L0)
+
+
+def test_the_disturbance_actor_output_is_its_gain_times_the_state(learned):
+    """d_hat (25) after the last sample = the disturbance actor's gain at that time times the state,
+    and that gain is the saddle point's L* (the actor has followed the critic)."""
+    sc, lr = learned
+    K = lr.K
+    Wc, Wa, Wd = lr.weights(0)
+    Wd = Wd.reshape(K, sc.problem.n, sc.problem.q)
+    nodes = np.linspace(0, sc.problem.T, K)
+    t = min(lr.t, sc.problem.T)
+    Gd = np.array([[np.interp(t, nodes, Wd[:, i, j]) for i in range(sc.problem.n)] for j in range(sc.problem.q)])
+    assert np.allclose(lr.d_hat[0], Gd @ lr.x_prev[0], rtol=1e-9, atol=1e-12)
+    Ls = solve_riccati(sc.problem, np.linspace(0, sc.problem.T, 401), backend="auto").L_at(t)
+    assert np.linalg.norm(Gd - Ls) <= 0.05 * np.linalg.norm(Ls)
