@@ -37,7 +37,7 @@ TARGETS = {
                  "tests/test_proofs_and_gains.py::test_flipped_sign_makes_the_fixed_point_checks_fail"),
     "riccati": ("rrtqx_verify/riccati.py", "tests/test_riccati.py tests/test_gamma.py"),
     "geometry": ("rrtqx/planning/geometry.py", "tests/planning/test_geometry_queue_neighbors.py "
-                 "tests/planning/test_obstacle_set.py tests/planning/test_independent.py "
+                 "tests/planning/test_obstacle_set.py tests/planning/test_independent.py tests/planning/test_three_d.py "
                  "tests/planning/test_checker_can_fail.py"),
 }
 
