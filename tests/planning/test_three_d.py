@@ -192,3 +192,16 @@ def test_plan_cli_in_space(capsys, tmp_path):
     code = main(["plan", str(bad), "--start", "5", "5", "5", "--goal", "55", "55", "10", "--samples", "10"])
     err = capsys.readouterr().err
     assert code == 2 and "circle in a 3-D world" in err and err.count("\n") == 1
+
+
+def test_shapes_refuse_the_other_dimension():
+    with pytest.raises(DimensionError):
+        Circle("c", [0.0, 0.0, 0.0], 1.0)
+    with pytest.raises(DimensionError):
+        Sphere("s", [0.0, 0.0], 1.0)
+    with pytest.raises(DimensionError):
+        Box("b", [0, 0], [1, 1])
+    with pytest.raises(DimensionError):
+        ConvexPolytope("p", [[0, 0], [1, 0], [0, 1], [1, 1]])
+    with pytest.raises(DimensionError):
+        Sphere("s", [0, 0, 0], 1).segments_hit([[0, 0]], [[1, 1]])
