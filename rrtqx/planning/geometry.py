@@ -30,6 +30,7 @@ import numpy as np
 from rrtqx.errors import DimensionError, ParameterError
 
 __all__ = [
+    "Ball",
     "Box",
     "Circle",
     "ConvexPolygon",
@@ -60,6 +61,14 @@ def _as_points(arr, name: str, dim: int = 2) -> np.ndarray:
     if a.ndim != 2 or a.shape[1] != dim:
         raise DimensionError(f"{name}: expected points of shape (n, {dim}); found {np.shape(arr)}")
     return a
+
+
+def _tolerant_faces(vertices: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, float]]:
+    """A polygon's or polytope's half-plane offsets pushed out by the touching tolerance, and a
+    bounding ball (centroid, farthest vertex plus the tolerance) that contains the pushed-out shape."""
+    tol = TOUCH_TOL * float(np.abs(vertices).max())
+    c = vertices.mean(axis=0)
+    return offsets + tol, (c, float(np.max(np.linalg.norm(vertices - c, axis=1))) + 2.0 * tol)
 
 
 def segments_hit_disc(p: np.ndarray, q: np.ndarray, center, radius: float) -> np.ndarray:
@@ -123,14 +132,14 @@ def segments_hit_polygon(p: np.ndarray, q: np.ndarray, normals: np.ndarray, offs
     return (t_lo <= t_hi) & ~parallel_out
 
 
-class Circle:
-    """A closed disc obstacle.
+class Ball:
+    """A closed ball obstacle of the class's dimension: :class:`Circle` in the plane, :class:`Sphere` in space.
 
     Parameters
     ----------
     id : str
         Identifier, unique within a world.
-    center : array_like, shape (2,)
+    center : array_like, shape (dim,)
         Centre.
     radius : float
         Radius, >= 0.
@@ -140,10 +149,10 @@ class Circle:
     ParameterError
         If the radius is negative or not finite.
     DimensionError
-        If the centre is not a 2-vector.
+        If the centre is not a point of the class's dimension.
     """
 
-    kind = "circle"
+    kind = "ball"
     dim = 2
 
     def __init__(self, id: str, center, radius: float):
@@ -204,24 +213,28 @@ class Circle:
         """The WORLD-file representation ``{"id", "circle": {"center", "radius"}}``."""
         return {"id": self.id, self.kind: {"center": self.center.tolist(), "radius": self.radius}}
 
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.id!r}, center={self.center.tolist()}, radius={self.radius})"
+
+
+class Circle(Ball):
+    """A closed disc obstacle: a :class:`Ball` with a centre ``[x, y]``."""
+
+    kind = "circle"
+    dim = 2
+
     def shapely(self, resolution: int = 64):
         """A shapely polygon approximating the disc (for plots and independent checks)."""
         from shapely.geometry import Point
 
         return Point(*self.center).buffer(self.radius, quad_segs=resolution)
 
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}({self.id!r}, center={self.center.tolist()}, radius={self.radius})"
 
-
-class Sphere(Circle):
-    """A closed ball obstacle in space: a :class:`Circle` with a centre ``[x, y, z]``."""
+class Sphere(Ball):
+    """A closed ball obstacle in space: a :class:`Ball` with a centre ``[x, y, z]``."""
 
     kind = "sphere"
     dim = 3
-
-    def shapely(self, resolution: int = 64):  # pragma: no cover - 3-D has no shapely polygon
-        raise NotImplementedError("a sphere has no planar shapely representation")
 
 
 class ConvexPolygon:
@@ -276,9 +289,7 @@ class ConvexPolygon:
         self.normals = n
         self.offsets = np.einsum("ij,ij->i", n, v)
         #: the offsets the collision tests use: every half-plane pushed out by the touching tolerance
-        self.hit_offsets = self.offsets + TOUCH_TOL * float(np.abs(v).max())
-        c = v.mean(axis=0)
-        self._bc = (c, float(np.max(np.linalg.norm(v - c, axis=1))) + 2.0 * TOUCH_TOL * float(np.abs(v).max()))
+        self.hit_offsets, self._bc = _tolerant_faces(v, self.offsets)
 
     @property
     def bounding_circle(self) -> tuple[np.ndarray, float]:
@@ -394,10 +405,7 @@ class ConvexPolytope:
         self.vertices = v[hull.vertices]
         self.normals = eq[:, :3]
         self.offsets = -eq[:, 3]
-        self.hit_offsets = self.offsets + TOUCH_TOL * float(np.abs(self.vertices).max())
-        c = self.vertices.mean(axis=0)
-        self._bc = (c, float(np.max(np.linalg.norm(self.vertices - c, axis=1)))
-                    + 2.0 * TOUCH_TOL * float(np.abs(self.vertices).max()))
+        self.hit_offsets, self._bc = _tolerant_faces(self.vertices, self.offsets)
 
     @property
     def bounding_circle(self) -> tuple[np.ndarray, float]:
@@ -481,7 +489,7 @@ def grown(obs, radius: float):
         raise ParameterError(f"robot radius: expected a finite number >= 0; found {radius!r}")
     if radius == 0:
         return obs
-    if isinstance(obs, Circle):
+    if isinstance(obs, Ball):
         return obs.inflated(radius)
     if isinstance(obs, ConvexPolytope):
         return obs.grown(radius)
@@ -668,7 +676,7 @@ class ObstacleSet:
             self._insert(o)
 
     def _insert(self, o) -> None:
-        if isinstance(o, Circle):
+        if isinstance(o, Ball):
             k = self._free_c.pop() if self._free_c else len(self._circles)
             if k == len(self._circles):
                 self._circles.append(None)

@@ -40,7 +40,7 @@ def plot_planner(planner, ax=None, *, title: str | None = None):
     from matplotlib.collections import LineCollection
     from matplotlib.patches import Circle as MCircle, Polygon as MPolygon
 
-    from rrtqx.planning.geometry import Circle
+    from rrtqx.planning.geometry import Ball
 
     if ax is None:
         fig, ax = plt.subplots(figsize=(7, 7), dpi=120)
@@ -54,7 +54,7 @@ def plot_planner(planner, ax=None, *, title: str | None = None):
         segs = np.stack([X[kids], X[par[kids]]], axis=1)
         ax.add_collection(LineCollection(segs, colors="black", linewidths=0.4, zorder=1))
     for o in planner.obstacles:
-        if isinstance(o, Circle):
+        if isinstance(o, Ball):
             ax.add_patch(MCircle(o.center, o.radius, facecolor="#1f3b8c", edgecolor="#0b1740", zorder=2))
         else:
             ax.add_patch(MPolygon(o.vertices, closed=True, facecolor="#1f3b8c", edgecolor="#0b1740", zorder=2))
@@ -93,7 +93,7 @@ def plot_planner_3d(planner, *, title: str | None = None, max_edges: int = 20000
     from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
     from scipy.spatial import ConvexHull
 
-    from rrtqx.planning.geometry import Circle
+    from rrtqx.planning.geometry import Ball
 
     fig = plt.figure(figsize=(8, 7), dpi=120)
     ax = fig.add_subplot(projection="3d")
@@ -106,7 +106,7 @@ def plot_planner_3d(planner, *, title: str | None = None, max_edges: int = 20000
                                              linewidths=0.2, alpha=0.5))
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 24), np.linspace(0, np.pi, 12))
     for o in planner.obstacles:
-        if isinstance(o, Circle):
+        if isinstance(o, Ball):
             c, r = o.center, o.radius
             ax.plot_surface(c[0] + r * np.cos(u) * np.sin(v), c[1] + r * np.sin(u) * np.sin(v), c[2] + r * np.cos(v),
                             color=_OBSTACLE, alpha=0.55, linewidth=0)

@@ -47,8 +47,8 @@ def _nz(mask):
     return mask.nonzero()[0]
 
 
-def _unique_ids(ids: np.ndarray, n: int) -> np.ndarray:
-    """Sorted unique values of an array of ids in [0, n) (cost in the number of ids, not in n)."""
+def _unique_ids(ids: np.ndarray) -> np.ndarray:
+    """Sorted unique values of an array of ids (cost in the number of ids, not in the graph's size)."""
     a = np.sort(np.asarray(ids, dtype=np.intp))
     if len(a) > 1:
         a = a[np.concatenate([[True], a[1:] != a[:-1]])]
@@ -421,7 +421,7 @@ class TreeCore:
         own = np.repeat(off - np.cumsum(ln) + ln, ln) + np.arange(tot) if tot else _EMPTY_IDS
         nrp = self._nr_pid
         newer = [k for v in nodes.tolist() for k in nrp[v]]
-        return _unique_ids(np.concatenate([own, np.array(newer, dtype=np.intp)]), self._npairs)
+        return _unique_ids(np.concatenate([own, np.array(newer, dtype=np.intp)]))
 
     # ================================================================== Algorithm 1/2 main loop
     def _next_sample(self) -> tuple[int, tuple]:

@@ -33,7 +33,7 @@ class ObstacleEvents:
             c, R = o.bounding_circle
             ids, _ = self._index.near(c, R + half + 1e-9)
             parts.append(ids)
-        nodes = _unique_ids(np.concatenate(parts), self.n) if parts else np.zeros(0, dtype=np.intp)
+        nodes = _unique_ids(np.concatenate(parts)) if parts else np.zeros(0, dtype=np.intp)
         pid = self._pairs_of(nodes)
         return self._pa[pid], self._pb[pid], pid
 
@@ -101,7 +101,7 @@ class ObstacleEvents:
         still = self.obstacles.segments_hit(self._X[a], self._X[b])
         for u, w, k in zip(a[~still].tolist(), b[~still].tolist(), pid[~still].tolist()):
             self._unblock_edge(u, w, k)
-        touched = _unique_ids(np.concatenate([a[~still], b[~still]]), self.n)
+        touched = _unique_ids(np.concatenate([a[~still], b[~still]]))
         for v in touched.tolist():
             self._update_lmc(v)
             if self._lmc[v] != self._g[v]:
@@ -237,7 +237,7 @@ class ObstacleEvents:
         frm, to = frm[ok], to[ok]
         D = X[to] - X[frm]
         w = np.sqrt(np.einsum("ij,ij->i", D, D))
-        bnd = _unique_ids(to[~om[to]], n)
+        bnd = _unique_ids(to[~om[to]])
         K, B = len(O), len(bnd)
         if B:
             loc = np.empty(n, dtype=np.intp)
@@ -262,7 +262,7 @@ class ObstacleEvents:
                 children[p].add(v)
             popped = np.concatenate([popped, v_r])
         # every node the queue-based repair pops is culled there (Algorithms 5, 14): so here
-        for v in _unique_ids(popped, n).tolist():
+        for v in _unique_ids(popped).tolist():
             self._cull_neighbors(v)
         # 4.
         for v in requeue:

@@ -61,3 +61,12 @@ def shapely_path_free(path: np.ndarray, obstacles) -> bool:
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+def run_cli(capsys, argv):
+    """Run ``rrtqx ARGV`` in-process; return the exit code, stdout and stderr."""
+    from rrtqx.cli import main
+
+    code = main(argv)
+    out = capsys.readouterr()
+    return code, out.out, out.err

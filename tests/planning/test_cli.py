@@ -7,9 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from conftest import dijkstra_to_goal, shapely_path_free
+from conftest import dijkstra_to_goal, shapely_path_free, run_cli as run
 
-from rrtqx.cli import main
 from rrtqx.planning.world_io import load_world
 
 WORLD = {"bounds": [[-10, 10], [-10, 10]],
@@ -22,12 +21,6 @@ def world(tmp_path):
     p = tmp_path / "world.json"
     p.write_text(json.dumps(WORLD))
     return p
-
-
-def run(capsys, argv):
-    code = main(argv)
-    out = capsys.readouterr()
-    return code, out.out, out.err
 
 
 BASE = ["--start", "-8", "8", "--goal", "8", "-8", "--samples", "600", "--epsilon", "0"]

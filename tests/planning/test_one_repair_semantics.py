@@ -39,25 +39,31 @@ def _pair(seed, robot):
     return obs, a, b
 
 
-@pytest.mark.parametrize("robot", [False, True])
-@pytest.mark.parametrize("seed", range(2))
-def test_batch_and_queue_repairs_agree_at_epsilon_zero(seed, robot):
-    obs, a, b = _pair(seed, robot)
-    rng = np.random.default_rng(50 + seed)
+def _churn(obs, planners, rng, steps=10):
+    """Grow every planner, then add the next pending obstacle or remove a present one in all of
+    them alike; yields the step index after each event."""
     present = [o.id for o in obs[:3]]
     pending = list(obs[3:])
-    for step in range(10):
-        for pl in (a, b):
+    for step in range(steps):
+        for pl in planners:
             pl.grow(GROW)
         if pending and (rng.random() < 0.6 or not present):
             o = pending.pop(0)
-            for pl in (a, b):
+            for pl in planners:
                 pl.add_obstacle(o)
             present.append(o.id)
         else:
             oid = present.pop(int(rng.integers(len(present))))
-            for pl in (a, b):
+            for pl in planners:
                 pl.remove_obstacle(oid)
+        yield step
+
+
+@pytest.mark.parametrize("robot", [False, True])
+@pytest.mark.parametrize("seed", range(2))
+def test_batch_and_queue_repairs_agree_at_epsilon_zero(seed, robot):
+    obs, a, b = _pair(seed, robot)
+    for step in _churn(obs, (a, b), np.random.default_rng(50 + seed)):
         for pl in (a, b):
             pl.reduce_inconsistency(full=True)
         sa, sb = _state(a), _state(b)
@@ -74,21 +80,7 @@ def test_the_robot_sees_the_same_cost_without_a_full_drain(seed):
     """With a robot the queue repair stops once v_bot is consistent: g(v_bot) must already agree,
     and after growth resumes and the queues are drained the two trees must be the same."""
     obs, a, b = _pair(seed, robot=True)
-    rng = np.random.default_rng(70 + seed)
-    present = [o.id for o in obs[:3]]
-    pending = list(obs[3:])
-    for step in range(10):
-        for pl in (a, b):
-            pl.grow(GROW)
-        if pending and (rng.random() < 0.6 or not present):
-            o = pending.pop(0)
-            for pl in (a, b):
-                pl.add_obstacle(o)
-            present.append(o.id)
-        else:
-            oid = present.pop(int(rng.integers(len(present))))
-            for pl in (a, b):
-                pl.remove_obstacle(oid)
+    for step in _churn(obs, (a, b), np.random.default_rng(70 + seed)):
         ca, cb = a.path_cost(), b.path_cost()
         assert (ca is None) == (cb is None) and (ca is None or abs(ca - cb) <= 1e-9 * max(1.0, ca)), (step, ca, cb)
     for pl in (a, b):

@@ -10,7 +10,8 @@ import resource
 import numpy as np
 import pytest
 
-from rrtqx.cli import main
+from conftest import run_cli as run
+
 from rrtqx.errors import ParameterError
 from rrtqx.planning.geometry import Circle
 from rrtqx.planning.rrtx import RRTX
@@ -23,12 +24,6 @@ def world(tmp_path):
     p = tmp_path / "world.json"
     p.write_text(json.dumps(WORLD))
     return p
-
-
-def run(capsys, argv):
-    code = main(argv)
-    out = capsys.readouterr()
-    return code, out.out, out.err
 
 
 def test_a_start_on_the_goal_costs_zero():
