@@ -6,10 +6,13 @@ tree, measured at each size on the way); at each size a small disc (radius 0.5) 
 (45, 45), far from the path, and removed again, ``--repeats`` times at distinct nearby spots.
 Each repeat's wall time of add + remove (``update_obstacles`` both times, the repair included)
 is recorded, and the number of graph edges the addition cut (the affected region RRT^X must
-touch); the medians are reported, with the cost per cut edge.
+touch); the medians are reported, with the cost per cut edge.  A fixed disc cuts more edges as the
+graph densifies (about n log n of them lie in any fixed area), so the same event is also timed with
+the disc's radius scaled with the ball radius r (an affected region of about constant size).
 
 Usage: ``python benchmarks/rrtx_events.py [--repeats 21] [--sizes 10000,40000,160000]``.
-Last line: ``RATIO event_cost_160k_over_10k=... event_ms_40k=...`` (the targets: <= 2 and <= 2 ms).
+Last line: ``RATIO event_cost_160k_over_10k=... event_ms_40k=... affected_160k_over_10k=...
+per_cut_edge_cost_160k_over_10k=... scaled_event_cost_160k_over_10k=...`` (the targets: <= 2 and <= 2 ms).
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ def forest(seed: int = 1, n: int = 30, start=(-40.0, 40.0), goal=(0.0, -40.0)):
     return out
 
 
-def event_ms(pl: RRTX, repeats: int) -> tuple[list[float], list[int]]:
+def event_ms(pl: RRTX, repeats: int, radius: float = 0.5) -> tuple[list[float], list[int]]:
     """Wall times (ms) of add + remove, and the edges each addition cut (the affected region)."""
     rng = np.random.default_rng(7)
     times, cut = [], []
@@ -44,7 +47,7 @@ def event_ms(pl: RRTX, repeats: int) -> tuple[list[float], list[int]]:
         c = np.array([45.0, 45.0]) + rng.uniform(-2, 2, 2)
         b0 = pl._n_blocked
         t0 = time.perf_counter()
-        pl.add_obstacle(Circle(f"far{k}", c, 0.5))
+        pl.add_obstacle(Circle(f"far{k}", c, radius))
         b1 = pl._n_blocked
         pl.remove_obstacle(f"far{k}")
         times.append(1e3 * (time.perf_counter() - t0))
@@ -60,7 +63,7 @@ def main() -> None:
     sizes = [int(s) for s in args.sizes.split(",")]
     pl = RRTX([[-50, 50], [-50, 50]], (0.0, -40.0), (-40.0, 40.0), epsilon=0.5, rng=np.random.default_rng(0),
               obstacles=forest())
-    med, aff = {}, {}
+    med, aff, med_s, aff_s, r0 = {}, {}, {}, {}, None
     for n in sizes:
         t0 = time.perf_counter()
         pl.grow_to(n)
@@ -72,11 +75,20 @@ def main() -> None:
               f"(min {min(ms):.3f}, max {max(ms):.3f}), edges cut per addition median {aff[n]:.0f}, "
               f"{1e3 * med[n] / max(aff[n], 1):.2f} us per cut edge; invariant violations "
               f"{len(pl.invariant_report(check_edges=False))}", flush=True)
+        # the same event with the disc scaled with the ball radius: an affected region of constant size
+        r0 = pl.radius if r0 is None else r0
+        ms, cut = event_ms(pl, args.repeats, 0.5 * pl.radius / r0)
+        med_s[n], aff_s[n] = statistics.median(ms), statistics.median(cut)
+        print(f"        disc of radius {0.5 * pl.radius / r0:.3f} (0.5 r / r_{sizes[0] // 1000}k): median {med_s[n]:7.3f} ms, "
+              f"edges cut median {aff_s[n]:.0f}", flush=True)
     lo, hi = sizes[0], sizes[-1]
     mid = 40000 if 40000 in med else sizes[len(sizes) // 2]
     print(f"the affected region (edges cut) grows {aff[hi] / max(aff[lo], 1):.2f}x from {lo} to {hi} nodes")
-    print(f"RATIO event_cost_{hi // 1000}k_over_{lo // 1000}k={med[hi] / med[lo]:.2f} event_ms_{mid // 1000}k={med[mid]:.3f} "
-          f"affected_{hi // 1000}k_over_{lo // 1000}k={aff[hi] / max(aff[lo], 1):.2f}")
+    per_edge = (med[hi] / max(aff[hi], 1)) / (med[lo] / max(aff[lo], 1))
+    tag = f"{hi // 1000}k_over_{lo // 1000}k"
+    print(f"RATIO event_cost_{tag}={med[hi] / med[lo]:.2f} event_ms_{mid // 1000}k={med[mid]:.3f} "
+          f"affected_{tag}={aff[hi] / max(aff[lo], 1):.2f} per_cut_edge_cost_{tag}={per_edge:.2f} "
+          f"scaled_event_cost_{tag}={med_s[hi] / med_s[lo]:.2f}")
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@ OMPL gets an exact Python motion validator (segment/disc distance, numpy over th
 which is what a Python user of OMPL writes, and RRTstar's range is set to RRT^X's delta = 5.
 
 Measured, in one process, each a median over repeats:
-  1. 20,000 samples of RRT^X: wall time, nodes, path cost, gap to the exact optimum
+  1. 20,000 samples of RRT^X (and 100,000 at the end): wall time, nodes, path cost, gap to the exact optimum
      (rrtqx.planning.visibility: tangent segments + arcs), and the gap as samples grow.
   2. nodes/s at equal wall time: RRT^X grown for T seconds vs RRTstar.solve(T).
   3. replanning: at 10,000 nodes drop a disc on the current path; time until RRT^X again holds
@@ -181,8 +181,7 @@ def rrtx_nodes(C, R, T, seed, eps):
     P = rrtx(C, R, seed, eps)
     t0 = time.perf_counter()
     while time.perf_counter() - t0 < T:
-        for _ in range(64):
-            P.step()
+        P.grow(256)
     el = time.perf_counter() - t0
     return P.n, el, P.path_cost()
 
@@ -231,7 +230,7 @@ def main(argv=None) -> int:
 
     # 2. nodes per second at equal wall time
     print("\n## 2. nodes/s at equal wall time")
-    T = t20
+    T = max(t20, 2.0)  # long enough that OMPL's set-up is a small part of its window
     rx, om = [], []
     for s in range(reps):
         n, el, c = rrtx_nodes(C, R, T, 300 + s, eps)
@@ -287,7 +286,11 @@ def main(argv=None) -> int:
     ratio_replan = statistics.median(ot) / statistics.median(rt)
     print(f"median replanning: RRT^X {1e3 * statistics.median(rt):.2f} ms, OMPL {statistics.median(ot):.2f} s"
           f" ({capped} capped runs counted at the cap), ratio {ratio_replan:.0f}")
-    print(f"\n20,000 samples wall time {t20:.2f} s (< 10 s: {t20 < 10})")
+    P = rrtx(C, R, 500, eps)
+    t0 = time.perf_counter()
+    P.grow(100_000)
+    t100 = time.perf_counter() - t0
+    print(f"\n20,000 samples wall time {t20:.2f} s; 100,000 samples {t100:.2f} s, {P.n} nodes (< 10 s: {t100 < 10})")
     native = "" if ratio_native is None else f" rrtx_vs_ompl_native_nodes_per_s={ratio_native:.2f}"
     print(f"RATIO rrtx_vs_ompl_nodes_per_s={ratio_nodes:.2f} rrtx_vs_ompl_replan={ratio_replan:.1f}{native}")
     return 0

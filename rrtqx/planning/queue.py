@@ -1,4 +1,6 @@
-"""Indexed binary min-heap with decrease-key, update and removal (the queue Q of RRT^X).
+"""Indexed binary min-heap with decrease-key, update and removal: the reference model of the queue Q
+of RRT^X (the planner runs the compiled heap of :mod:`rrtqx.planning._rrtx_kernel`, which the tests
+check against this one).
 
 RRT^X needs, besides push and pop, a membership test, an update of a member's key in either
 direction (``verrifyQueue``, Algorithm 13) and the removal of an arbitrary member

@@ -22,9 +22,11 @@ Neighbour bookkeeping (I7).
     ``u in N-(v)  <=>  v in N+(u)`` at all times.  Culling u from ``Nr+(v)`` (Algorithm 3)
     therefore also removes v from u's in-list, which for the pairing of Algorithm 2 lives in
     ``N0-(u)`` (the literal Algorithm 3 line 3 removes it from ``Nr-(u)``, where it is not);
-    this is recorded in ``_culled_in[u]``.  Storage: ``_n0[v]`` (fixed array), ``_nr[v]`` (the
-    newer nodes w with v in N0(w), append-only: Nr-(v) and Nr+(v) before culls) and the culled
-    sets ``_culled_out[v]`` (removed from Nr+(v)) and ``_culled_in[v]`` (its mirror).  The mirror makes rewireNeighbors never give a
+    in the store both are one flag.  Storage (flat arrays, see :mod:`rrtqx.planning._rrtx_kernel`): pair k is
+    the undirected edge ``{pa[k], pb[k]}`` with ``pb in N0(pa)``; N0(v) is v's own contiguous pairs
+    (never changed) and v's running list links, in insertion order, the pairs of the newer nodes that
+    chose v.  One flag per pair says "pa culled from Nr+(pb)", which removes pb from N-(pa) at the same
+    time, and one says "blocked".  The mirror makes rewireNeighbors never give a
     node a parent that is not one of its out-neighbours, so the tree is a subgraph of the
     exported graph and g equals a Dijkstra distance on it exactly (I3, I4).
 Batch repair of the orphaned region (``batch_repair = True``, the default).
@@ -34,10 +36,7 @@ Batch repair of the orphaned region (``batch_repair = True``, the default).
     surviving boundary nodes; see :meth:`RRTX._repair_orphans` for why this is the queue-based
     repair's fixed point (epsilon = 0) and keeps every epsilon-invariant (epsilon > 0).  The
     paper's queue-based route stays available with ``batch_repair = False`` and is tested.
-    The search reads the graph from a flat *pair store*: pair k is the undirected edge
-    ``{a, b}`` with ``b in N0(a)`` (a newer), N0(a) being the contiguous pairs
-    ``_off[a] .. _off[a] + |N0(a)|``, with flags ``_pblk`` (blocked) and ``_pcull`` (a culled
-    from Nr+(b)) mirroring the sets; ``invariant_report`` checks the mirror.
+    The search reads the graph from the same pair store.
 Culling length.
     ``cullNeighbors`` compares the *geometric* edge length with r, not the current d_pi
     (which is infinite while blocked).  Otte's code culls blocked edges; we keep them so that
@@ -89,8 +88,6 @@ import numpy as np
 
 from rrtqx.errors import ParameterError
 from rrtqx.planning.geometry import ObstacleSet
-from rrtqx.planning.neighbors import NeighborIndex
-from rrtqx.planning.queue import IndexedHeap
 from rrtqx.planning.rrtx_audit import ExportAndAudit
 from rrtqx.planning.rrtx_core import GOAL, INF, TreeCore, bounds_scale_problem
 from rrtqx.planning.rrtx_events import ObstacleEvents
@@ -170,48 +167,18 @@ class RRTX(TreeCore, ObstacleEvents, Robot, ExportAndAudit):
         self._block = int(block_size)
         self.obstacles = ObstacleSet(obstacles, bounds=b, reach=self.delta)
 
-        cap = 1024
-        self._X = np.zeros((cap, d))
-        self._g = np.full(cap, INF)
-        self._lmc = np.full(cap, INF)
-        self._parent = np.full(cap, -1, dtype=np.intp)
-        self._nr_max = np.zeros(cap)  # longest running out-edge not yet culled (cull is skipped below r)
-        self._children: list[set] = []
-        self._n0: list[np.ndarray] = []
-        self._nr: list[list] = []          # newer w with v in N0(w): Nr-(v), and Nr+(v) before culls
-        self._nr_pid: list[list] = []      # the pair ids of the edges {w, v} of _nr[v], in the same order
-        self._culled_out: list[set] = []   # w in _nr[v] culled from Nr+(v)
-        self._culled_in: list[set] = []    # u in N0(v) with v culled from Nr+(u)
-        self._blocked: list[set] = []
-        self._n_blocked = 0
-        # flat pair store: pair k is the undirected edge {a, b}, b in N0(a), a newer than b;
-        # N0(a) occupies pairs _off[a] .. _off[a] + len(N0(a)).
-        pcap = 8 * cap
-        self._pa = np.zeros(pcap, dtype=np.intp)
-        self._pb = np.zeros(pcap, dtype=np.intp)
-        self._pblk = np.zeros(pcap, dtype=bool)   # blocked (mirror of _blocked)
-        self._pcull = np.zeros(pcap, dtype=bool)  # a culled from Nr+(b) (mirror of _culled_out[b])
-        self._npairs = 0
-        self._off = np.zeros(cap, dtype=np.intp)
-        self._n0len = np.zeros(cap, dtype=np.intp)
-        self.batch_repair = True
-        self.n = 0
-        self._index = NeighborIndex(self._X, leaf_size=128)
-        self._Q = IndexedHeap()
         self._orphans: list[int] = []
-        self._orphan_set: set[int] = set()
+        self.batch_repair = True
         self.samples = 0
-        self._r = self.delta
         self._blk_pts = np.zeros((0, d))
         self._blk_j = 0
+        self._start = None
+        self._init_store(d)
 
         gp = self._check_point(goal_xy, "goal")
         v = self._new_node(gp)
         self._g[v] = 0.0
         self._lmc[v] = 0.0
-        self._index.add(v)
-        self._start = None
-        self._start_indexed = True
         self._bot = None
         self._robot = None
         self._at_node = True
@@ -224,8 +191,9 @@ class RRTX(TreeCore, ObstacleEvents, Robot, ExportAndAudit):
             s = self._extend(sp, np.array([GOAL], dtype=np.intp), np.array([dg])) \
                 if dg <= self.shrinking_ball_radius() else -1
             if s < 0:
-                s = self._new_node(sp)
-                self._start_indexed = False
+                s = self._new_node(sp, indexed=False)
+                self._st[3] = s
+                self._st[4] = 0
             self._start = s
             self._bot = s
 

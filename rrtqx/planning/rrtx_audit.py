@@ -127,9 +127,12 @@ class ExportAndAudit:
             errs.append("goal: g, lmc must be 0 and the goal has no parent")
         # I9 heap
         errs += self._Q.check(self._key)
-        if self._orphans or self._orphan_set:
+        if self._orphans or self._orph[:n].any():
             errs.append("orphan set is not empty outside updateObstacles")
         out = [set(self.out_neighbors(v).tolist()) for v in range(n)]
+        kids = [set(self.children(v)) for v in range(n)]
+        if sum(len(c) for c in kids) != int((par >= 0).sum()):
+            errs.append(f"I6: {sum(len(c) for c in kids)} children listed but {int((par >= 0).sum())} nodes have a parent")
         inn = [self.in_neighbors(v).tolist() for v in range(n)]
         for v in range(n):
             # I1 / epsilon-consistency
@@ -167,10 +170,10 @@ class ExportAndAudit:
             if lmc[v] == INF and p >= 0:
                 errs.append(f"I5: node {v} has infinite lmc but a parent {p}")
             # I6
-            for c in self._children[v]:
+            for c in kids[v]:
                 if par[c] != v:
                     errs.append(f"I6: {c} in children({v}) but parent is {par[c]}")
-            if p >= 0 and v not in self._children[p]:
+            if p >= 0 and v not in kids[p]:
                 errs.append(f"I6: parent of {v} is {p} but {v} not in children({p})")
             # I2 (epsilon = 0, drained)
             if eps == 0.0 and not inQ and v != GOAL:
@@ -188,29 +191,23 @@ class ExportAndAudit:
                 break
             if lmc[v] < INF and u != GOAL:
                 errs.append(f"I5: parents of {v} end at {u}, not the goal")
-        # blocked bookkeeping
-        cnt = 0
-        for v in range(n):
-            for u in self._blocked[v]:
-                cnt += 1
-                if v not in self._blocked[u]:
-                    errs.append(f"blocked: {v}-{u} not symmetric")
-        if cnt != 2 * self._n_blocked:
-            errs.append(f"blocked: count {self._n_blocked} != {cnt // 2}")
-        # the flat pair store (used by the batch repair) mirrors N0, the blocked and culled sets
+        # the pair store: N0(a) is a's own pairs, the running lists hold each pair once
+        k_all = self._npairs
+        if int(self._pblk[:k_all].sum()) != self._n_blocked:
+            errs.append(f"blocked: count {self._n_blocked} != {int(self._pblk[:k_all].sum())} blocked pairs")
+        if int(self._n0len[:n].sum()) != k_all:
+            errs.append("pairs: count differs from the sum of |N0|")
+        seen = np.zeros(k_all, dtype=np.int64)
         for a in range(n):
             o, m = int(self._off[a]), int(self._n0len[a])
-            if m != len(self._n0[a]) or (m and (np.any(self._pa[o:o + m] != a)
-                                                or np.any(self._pb[o:o + m] != self._n0[a]))):
+            if m and np.any(self._pa[o:o + m] != a):
                 errs.append(f"pairs: N0({a}) does not match the pair store")
-        for k in range(self._npairs):
-            a, b = int(self._pa[k]), int(self._pb[k])
-            if bool(self._pblk[k]) != (b in self._blocked[a]):
-                errs.append(f"pairs: blocked flag of {a}-{b} disagrees with the blocked sets")
-            if bool(self._pcull[k]) != (a in self._culled_out[b]):
-                errs.append(f"pairs: cull flag of {a} in Nr+({b}) disagrees with the culled sets")
-        if self._npairs != sum(len(x) for x in self._n0[:n]):
-            errs.append("pairs: count differs from the sum of |N0|")
+            for k in self._running_pairs(a):
+                seen[k] += 1
+                if self._pb[k] != a:
+                    errs.append(f"pairs: pair {k} in the running list of {a} but it joins {self._pb[k]}")
+        if np.any(seen != 1):
+            errs.append(f"pairs: {int(np.sum(seen != 1))} pairs not exactly once in a running list")
         if check_edges and n > 1:
             s, d, c = self.edges()
             hit = self.obstacles.segments_hit(self._X[s], self._X[d]) if len(s) else np.zeros(0, bool)

@@ -13,10 +13,11 @@ import math
 import numpy as np
 
 from rrtqx.errors import DimensionError, ParameterError
+from rrtqx.planning import _rrtx_kernel as K
 
 _COORDS = {2: "[x, y]", 3: "[x, y, z]"}
 
-__all__ = ["INF", "GOAL", "TreeCore", "bounds_scale_problem"]
+__all__ = ["INF", "GOAL", "TreeCore", "CompiledQueue", "bounds_scale_problem"]
 
 INF = math.inf
 GOAL = 0
@@ -56,8 +57,167 @@ def _unique_ids(ids: np.ndarray) -> np.ndarray:
 
 
 
+#: the per-node arrays of the store (see :mod:`rrtqx.planning._rrtx_kernel`), in the kernel's order
+_NODE_ARRAYS = (("_g", float, INF), ("_lmc", float, INF), ("_parent", np.int64, -1), ("_nr_max", float, 0.0),
+                ("_off", np.int64, 0), ("_n0len", np.int64, 0), ("_nr_head", np.int64, -1),
+                ("_nr_tail", np.int64, -1), ("_ch_head", np.int64, -1), ("_ch_next", np.int64, -1),
+                ("_ch_prev", np.int64, -1), ("_orph", np.bool_, False), ("_qpos", np.int64, -1),
+                ("_qheap", np.int64, 0), ("_qk1", float, 0.0), ("_qk2", float, 0.0),
+                ("_cell_next", np.int64, -1), ("_buf_i", np.int64, 0), ("_buf_f", float, 0.0),
+                ("_buf_i2", np.int64, 0), ("_buf_f2", float, 0.0), ("_emax", float, 0.0))
+_PAIR_ARRAYS = (("_pa", np.int64), ("_pb", np.int64), ("_pnext", np.int64), ("_pblk", np.bool_),
+                ("_pcull", np.bool_))
+#: most cells a side of the node grid (plane, space)
+_GRID_SIDE = {2: 1024, 3: 128}
+
+
+class CompiledQueue:
+    """The queue Q of RRT^X (keys ``(min(g, lmc), g)`` compared lexicographically), a binary heap in
+    the planner's store; the interface of :class:`rrtqx.planning.queue.IndexedHeap`."""
+
+    def __init__(self, planner):
+        self._p = planner
+
+    def __len__(self) -> int:
+        return int(self._p._st[2])
+
+    def __bool__(self) -> bool:
+        return bool(self._p._st[2] > 0)
+
+    def __contains__(self, v) -> bool:
+        return bool(0 <= v < self._p.n and self._p._qpos[v] >= 0)
+
+    def items(self) -> list[int]:
+        """The members, in heap (slot) order."""
+        return self._p._qheap[:len(self)].tolist()
+
+    def key(self, v) -> tuple:
+        """The stored key of a member."""
+        return float(self._p._qk1[v]), float(self._p._qk2[v])
+
+    def top_key(self) -> tuple:
+        return self.key(int(self._p._qheap[0]))
+
+    def push(self, v: int, key: tuple) -> None:
+        """Insert v with ``key``, or update its key (verifyQueue)."""
+        p = self._p
+        K.q_push(p._SS, p._st, int(v), float(key[0]), float(key[1]))
+
+    def pop(self) -> int:
+        p = self._p
+        return int(K.q_pop(p._SS, p._st))
+
+    def remove(self, v: int) -> bool:
+        """Remove v if it is a member; return whether it was."""
+        p = self._p
+        return bool(K.q_remove(p._SS, p._st, int(v)))
+
+    def check(self, key_of=None) -> list[str]:
+        """Violations of the heap invariants (slot index, duplicates, order, stale keys)."""
+        p = self._p
+        errs = []
+        items = self.items()
+        if int((p._qpos[:p.n] >= 0).sum()) != len(items):
+            errs.append(f"heap: {len(items)} slots but {int((p._qpos[:p.n] >= 0).sum())} indexed items")
+        seen = set()
+        for i, v in enumerate(items):
+            if v in seen:
+                errs.append(f"heap: item {v} appears twice")
+            seen.add(v)
+            if p._qpos[v] != i:
+                errs.append(f"heap: item {v} in slot {i} but indexed at {p._qpos[v]}")
+            if i > 0 and self.key(v) < self.key(items[(i - 1) >> 1]):
+                errs.append(f"heap: order violated at slot {i}")
+            if key_of is not None and tuple(key_of(v)) != self.key(v):
+                errs.append(f"heap: item {v} stored key {self.key(v)} != current {key_of(v)}")
+        return errs
+
+
 class TreeCore:
-    """The tree and queue procedures of RRT^X (a base of :class:`rrtqx.planning.rrtx.RRTX`)."""
+    """The tree and queue procedures of RRT^X (a base of :class:`rrtqx.planning.rrtx.RRTX`).
+
+    The procedures themselves are compiled (:mod:`rrtqx.planning._rrtx_kernel`); these methods
+    hold the store and call them.
+    """
+
+    # ================================================================== the store
+    def _init_store(self, d: int, cap: int = 1024) -> None:
+        self._X = np.zeros((cap, d))
+        for name, dt, fill in _NODE_ARRAYS:
+            setattr(self, name, np.full(cap, fill, dtype=dt))
+        for name, dt in _PAIR_ARRAYS:
+            setattr(self, name, np.zeros(8 * cap, dtype=dt))
+        self._st = np.zeros(10, dtype=np.int64)
+        self._st[3] = -1
+        self._st[4] = 1
+        self._st[6] = d
+        self._prm = np.zeros(8)
+        b = self.bounds
+        self._prm[:5] = (self.delta, self.epsilon, self.ball_constant, self.delta, 0.0)
+        self._prm[5:5 + d] = b[:, 0]
+        self._grid_h_min = float((b[:, 1] - b[:, 0]).max()) / _GRID_SIDE[d]
+        self._set_grid(max(self.delta, self._grid_h_min))
+        self._Q = CompiledQueue(self)
+
+    def _tuples(self) -> None:
+        self._SS = (self._X,) + tuple(getattr(self, name) for name, _, _ in _NODE_ARRAYS)
+        self._PP = tuple(getattr(self, name) for name, _ in _PAIR_ARRAYS)
+
+    def _O(self) -> tuple:
+        o = self.obstacles
+        return o._cc, o._cr, o._pn, o._pb, o._pbc, o._pbr
+
+    def _set_grid(self, h: float) -> None:
+        """(Re)build the node grid with cells of side h."""
+        b = self.bounds
+        d = self.dim
+        self._prm[4] = h
+        self._st[7:10] = 1
+        self._st[7:7 + d] = np.maximum(1, np.ceil((b[:, 1] - b[:, 0]) / h)).astype(np.int64)
+        self._G = np.full(int(np.prod(self._st[7:10])), -1, dtype=np.int64)
+        self._tuples()
+        ids = np.arange(self.n, dtype=np.int64)
+        if not self._st[4]:
+            ids = ids[ids != self._st[3]]
+        K.grid_fill(self._SS, self._G, self._st, self._prm, ids)
+
+    def _refine_grid(self) -> None:
+        h = self._prm[4]
+        if self._prm[3] < 0.5 * h and h > self._grid_h_min * 1.000001:
+            self._set_grid(max(self._prm[3], self._grid_h_min))
+
+    def _reserve(self, nodes: int, pairs: int = 0) -> None:
+        """Room for ``nodes`` more nodes and ``pairs`` more pairs (arrays doubled as needed)."""
+        n, k = self.n, self._npairs
+        cap = len(self._g)
+        if n + nodes > cap:
+            new = max(2 * cap, n + nodes)
+            X = np.zeros((new, self.dim)); X[:n] = self._X[:n]; self._X = X
+            for name, dt, fill in _NODE_ARRAYS:
+                a = np.full(new, fill, dtype=dt); a[:cap] = getattr(self, name); setattr(self, name, a)
+        pcap = len(self._pa)
+        if k + pairs > pcap:
+            new = max(2 * pcap, k + pairs)
+            for name, dt in _PAIR_ARRAYS:
+                a = np.zeros(new, dtype=dt); a[:k] = getattr(self, name)[:k]; setattr(self, name, a)
+        self._tuples()
+
+    @property
+    def n(self) -> int:
+        """Number of nodes."""
+        return int(self._st[0])
+
+    @property
+    def _npairs(self) -> int:
+        return int(self._st[1])
+
+    @property
+    def _n_blocked(self) -> int:
+        return int(self._st[5])
+
+    @property
+    def _start_indexed(self) -> bool:
+        return bool(self._st[4])
 
     # ================================================================== basics
     def _check_point(self, xy, name) -> tuple[float, ...]:
@@ -75,27 +235,14 @@ class TreeCore:
         b = self.bounds
         return bool(all(b[k, 0] <= xy[k] <= b[k, 1] for k in range(self.dim)))
 
-    def _new_node(self, xy) -> int:
+    def _new_node(self, xy, indexed: bool = True) -> int:
+        """A node with no edges (the goal, or a start that is not yet joined)."""
+        self._reserve(1)
         v = self.n
-        if v >= len(self._X):
-            cap = 2 * len(self._X)
-            X = np.zeros((cap, self.dim)); X[:v] = self._X[:v]; self._X = X
-            g = np.full(cap, INF); g[:v] = self._g[:v]; self._g = g
-            l = np.full(cap, INF); l[:v] = self._lmc[:v]; self._lmc = l
-            p = np.full(cap, -1, dtype=np.intp); p[:v] = self._parent[:v]; self._parent = p
-            m = np.zeros(cap); m[:v] = self._nr_max[:v]; self._nr_max = m
-            o = np.zeros(cap, dtype=np.intp); o[:v] = self._off[:v]; self._off = o
-            o = np.zeros(cap, dtype=np.intp); o[:v] = self._n0len[:v]; self._n0len = o
-            self._index.set_coords(self._X)
         self._X[v] = xy
-        self._children.append(set())
-        self._n0.append(_EMPTY_IDS)
-        self._nr.append([])
-        self._nr_pid.append([])
-        self._culled_out.append(set())
-        self._culled_in.append(set())
-        self._blocked.append(set())
-        self.n = v + 1
+        self._st[0] = v + 1
+        if indexed:
+            K.grid_add(self._SS, self._G, self._st, self._prm, v)
         return v
 
     @property
@@ -124,7 +271,7 @@ class TreeCore:
 
     @property
     def coords(self) -> np.ndarray:
-        """Coordinates of all nodes, shape (n, 2) (a copy)."""
+        """Coordinates of all nodes, shape (n, d) (a copy)."""
         return self._X[:self.n].copy()
 
     @property
@@ -145,7 +292,7 @@ class TreeCore:
     @property
     def radius(self) -> float:
         """The ball radius r of the latest shrinkingBallRadius()."""
-        return self._r
+        return float(self._prm[3])
 
     def _key(self, v: int) -> tuple:
         g = self._g[v]
@@ -160,158 +307,83 @@ class TreeCore:
         -------
         float
         """
-        n = self.n
-        r = self.ball_constant * (math.log(1.0 + n) / n) ** (1.0 / self.dim) if n > 0 else INF
-        self._r = r if r < self.delta else self.delta
-        return self._r
+        return float(K.shrinking_ball_radius(self._st, self._prm))
 
     # ================================================================== neighbour lists
+    def _near(self, p, r: float) -> tuple[np.ndarray, np.ndarray]:
+        """The indexed nodes within r of the point p and their distances."""
+        m = K.grid_near(self._SS, self._G, self._st, self._prm, np.asarray(p, dtype=float), float(r),
+                        self._buf_i, self._buf_f)
+        return self._buf_i[:m].copy(), self._buf_f[:m].copy()
+
     def _dist_to(self, v: int, ids: np.ndarray) -> np.ndarray:
+        """d_pi(v, u) for u in ids: the lengths, infinity on blocked edges."""
         D = self._X[ids] - self._X[v]
         d = np.sqrt(np.einsum("ij,ij->i", D, D))
-        if self._n_blocked:
-            bl = self._blocked[v]
-            if bl:
+        if self._n_blocked and len(ids):
+            blk = {int(self._pa[k]) if self._pb[k] == v else int(self._pb[k])
+                   for k in self._pairs_of(np.array([v])) if self._pblk[k]}
+            if blk:
                 for k, u in enumerate(ids.tolist()):
-                    if u in bl:
+                    if u in blk:
                         d[k] = INF
         return d
 
+    def _n0(self, v: int) -> np.ndarray:
+        """N0(v) (stored once, never changed)."""
+        o = int(self._off[v])
+        return self._pb[o:o + int(self._n0len[v])].copy()
+
     def out_neighbors(self, v: int) -> np.ndarray:
         """N+(v) = N0+(v) U Nr+(v) as an array of node ids."""
-        n0 = self._n0[v]
-        nr = self._nr[v]
-        if nr:
-            c = self._culled_out[v]
-            if c:
-                nr = [w for w in nr if w not in c]
-                if not nr:
-                    return n0
-            return np.concatenate([n0, np.array(nr, dtype=np.intp)])
-        return n0
+        return K.out_neighbors(self._SS, self._PP, int(v))
 
     def in_neighbors(self, v: int) -> np.ndarray:
         """N-(v): every u with v in N+(u) (the mirror of the out-lists)."""
-        n0 = self._n0[v]
-        c = self._culled_in[v]
-        if c:
-            n0 = np.array([u for u in n0.tolist() if u not in c], dtype=np.intp)
-        nr = self._nr[v]
-        if nr:
-            return np.concatenate([np.array(nr, dtype=np.intp), n0])
-        return n0
+        return K.in_neighbors(self._SS, self._PP, int(v))
 
     def running_out_neighbors(self, v: int) -> list[int]:
         """Nr+(v): the running out-neighbours (culled by cullNeighbors)."""
-        c = self._culled_out[v]
-        return [w for w in self._nr[v] if w not in c]
+        k = K.running_pairs(self._SS, self._PP, int(v))
+        return self._pa[k[~self._pcull[k]]].tolist()
+
+    def _running_pairs(self, v: int) -> np.ndarray:
+        return K.running_pairs(self._SS, self._PP, int(v))
+
+    def culled_out(self, v: int) -> list[int]:
+        """The newer nodes culled from Nr+(v), in insertion order."""
+        k = K.running_pairs(self._SS, self._PP, int(v))
+        return self._pa[k[self._pcull[k]]].tolist()
+
+    def children(self, v: int) -> list[int]:
+        """The children of v in the tree."""
+        return K.children_of(self._SS, int(v)).tolist()
 
     def edge_cost(self, v: int, u: int) -> float:
         """Current d_pi(v, u): the length, or infinity while the edge is blocked."""
-        if u in self._blocked[v]:
-            return INF
-        return float(math.dist(self._X[v], self._X[u]))
+        return float(self._dist_to(v, np.array([u], dtype=np.intp))[0])
 
-    # ================================================================== Algorithm 3
+    # ================================================================== Algorithms 3, 13, 4, 14, 5
     def _cull_neighbors(self, v: int) -> None:
         """Algorithm 3: drop u from Nr+(v) when its length exceeds r (never the parent)."""
-        r = self._r * (1.0 + 1e-9)  # saturated edges have length delta up to rounding
-        if self._nr_max[v] <= r:
-            return  # no running out-edge is longer than r
-        nr = self._nr[v]
-        ids = np.array(nr, dtype=np.intp)
-        D = self._X[ids] - self._X[v]
-        d2 = np.einsum("ij,ij->i", D, D)
-        far = _nz(d2 > r * r)
-        p = self._parent[v]
-        c = self._culled_out[v]
-        ci = self._culled_in
-        if len(far):
-            pc = self._pcull
-            off = self._off
-            n0 = self._n0
-            for u in ids[far].tolist():
-                if u != p and u not in c:
-                    c.add(u)
-                    ci[u].add(v)
-                    pc[off[u] + int(_nz(n0[u] == v)[0])] = True  # the pair {u, v}, v in N0(u)
-        keep = d2 <= r * r  # the kept parent edge is re-added to the bound when v changes parent
-        self._nr_max[v] = math.sqrt(float(d2[keep].max())) if keep.any() else 0.0
+        K.cull_neighbors(self._SS, self._PP, self._prm, int(v))
 
-    # ================================================================== makeParentOf
-    def _make_parent_of(self, p: int, v: int) -> None:
-        old = self._parent[v]
-        if old >= 0:
-            self._children[old].discard(v)
-            # the old parent edge may be a running edge longer than r that cull kept
-            X = self._X
-            do = math.dist(X[v], X[old])
-            if do > self._nr_max[v]:
-                self._nr_max[v] = do
-        self._parent[v] = p
-        self._children[p].add(v)
-
-    # ================================================================== Algorithm 13
     def _verify_queue(self, v: int) -> None:
         """Algorithm 13: insert v in Q or update its key."""
-        self._Q.push(v, self._key(v))
+        K.q_push_key(self._SS, self._st, int(v))
 
     def _touch(self, v: int) -> None:
-        if v in self._Q:
-            self._Q.push(v, self._key(v))
+        if self._qpos[v] >= 0:
+            K.q_push_key(self._SS, self._st, int(v))
 
-    # ================================================================== Algorithm 4
-    def _rewire_neighbors(self, v: int, ids: np.ndarray | None = None, d: np.ndarray | None = None) -> None:
+    def _rewire_neighbors(self, v: int) -> None:
         """Algorithm 4: offer v as parent to its in-neighbours when that lowers their lmc."""
-        eps = self.epsilon
-        g = self._g
-        lmc = self._lmc
-        if not (g[v] > lmc[v] + eps):
-            return
-        self._cull_neighbors(v)
-        if ids is None:
-            ids = self.in_neighbors(v)
-            if not len(ids):
-                return
-            d = self._dist_to(v, ids)
-        lv = lmc[v]
-        cand = d + lv
-        better = _nz(lmc[ids] > cand)
-        if not len(better):
-            return
-        p = self._parent[v]
-        Q = self._Q
-        for k in better.tolist():
-            u = int(ids[k])
-            if u == p:
-                continue
-            lmc[u] = cand[k]
-            self._make_parent_of(v, u)
-            if g[u] > lmc[u] + eps:
-                Q.push(u, self._key(u))
-            elif u in Q:
-                Q.push(u, self._key(u))
+        K.rewire_neighbors(self._SS, self._PP, self._st, self._prm, int(v))
 
-    # ================================================================== Algorithm 14
     def _update_lmc(self, v: int) -> None:
         """Algorithm 14: pick the best parent among N+(v) \\ V^c_T (no lmc reset; see module doc)."""
-        self._cull_neighbors(v)
-        ids = self.out_neighbors(v)
-        if not len(ids):
-            return
-        d = self._dist_to(v, ids)
-        cand = d + self._lmc[ids]
-        cand[self._parent[ids] == v] = INF
-        if self._orphan_set:
-            for k, u in enumerate(ids.tolist()):
-                if u in self._orphan_set:
-                    cand[k] = INF
-        k = int(np.argmin(cand))
-        if cand[k] < self._lmc[v]:
-            self._lmc[v] = cand[k]
-            self._make_parent_of(int(ids[k]), v)
+        K.update_lmc(self._SS, self._PP, self._prm, int(v))
 
-    # ================================================================== Algorithm 5
     def reduce_inconsistency(self, full: bool = False) -> int:
         """Algorithm 5: pop Q until v_bot is consistent (or Q is empty).
 
@@ -325,115 +397,60 @@ class TreeCore:
         int
             Number of pops.
         """
-        Q = self._Q
-        g = self._g
-        lmc = self._lmc
-        eps = self.epsilon
-        b = self._bot
-        full = full or b is None
-        pops = 0
-        while Q:
-            if not full:
-                if not (Q.top_key() < self._key(b) or lmc[b] != g[b] or g[b] == INF or b in Q):
-                    break
-            v = Q.pop()
-            pops += 1
-            if g[v] > lmc[v] + eps:
-                self._update_lmc(v)
-                self._rewire_neighbors(v)
-            g[v] = lmc[v]
-        return pops
+        b = -1 if self._bot is None else int(self._bot)
+        return int(K.reduce_inconsistency(self._SS, self._PP, self._st, self._prm, bool(full), b))
 
     # ================================================================== Algorithms 2, 6
-    def _extend(self, x: tuple, ids: np.ndarray, d: np.ndarray) -> int:
+    def _extend(self, x, ids: np.ndarray, d: np.ndarray) -> int:
         """Algorithms 2 and 6: findParent over the free near set of the point ``x``, insert, record
-        neighbours.
-
-        Returns the new node id, or -1 when no parent was found.
-        """
-        if len(ids):
-            free = self.obstacles.free_from(x, self._X[ids], float(d.max()))
-            if not free.all():
-                ids = ids[free]
-                d = d[free]
-        s = self._start
-        if not self._start_indexed:
-            ds = math.dist(self._X[s], x)
-            if ds <= self._r and self.obstacles.free_from(x, self._X[s:s + 1], self.delta)[0]:
-                ids = np.append(ids, s)
-                d = np.append(d, ds)
-        if not len(ids):
-            return -1
-        cand = d + self._lmc[ids]
-        k = int(np.argmin(cand))
-        if cand[k] == INF:
-            return -1
-        v = self._new_node(x)
-        p = int(ids[k])
-        self._lmc[v] = cand[k]
-        self._parent[v] = p
-        self._children[p].add(v)
-        self._n0[v] = ids
-        m = len(ids)
-        k0 = self._npairs
-        if k0 + m > len(self._pa):
-            self._grow_pairs(k0 + m)
-        self._pa[k0:k0 + m] = v
-        self._pb[k0:k0 + m] = ids
-        self._off[v] = k0
-        self._n0len[v] = m
-        self._npairs = k0 + m
-        nr, nrp = self._nr, self._nr_pid
-        for j, u in enumerate(ids.tolist()):
-            nr[u].append(v)
-            nrp[u].append(k0 + j)
-        m = self._nr_max
-        m[ids] = np.maximum(m[ids], d)
-        self._index.add(v)
-        # new node: its in-neighbours are exactly N0-(v) = ids
-        self._rewire_neighbors(v, ids, d)
-        self._g[v] = self._lmc[v]
-        if not self._start_indexed and self._parent[s] >= 0:
-            self._index.add(s)
-            self._start_indexed = True
-        return v
-
-    def _grow_pairs(self, need: int) -> None:
-        cap = max(need, 2 * len(self._pa))
-        for name in ("_pa", "_pb", "_pblk", "_pcull"):
-            old = getattr(self, name)
-            new = np.zeros(cap, dtype=old.dtype)
-            new[:self._npairs] = old[:self._npairs]
-            setattr(self, name, new)
+        neighbours.  Returns the new node id, or -1 when no parent was found."""
+        ids = np.asarray(ids, dtype=np.int64)
+        self._reserve(2, len(ids) + 1)
+        v = K.extend(self._SS, self._PP, self._G, self._O(), self._st, self._prm,
+                     np.asarray(x, dtype=float), ids, np.asarray(d, dtype=float), len(ids))
+        return int(v)
 
     def _pairs_of(self, nodes: np.ndarray) -> np.ndarray:
         """Ids of the pairs (undirected edges of the graph) with an end point in ``nodes``, sorted.
 
-        Local: node v's pairs are its own N0 pairs (``_off[v]`` onwards) and the pairs of the
-        newer nodes that chose it (``_nr_pid[v]``), so the cost is the number of edges at
-        ``nodes``, whatever the size of the graph.
+        Local: node v's pairs are its own N0 pairs and its running list, so the cost is the
+        number of edges at ``nodes``, whatever the size of the graph.
         """
-        nodes = np.asarray(nodes, dtype=np.intp)
+        nodes = np.asarray(nodes, dtype=np.int64)
         if not len(nodes):
             return _EMPTY_IDS
-        off, ln = self._off[nodes], self._n0len[nodes]
-        tot = int(ln.sum())
-        own = np.repeat(off - np.cumsum(ln) + ln, ln) + np.arange(tot) if tot else _EMPTY_IDS
-        nrp = self._nr_pid
-        newer = [k for v in nodes.tolist() for k in nrp[v]]
-        return _unique_ids(np.concatenate([own, np.array(newer, dtype=np.intp)]))
+        return _unique_ids(K.pairs_of(self._SS, self._PP, nodes))
 
     # ================================================================== Algorithm 1/2 main loop
-    def _next_sample(self) -> tuple[int, tuple]:
-        if self._blk_j >= len(self._blk_pts):
-            self._index.flush()
-            b = self.bounds
-            self._blk_pts = self.rng.uniform(b[:, 0], b[:, 1], size=(self._block, self.dim))
-            self._blk_j = 0
-            self._index.prefetch(self._blk_pts, self._r)
-        j = self._blk_j
-        self._blk_j += 1
-        return j, tuple(self._blk_pts[j].tolist())
+    def _next_samples(self, m: int) -> np.ndarray:
+        """The next m samples of the sample blocks (blocks of ``block_size`` uniform draws)."""
+        out = []
+        while m > 0:
+            if self._blk_j >= len(self._blk_pts):
+                b = self.bounds
+                self._blk_pts = self.rng.uniform(b[:, 0], b[:, 1], size=(self._block, self.dim))
+                self._blk_j = 0
+            j = self._blk_j
+            t = min(m, len(self._blk_pts) - j)
+            out.append(self._blk_pts[j:j + t])
+            self._blk_j += t
+            m -= t
+        return np.concatenate(out) if len(out) > 1 else out[0]
+
+    def _run(self, pts: np.ndarray) -> None:
+        """The main loop over the samples pts (compiled), growing the store as it fills."""
+        b = -1 if self._bot is None else int(self._bot)
+        j = 0
+        while j < len(pts):
+            self._refine_grid()
+            room = 64 * (1 + int(np.log2(2 + self.n)))
+            self._reserve(min(len(pts) - j, 4096) + 2, room + 1024)
+            chunk = pts[j:j + min(len(pts) - j, 4096)]
+            done = int(K.grow(self._SS, self._PP, self._G, self._O(), self._st, self._prm, chunk, b, room))
+            if done == 0:
+                self._reserve(2, 2 * len(self._pa))
+            j += done
+        self.samples += len(pts)
 
     def step(self) -> int:
         """One iteration of Algorithm 2 (lines 4 and 11-21): sample, saturate, extend, rewire.
@@ -443,33 +460,9 @@ class TreeCore:
         int
             The new node id, or -1 when the sample was rejected.
         """
-        r = self.shrinking_ball_radius()
-        j, x = self._next_sample()
-        self.samples += 1
-        if r > self._pf_r():
-            ids, d = self._index.near(x, r)
-        else:
-            ids, d = self._index.near_prefetched(j, x, r)
-        if not len(ids):
-            nn, dn = self._index.nearest(x)
-            pn = self._X[nn]
-            if dn > self.delta:
-                s = self.delta / dn
-                x = tuple((pn + (np.asarray(x) - pn) * s).tolist())
-                dn = self.delta
-            ids, d = self._index.near(x, r)
-            if not len(ids) or nn not in set(ids.tolist()):
-                ids = np.append(ids, nn)
-                d = np.append(d, math.dist(pn, x))
-        if not self.obstacles.point_free(x):
-            return -1
-        v = self._extend(x, ids, d)
-        if v >= 0:
-            self.reduce_inconsistency()
-        return v
-
-    def _pf_r(self) -> float:
-        return self._index.prefetch_radius
+        n0 = self.n
+        self._run(self._next_samples(1))
+        return n0 if self.n > n0 else -1
 
     def grow(self, n_samples: int, events=None) -> int:
         """Run ``n_samples`` iterations of the main loop.
@@ -490,9 +483,15 @@ class TreeCore:
         if n_samples < 0:
             raise ParameterError(f"n_samples: expected >= 0; found {n_samples}")
         before = self.n
-        for _ in range(int(n_samples)):
-            self.step()
-            if events is not None:
+        if events is None:
+            left = int(n_samples)
+            while left > 0:
+                t = min(left, 65536)
+                self._run(self._next_samples(t))
+                left -= t
+        else:
+            for _ in range(int(n_samples)):
+                self.step()
                 events(self.samples)
         return self.n - before
 
@@ -506,7 +505,9 @@ class TreeCore:
         """
         drawn = 0
         while self.n < n_nodes and (max_samples is None or drawn < max_samples):
-            self.step()
-            drawn += 1
+            t = max(1, min(n_nodes - self.n, 4096))
+            if max_samples is not None:
+                t = min(t, max_samples - drawn)
+            self._run(self._next_samples(t))
+            drawn += t
         return drawn
-

@@ -7,7 +7,6 @@ The methods are those of :class:`rrtqx.planning.rrtx.RRTX`; see its module for t
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable
 
 import numpy as np
@@ -15,60 +14,60 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from rrtqx.errors import ParameterError
+from rrtqx.planning import _rrtx_kernel as kern
 from rrtqx.planning.rrtx_core import GOAL, INF, _nz, _unique_ids
 
 __all__ = ["ObstacleEvents"]
+
+
+def _single(obs, d: int) -> tuple:
+    """The obstacle arrays of :mod:`rrtqx.planning._rrtx_kernel` for the one shape ``obs``."""
+    if hasattr(obs, "hit_radius"):
+        return (np.asarray(obs.center, dtype=float).reshape(1, d), np.array([obs.hit_radius]),
+                np.zeros((0, 1, d)), np.zeros((0, 1)), np.zeros((0, d)), np.zeros(0))
+    c, r = obs.bounding_circle
+    return (np.zeros((0, d)), np.zeros(0), np.ascontiguousarray(obs.normals, dtype=float)[None],
+            np.ascontiguousarray(obs.hit_offsets, dtype=float)[None], np.asarray(c, dtype=float).reshape(1, d),
+            np.array([float(r)]))
 
 
 class ObstacleEvents:
     """Obstacle events and the repair (a base of :class:`rrtqx.planning.rrtx.RRTX`)."""
 
     # ================================================================== obstacles
-    def _edges_near(self, obstacles) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Graph edges ``{a, b}`` (as pairs: a newer than b, and the pair id) with an end point
-        close enough to hit one of ``obstacles``."""
-        half = 0.5 * self.delta
-        parts = []
-        for o in obstacles:
-            c, R = o.bounding_circle
-            ids, _ = self._index.near(c, R + half + 1e-9)
-            parts.append(ids)
-        nodes = _unique_ids(np.concatenate(parts)) if parts else np.zeros(0, dtype=np.intp)
-        pid = self._pairs_of(nodes)
-        return self._pa[pid], self._pb[pid], pid
+    def _pairs_hit(self, obs, blocked_only: bool = False) -> np.ndarray:
+        """Ids of the graph's edges (pairs) that ``obs`` meets: only the edges at the nodes close
+        enough to reach it (within its bounding radius plus delta / 2) are tested."""
+        c, R = obs.bounding_circle
+        return kern.pairs_hit(self._SS, self._PP, self._G, self._st, self._prm, _single(obs, self.dim),
+                              np.asarray(c, dtype=float), float(R + 0.5 * self.delta + 1e-9), bool(blocked_only))
 
-    def _block_edge(self, a: int, b: int, k: int) -> None:
-        if b not in self._blocked[a]:
-            self._blocked[a].add(b)
-            self._blocked[b].add(a)
+    def _block_edge(self, k: int) -> None:
+        if not self._pblk[k]:
             self._pblk[k] = True
-            self._n_blocked += 1
+            self._st[5] += 1
 
-    def _unblock_edge(self, a: int, b: int, k: int) -> None:
-        if b in self._blocked[a]:
-            self._blocked[a].discard(b)
-            self._blocked[b].discard(a)
+    def _unblock_edge(self, k: int) -> None:
+        if self._pblk[k]:
             self._pblk[k] = False
-            self._n_blocked -= 1
+            self._st[5] -= 1
 
     def _verify_orphan(self, v: int) -> None:
         """Algorithm 10: take v off Q and put it in the orphan set V^c_T."""
         self._Q.remove(v)
-        if v not in self._orphan_set:
-            self._orphan_set.add(v)
+        if not self._orph[v]:
+            self._orph[v] = True
             self._orphans.append(v)
 
     def _add_new_obstacle(self, obs, in_set: bool = False) -> None:
         """Algorithm 12: block the edges that meet ``obs``; orphan nodes whose parent edge is cut."""
         if not in_set:
             self.obstacles.add(obs)
-        a, b, pid = self._edges_near([obs])
-        if len(a):
-            hit = obs.segments_hit(self._X[a], self._X[b])
-            a, b, pid = a[hit], b[hit], pid[hit]
-            new = ~self._pblk[pid]
-            for u, w, k in zip(a[new].tolist(), b[new].tolist(), pid[new].tolist()):
-                self._block_edge(u, w, k)
+        pid = self._pairs_hit(obs)
+        if len(pid):
+            a, b = self._pa[pid], self._pb[pid]
+            for k in pid[~self._pblk[pid]].tolist():
+                self._block_edge(k)
             parent = self._parent
             for u in a[parent[a] == b].tolist():
                 self._verify_orphan(u)
@@ -89,31 +88,21 @@ class ObstacleEvents:
             self.obstacles.add(replacement)
         if not self._n_blocked:
             return
-        a, b, pid = self._edges_near([obs])
-        if not len(a):
+        pid = self._pairs_hit(obs, blocked_only=True)
+        if not len(pid):
             return
-        m = self._pblk[pid]
-        a, b, pid = a[m], b[m], pid[m]
-        if not len(a):
-            return
-        hit_o = obs.segments_hit(self._X[a], self._X[b])
-        a, b, pid = a[hit_o], b[hit_o], pid[hit_o]
-        still = self.obstacles.segments_hit(self._X[a], self._X[b])
-        for u, w, k in zip(a[~still].tolist(), b[~still].tolist(), pid[~still].tolist()):
-            self._unblock_edge(u, w, k)
-        touched = _unique_ids(np.concatenate([a[~still], b[~still]]))
-        for v in touched.tolist():
-            self._update_lmc(v)
-            if self._lmc[v] != self._g[v]:
-                self._verify_queue(v)
-            else:
-                self._touch(v)
+        still = kern.pairs_hit_any(self._SS, self._PP, self._O(), pid)
+        freed = pid[~still]
+        for k in freed.tolist():
+            self._unblock_edge(k)
+        touched = _unique_ids(np.concatenate([self._pa[freed], self._pb[freed]]))
+        kern.update_and_queue(self._SS, self._PP, self._st, self._prm, touched.astype(np.int64))
 
     def _propagate_descendants(self) -> None:
         """Algorithm 9: orphan every descendant of an orphan; re-queue their out-neighbours.
 
-        With ``batch_repair`` (the default) the orphaned region is closed over descendants by
-        pointer doubling on the parent array and then re-attached in one batch, see
+        With ``batch_repair`` (the default) the orphaned region is closed over descendants
+        (breadth first over the children lists) and then re-attached in one batch, see
         :meth:`_repair_orphans`; otherwise as in the paper (the queue does the repair).
         """
         if self.batch_repair:
@@ -121,14 +110,14 @@ class ObstacleEvents:
                 self._repair_orphans()
             return
         orphans = self._orphans
-        oset = self._orphan_set
+        om = self._orph
         k = 0
         while k < len(orphans):
             v = orphans[k]
             k += 1
-            for c in self._children[v]:
-                if c not in oset:
-                    oset.add(c)
+            for c in self.children(v):
+                if not om[c]:
+                    om[c] = True
                     orphans.append(c)
                     self._Q.remove(c)
         g = self._g
@@ -138,29 +127,31 @@ class ObstacleEvents:
             p = int(self._parent[v])
             if p >= 0:
                 boundary.add(p)
-        boundary -= oset
+        boundary = {u for u in boundary if not om[u]}
         for u in sorted(boundary):
             g[u] = INF
             self._verify_queue(u)
-        X = self._X
-        for v in orphans:
-            g[v] = INF
-            self._lmc[v] = INF
-            p = int(self._parent[v])
-            if p >= 0:
-                self._children[p].discard(v)
-                # the old parent edge was exempt from culling: the cull bound must cover it again
-                do = math.dist(X[v], X[p])
-                if do > self._nr_max[v]:
-                    self._nr_max[v] = do
-            self._parent[v] = -1
+        O = np.array(orphans, dtype=np.int64)
+        self._release_orphans(O)
+        g[O] = INF
+        self._lmc[O] = INF
+        om[O] = False
         orphans.clear()
-        oset.clear()
+
+    def _release_orphans(self, O: np.ndarray) -> None:
+        """Lines 4-7 of Algorithm 9 on the links: the orphans leave the tree (p+ <- none); their old
+        parent edges were exempt from culling, so the cull bound must cover them again."""
+        op = self._parent[O]
+        has = op >= 0
+        Oh = O[has]
+        D = self._X[Oh] - self._X[op[has]]
+        self._nr_max[Oh] = np.maximum(self._nr_max[Oh], np.sqrt(np.einsum("ij,ij->i", D, D)))
+        kern.detach_orphans(self._SS, O)
 
     def _repair_orphans(self) -> None:
         """Algorithm 9 and the repair of the orphaned region V^c_T in one batch.
 
-        1. V^c_T <- all descendants of the orphans (pointer doubling on ``p+``); orphans leave Q.
+        1. V^c_T <- all descendants of the orphans (breadth first over the children); orphans leave Q.
         2. Every orphan's g, lmc <- infinity and p+ <- none (lines 4-7 of Algorithm 9).
         3. The queue-based repair that follows in the paper (the boundary nodes
            ``(N+(v) U {p+(v)})`` minus V^c_T get g = infinity and are queued; each pop rewires its
@@ -184,19 +175,18 @@ class ObstacleEvents:
         """
         n = self.n
         par = self._parent[:n]
-        # 1. descendants: breadth first over the children sets (the cost is the size of V^c_T)
-        children = self._children
+        # 1. descendants: breadth first over the children lists (the cost is the size of V^c_T)
+        om = self._orph
         orphans = [v for v in self._orphans if v != GOAL]
-        seen = set(orphans)
         k = 0
         while k < len(orphans):
-            for c in children[orphans[k]]:
-                if c not in seen:
-                    seen.add(c)
+            for c in self.children(orphans[k]):
+                if not om[c]:
+                    om[c] = True
                     orphans.append(c)
             k += 1
-        O = np.array(sorted(orphans), dtype=np.intp)
-        om = self._orphan_mask(O)
+        O = np.array(sorted(orphans), dtype=np.int64)
+        om[O] = True
         Q = self._Q
         requeue = []
         for v in O.tolist():
@@ -205,21 +195,12 @@ class ObstacleEvents:
                 requeue.append(v)
         X = self._X
         g, lmc = self._g, self._lmc
-        # old parent edges: the cull bound must cover them again (see _make_parent_of)
-        op = par[O]
-        has = op >= 0
-        Oh, oph = O[has], op[has]
-        D = X[Oh] - X[oph]
-        self._nr_max[Oh] = np.maximum(self._nr_max[Oh], np.sqrt(np.einsum("ij,ij->i", D, D)))
-        for v, p in zip(Oh.tolist(), oph.tolist()):
-            if not om[p]:
-                children[p].discard(v)
-        for v in O.tolist():
-            children[v] = set()
+        op = par[O].copy()
+        oph = op[op >= 0]
         # 2.
+        self._release_orphans(O)
         g[O] = INF
         lmc[O] = INF
-        par[O] = -1
         # 3. the orphans' out-edges with their current costs
         pid = self._pairs_of(O)
         a, b = self._pa[pid], self._pb[pid]
@@ -258,28 +239,18 @@ class ObstacleEvents:
             lmc[v_r] = dist[reach]
             g[v_r] = dist[reach]
             par[v_r] = p_r
-            for v, p in zip(v_r.tolist(), p_r.tolist()):
-                children[p].add(v)
+            kern.attach(self._SS, v_r.astype(np.int64), p_r.astype(np.int64))
             popped = np.concatenate([popped, v_r])
         # every node the queue-based repair pops is culled there (Algorithms 5, 14): so here
-        for v in _unique_ids(popped).tolist():
-            self._cull_neighbors(v)
+        kern.cull_many(self._SS, self._PP, self._prm, _unique_ids(popped).astype(np.int64))
         # 4.
         for v in requeue:
             if lmc[v] < INF:
                 g[v] = INF
                 Q.push(v, self._key(v))
-        self._orphans.clear()
-        self._orphan_set.clear()
+        om[np.array(self._orphans, dtype=np.int64)] = False
         om[O] = False  # the mask is kept all-False between repairs
-
-    def _orphan_mask(self, O: np.ndarray) -> np.ndarray:
-        """A boolean mask over the nodes, True on ``O`` (a reused buffer: no O(n) allocation per event)."""
-        m = getattr(self, "_om_buf", None)
-        if m is None or len(m) < self.n:
-            m = self._om_buf = np.zeros(max(self.n, 2 * len(m) if m is not None else 1024), dtype=bool)
-        m[O] = True
-        return m
+        self._orphans.clear()
 
     def update_obstacles(self, add: Iterable = (), remove: Iterable = (), replace: Iterable = ()) -> None:
         """Algorithm 8: apply vanished obstacles, then appeared ones, and repair the tree.

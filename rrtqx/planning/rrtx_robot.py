@@ -60,7 +60,7 @@ class Robot:
         tol = 1e-9 * (1.0 + float(np.abs(self.bounds).max()))
         for _ in range(4):
             self.reduce_inconsistency()
-            ids, d = self._index.near(self._robot, self.delta)
+            ids, d = self._near(self._robot, self.delta)
             b = self._bot
             if b not in set(ids.tolist()):
                 ids = np.append(ids, b)

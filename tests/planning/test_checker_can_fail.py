@@ -7,6 +7,7 @@ import pytest
 
 from conftest import assert_costs_equal, dijkstra_to_goal, g_of, shapely_path_free
 
+from rrtqx.planning import _rrtx_kernel as K
 from rrtqx.planning.geometry import Circle
 from rrtqx.planning.queue import IndexedHeap
 from rrtqx.planning.rrtx import RRTX
@@ -22,7 +23,7 @@ def planner():
 
 
 def leaf(P):
-    return next(v for v in range(2, P.n) if not P._children[v] and P._parent[v] >= 0)
+    return next(v for v in range(2, P.n) if not P.children(v) and P._parent[v] >= 0)
 
 
 def test_corrupt_g_is_reported_and_breaks_dijkstra(planner):
@@ -51,15 +52,33 @@ def test_cycle_is_reported(planner):
 
 def test_children_mismatch_is_reported(planner):
     v = leaf(planner)
-    planner._children[int(planner._parent[v])].discard(v)
+    K.ch_remove(planner._SS, int(planner._parent[v]), v)  # v leaves its parent's list behind the tree's back
     assert any("I6" in e for e in planner.invariant_report())
 
 
-def test_mirror_mismatch_is_reported(planner):
-    v, u = next((v, int(u)) for v in range(2, planner.n) for u in planner._n0[v]
-                if v in planner.running_out_neighbors(int(u)))
-    planner._culled_out[u].add(v)  # edge u -> v dropped from N+(u) without updating N-(v)
-    assert any("I7" in e for e in planner.invariant_report())
+def test_pair_store_corruption_is_reported(planner):
+    v = next(v for v in range(2, planner.n) if planner._n0len[v] >= 2)
+    k = int(planner._off[v])
+    planner._pb[k] = planner._pb[k + 1]  # a pair of N0(v) now joins another node than its running list says
+    assert any("pairs:" in e for e in planner.invariant_report())
+
+
+def test_culled_edge_leaves_both_lists(planner):
+    """A cull flag removes the edge from N+(pb) and, mirrored, from N-(pa): the audit's I7 holds."""
+    k = next(k for k in range(planner._npairs) if not planner._pcull[k]
+             and planner._parent[planner._pb[k]] != planner._pa[k])
+    a, b = int(planner._pa[k]), int(planner._pb[k])
+    planner._pcull[k] = True
+    assert a not in planner.out_neighbors(b) and b not in planner.in_neighbors(a)
+    assert not any("I7" in e for e in planner.invariant_report(check_edges=False))
+
+
+def test_compiled_queue_corruption_is_reported(planner):
+    for v in (2, 3, 4):
+        planner._verify_queue(v)
+    assert planner._Q.check() == []
+    planner._qpos[2], planner._qpos[3] = planner._qpos[3], planner._qpos[2]
+    assert any("indexed at" in e for e in planner._Q.check())
 
 
 def test_heap_index_corruption_is_reported():

@@ -10,7 +10,6 @@ from shapely.geometry import LineString, Point, Polygon
 
 from rrtqx.errors import ParameterError
 from rrtqx.planning.geometry import Circle, ConvexPolygon, ObstacleSet, regular_polygon
-from rrtqx.planning.neighbors import NeighborIndex
 from rrtqx.planning.queue import IndexedHeap
 
 coord = st.floats(-10, 10, allow_nan=False).map(lambda v: round(v, 6))
@@ -94,25 +93,3 @@ def test_heap_against_reference(ops):
             del ref[top]
         assert h.check(key_of=lambda i: ref[i]) == []
         assert len(h) == len(ref)
-
-
-def test_neighbor_index_matches_brute_force():
-    rng = np.random.default_rng(1)
-    X = np.zeros((5000, 2))
-    idx = NeighborIndex(X, leaf_size=64)
-    for i in range(3000):
-        X[i] = rng.uniform(-50, 50, 2)
-        idx.add(i)
-        if i % 97 == 0:
-            idx.flush()
-        if i % 211 == 0:
-            q = rng.uniform(-50, 50, (8, 2))
-            idx.flush()
-            idx.prefetch(q, 6.0)
-            for j, (x, y) in enumerate(q):
-                d = np.hypot(*(X[: i + 1] - (x, y)).T)
-                truth = set(np.flatnonzero(d <= 5.0).tolist())
-                assert set(idx.near((x, y), 5.0)[0].tolist()) == truth
-                assert set(idx.near_prefetched(j, (x, y), 5.0)[0].tolist()) == truth
-                nn, dn = idx.nearest((x, y))
-                assert np.isclose(dn, d.min())

@@ -8,6 +8,7 @@ import pytest
 from shapely.geometry import LineString, Point, Polygon
 
 from rrtqx.errors import DimensionError, ParameterError
+from rrtqx.planning import _rrtx_kernel as K
 from rrtqx.planning.geometry import TOUCH_TOL, Circle, ConvexPolygon, ObstacleSet, regular_polygon
 
 BOUNDS = [[-30.0, 20.0], [-10.0, 40.0]]  # not at the origin: a sign error in the grid shows
@@ -52,6 +53,10 @@ def _check_all_paths(S: ObstacleSet, obs, rng, reach):
     q = p + rng.normal(0, reach / 2, (150, 2))
     exact = _exact_hit(obs, p, q)
     assert np.array_equal(S.segments_hit(p, q), exact)
+    # the planner's compiled tests read the same arrays and agree
+    O = (S._cc, S._cr, S._pn, S._pb, S._pbc, S._pbr)
+    assert np.array_equal(np.array([K.segment_hits(O, p[i], q[i]) for i in range(len(p))]), exact)
+    assert np.array_equal(np.array([K.point_in(O, x) for x in pts]), inside)
     assert np.array_equal(S.segments_hit(p, q, only=obs), exact)
     for i in range(len(p)):
         ln = float(np.hypot(*(q[i] - p[i])))

@@ -26,7 +26,7 @@ def _obstacles(seed):
 
 def _state(pl: RRTX):
     n = pl.n
-    culled = [sorted(pl._culled_out[v]) for v in range(n)]
+    culled = [sorted(pl.culled_out(v)) for v in range(n)]
     return pl.parent, pl.g, pl.lmc, culled, sorted(map(tuple, np.stack(pl.edges()[:2], 1).tolist()))
 
 

@@ -1,0 +1,858 @@
+"""The compiled hot path of RRT^X: the node store's procedures as numba functions over flat arrays.
+
+One implementation of cull (Algorithm 3), rewire (4), reduceInconsistency (5), the parent search
+and insertion (2, 6), the shrinking ball (7), verifyQueue (13), updateLMC (14) and makeParentOf,
+with the queue, a grid of the nodes for near and nearest queries and the exact segment tests of
+:mod:`rrtqx.planning.geometry`.  The Python methods of :class:`rrtqx.planning.rrtx.RRTX` call these
+(event repair included); the main loop runs here for whole blocks of samples.
+
+The store, as the tuples the functions take (built by :class:`rrtqx.planning.rrtx_store.Store`):
+
+``S`` (per node, capacity ``cap``)
+    0 X (cap, d), 1 g, 2 lmc, 3 parent, 4 nr_max, 5 off, 6 n0len, 7 nr_head, 8 nr_tail,
+    9 ch_head, 10 ch_next, 11 ch_prev, 12 orphan mask, 13 qpos (-1 when not queued),
+    14 qheap (the heap's slots), 15 qk1, 16 qk2 (the stored key of a queued node),
+    17 cell_next (the grid's lists), 18-21 scratch (ids, distances, twice), 22 emax (the longest edge
+    at the node, for the obstacle events' prefilter).
+``P`` (per pair)
+    0 pa, 1 pb (pair k is the edge {pa, pb}, pb in N0(pa), pa newer), 2 pnext (the next pair of
+    pb's running list: the newer nodes that chose pb), 3 blocked, 4 culled (pa culled from Nr+(pb)).
+``G``
+    the grid's cell heads.
+``st`` (int64)
+    0 n, 1 pairs, 2 queue size, 3 start (-1 none), 4 start indexed, 5 blocked pairs, 6 d,
+    7-9 cells per axis.
+``prm`` (float64)
+    0 delta, 1 epsilon, 2 gamma (ball constant), 3 r, 4 cell side, 5-7 lower corner.
+``O``
+    the obstacle arrays of :class:`rrtqx.planning.geometry.ObstacleSet`: ball centres and hit
+    radii, polygon/polytope normals and hit offsets (padded), their bounding balls.  A free slot
+    has a NaN radius and is skipped.
+
+Neighbour lists (see :mod:`rrtqx.planning.rrtx`): N0(v) are the pairs ``off[v] ..
+off[v] + n0len[v]``; the running lists of v are the pairs with ``pb == v`` linked from
+``nr_head[v]`` in insertion order.  N+(v) = N0(v) U {pa of v's running pairs not culled};
+N-(v) = {pa of v's running pairs} U {pb of v's own pairs not culled}.  Blocked pairs cost infinity.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rrtqx._jit import cached_njit
+
+INF = math.inf
+
+_NJ = cached_njit(deps=())
+
+
+# ====================================================================== queue (Algorithms 13, 5)
+@_NJ
+def _less(a1, a2, b1, b2):
+    return a1 < b1 or (a1 == b1 and a2 < b2)
+
+
+@_NJ
+def q_up(S, i):
+    qpos, heap, k1, k2 = S[13], S[14], S[15], S[16]
+    v = heap[i]
+    while i > 0:
+        j = (i - 1) >> 1
+        u = heap[j]
+        if not _less(k1[v], k2[v], k1[u], k2[u]):
+            break
+        heap[i] = u
+        qpos[u] = i
+        i = j
+    heap[i] = v
+    qpos[v] = i
+
+
+@_NJ
+def q_down(S, st, i):
+    qpos, heap, k1, k2 = S[13], S[14], S[15], S[16]
+    n = st[2]
+    v = heap[i]
+    while True:
+        c = 2 * i + 1
+        if c >= n:
+            break
+        u = heap[c]
+        if c + 1 < n:
+            w = heap[c + 1]
+            if _less(k1[w], k2[w], k1[u], k2[u]):
+                c += 1
+                u = w
+        if not _less(k1[u], k2[u], k1[v], k2[v]):
+            break
+        heap[i] = u
+        qpos[u] = i
+        i = c
+    heap[i] = v
+    qpos[v] = i
+
+
+@_NJ
+def q_push(S, st, v, a, b):
+    """Insert v with key (a, b), or update its key (verifyQueue)."""
+    qpos, heap, k1, k2 = S[13], S[14], S[15], S[16]
+    i = qpos[v]
+    if i >= 0:
+        lower = _less(a, b, k1[v], k2[v])
+        higher = _less(k1[v], k2[v], a, b)
+        k1[v] = a
+        k2[v] = b
+        if lower:
+            q_up(S, i)
+        elif higher:
+            q_down(S, st, i)
+        return
+    i = st[2]
+    st[2] = i + 1
+    heap[i] = v
+    k1[v] = a
+    k2[v] = b
+    q_up(S, i)
+
+
+@_NJ
+def q_push_key(S, st, v):
+    """verifyQueue with the current key (min(g, lmc), g)."""
+    g, l = S[1][v], S[2][v]
+    q_push(S, st, v, g if g < l else l, g)
+
+
+@_NJ
+def q_remove(S, st, v):
+    qpos, heap, k1, k2 = S[13], S[14], S[15], S[16]
+    i = qpos[v]
+    if i < 0:
+        return False
+    qpos[v] = -1
+    n = st[2] - 1
+    st[2] = n
+    if i < n:
+        last = heap[n]
+        heap[i] = last
+        qpos[last] = i
+        if _less(k1[last], k2[last], k1[v], k2[v]):
+            q_up(S, i)
+        else:
+            q_down(S, st, i)
+    return True
+
+
+@_NJ
+def q_pop(S, st):
+    v = S[14][0]
+    q_remove(S, st, v)
+    return v
+
+
+# ====================================================================== children, makeParentOf
+@_NJ
+def ch_remove(S, p, v):
+    head, nxt, prv = S[9], S[10], S[11]
+    a, b = prv[v], nxt[v]
+    if a >= 0:
+        nxt[a] = b
+    elif head[p] == v:
+        head[p] = b
+    if b >= 0:
+        prv[b] = a
+    prv[v] = -1
+    nxt[v] = -1
+
+
+@_NJ
+def ch_add(S, p, v):
+    head, nxt, prv = S[9], S[10], S[11]
+    h = head[p]
+    nxt[v] = h
+    prv[v] = -1
+    if h >= 0:
+        prv[h] = v
+    head[p] = v
+
+
+@_NJ
+def _dist(X, a, b):
+    s = 0.0
+    for k in range(X.shape[1]):
+        t = X[a, k] - X[b, k]
+        s += t * t
+    return math.sqrt(s)
+
+
+@_NJ
+def make_parent_of(S, p, v):
+    X, parent, nr_max = S[0], S[3], S[4]
+    old = parent[v]
+    if old >= 0:
+        ch_remove(S, old, v)
+        # the old parent edge may be a running edge longer than r that cull kept
+        do = _dist(X, v, old)
+        if do > nr_max[v]:
+            nr_max[v] = do
+    parent[v] = p
+    ch_add(S, p, v)
+
+
+# ====================================================================== Algorithm 3
+@_NJ
+def cull_neighbors(S, P, prm, v):
+    """Drop u from Nr+(v) when its length exceeds r (never the parent)."""
+    X, parent, nr_max, nr_head = S[0], S[3], S[4], S[7]
+    pa, pnext, pcull = P[0], P[2], P[4]
+    r = prm[3] * (1.0 + 1e-9)  # saturated edges have length delta up to rounding
+    if nr_max[v] <= r:
+        return
+    r2 = r * r
+    p = parent[v]
+    best = -1.0
+    k = nr_head[v]
+    while k >= 0:
+        u = pa[k]
+        s = 0.0
+        for c in range(X.shape[1]):
+            t = X[u, c] - X[v, c]
+            s += t * t
+        if s > r2:
+            if u != p:
+                pcull[k] = True
+        elif s > best:
+            best = s
+        k = pnext[k]
+    nr_max[v] = math.sqrt(best) if best >= 0.0 else 0.0
+
+
+# ====================================================================== Algorithm 14
+@_NJ
+def update_lmc(S, P, prm, v):
+    """Pick the best parent among N+(v) minus the orphans (no lmc reset; see rrtx)."""
+    X, lmc, parent, off, n0len, nr_head, orph = S[0], S[2], S[3], S[5], S[6], S[7], S[12]
+    pa, pb, pnext, pblk, pcull = P[0], P[1], P[2], P[3], P[4]
+    cull_neighbors(S, P, prm, v)
+    best = INF
+    bu = -1
+    o = off[v]
+    for k in range(o, o + n0len[v]):
+        u = pb[k]
+        if pblk[k] or parent[u] == v or orph[u]:
+            continue
+        c = _dist(X, v, u) + lmc[u]
+        if c < best:
+            best = c
+            bu = u
+    k = nr_head[v]
+    while k >= 0:
+        if not pcull[k] and not pblk[k]:
+            u = pa[k]
+            if parent[u] != v and not orph[u]:
+                c = _dist(X, v, u) + lmc[u]
+                if c < best:
+                    best = c
+                    bu = u
+        k = pnext[k]
+    if bu >= 0 and best < lmc[v]:
+        lmc[v] = best
+        make_parent_of(S, bu, v)
+
+
+# ====================================================================== Algorithm 4
+@_NJ
+def _offer(S, st, prm, v, u, d):
+    g, lmc, qpos = S[1], S[2], S[13]
+    c = d + lmc[v]
+    if lmc[u] > c:
+        lmc[u] = c
+        make_parent_of(S, v, u)
+        if g[u] > c + prm[1] or qpos[u] >= 0:
+            q_push_key(S, st, u)
+
+
+@_NJ
+def rewire_neighbors(S, P, st, prm, v):
+    """Offer v as parent to its in-neighbours when that lowers their lmc."""
+    X, g, lmc, parent, off, n0len, nr_head = S[0], S[1], S[2], S[3], S[5], S[6], S[7]
+    pa, pb, pnext, pblk, pcull = P[0], P[1], P[2], P[3], P[4]
+    if not (g[v] > lmc[v] + prm[1]):
+        return
+    cull_neighbors(S, P, prm, v)
+    p = parent[v]
+    k = nr_head[v]
+    while k >= 0:
+        u = pa[k]
+        if not pblk[k] and u != p:
+            _offer(S, st, prm, v, u, _dist(X, v, u))
+        k = pnext[k]
+    o = off[v]
+    for k in range(o, o + n0len[v]):
+        u = pb[k]
+        if not pcull[k] and not pblk[k] and u != p:
+            _offer(S, st, prm, v, u, _dist(X, v, u))
+
+
+# ====================================================================== Algorithm 5
+@_NJ
+def reduce_inconsistency(S, P, st, prm, full, b):
+    """Pop Q until v_bot (b, -1 for none) is consistent, or Q is empty; returns the pops."""
+    g, lmc, qpos, heap, k1, k2 = S[1], S[2], S[13], S[14], S[15], S[16]
+    eps = prm[1]
+    full = full or b < 0
+    pops = 0
+    while st[2] > 0:
+        if not full:
+            t = heap[0]
+            bk1 = g[b] if g[b] < lmc[b] else lmc[b]
+            if not (_less(k1[t], k2[t], bk1, g[b]) or lmc[b] != g[b] or g[b] == INF or qpos[b] >= 0):
+                break
+        v = q_pop(S, st)
+        pops += 1
+        if g[v] > lmc[v] + eps:
+            update_lmc(S, P, prm, v)
+            rewire_neighbors(S, P, st, prm, v)
+        g[v] = lmc[v]
+    return pops
+
+
+# ====================================================================== the node grid
+@_NJ
+def _cell_axis(prm, st, x, k):
+    i = int(math.floor((x - prm[5 + k]) / prm[4]))
+    m = st[7 + k]
+    return 0 if i < 0 else (m - 1 if i >= m else i)
+
+
+@_NJ
+def grid_add(S, G, st, prm, v):
+    X, nxt = S[0], S[17]
+    c = 0
+    for k in range(st[6]):
+        c = c * st[7 + k] + _cell_axis(prm, st, X[v, k], k)
+    nxt[v] = G[c]
+    G[c] = v
+
+
+@_NJ
+def grid_fill(S, G, st, prm, ids):
+    G[:] = -1
+    for v in ids:
+        grid_add(S, G, st, prm, v)
+
+
+@_NJ
+def _cell_range(prm, st, x, r, k):
+    return _cell_axis(prm, st, x[k] - r, k), _cell_axis(prm, st, x[k] + r, k)
+
+
+@_NJ
+def grid_near(S, G, st, prm, x, r, out_ids, out_d):
+    """The indexed nodes within r of x (written to out_ids, out_d); returns their count."""
+    X, nxt = S[0], S[17]
+    d = st[6]
+    i0, i1 = _cell_range(prm, st, x, r, 0)
+    j0, j1 = _cell_range(prm, st, x, r, 1)
+    l0, l1 = (_cell_range(prm, st, x, r, 2) if d == 3 else (0, 0))
+    ny = st[8]
+    nz = st[9] if d == 3 else 1
+    r2 = r * r
+    m = 0
+    for i in range(i0, i1 + 1):
+        for j in range(j0, j1 + 1):
+            for l in range(l0, l1 + 1):
+                v = G[(i * ny + j) * nz + l]
+                while v >= 0:
+                    s = 0.0
+                    for c in range(d):
+                        t = X[v, c] - x[c]
+                        s += t * t
+                    if s <= r2:
+                        out_ids[m] = v
+                        out_d[m] = math.sqrt(s)
+                        m += 1
+                    v = nxt[v]
+    return m
+
+
+@_NJ
+def grid_nearest(S, G, st, prm, x):
+    """The indexed node nearest to x and its distance (-1, inf if none): rings of cells outwards."""
+    X, nxt = S[0], S[17]
+    d = st[6]
+    h = prm[4]
+    ci = np.zeros(3, dtype=np.int64)
+    for k in range(d):
+        ci[k] = _cell_axis(prm, st, x[k], k)
+    nx, ny = st[7], st[8]
+    nz = st[9] if d == 3 else 1
+    best, bv = INF, -1
+    ring = 0
+    top = max(nx, ny, nz)
+    while ring <= top:
+        for i in range(max(ci[0] - ring, 0), min(ci[0] + ring, nx - 1) + 1):
+            for j in range(max(ci[1] - ring, 0), min(ci[1] + ring, ny - 1) + 1):
+                for l in range(max(ci[2] - ring, 0), min(ci[2] + ring, nz - 1) + 1):
+                    if max(abs(i - ci[0]), abs(j - ci[1]), abs(l - ci[2])) != ring:
+                        continue
+                    v = G[(i * ny + j) * nz + l]
+                    while v >= 0:
+                        s = 0.0
+                        for c in range(d):
+                            t = X[v, c] - x[c]
+                            s += t * t
+                        if s < best:
+                            best, bv = s, v
+                        v = nxt[v]
+        # every cell beyond this ring is at least ring * h away from x
+        if bv >= 0 and math.sqrt(best) <= ring * h:
+            break
+        ring += 1
+    return bv, math.sqrt(best)
+
+
+# ====================================================================== exact segment tests
+@_NJ
+def segment_hits(O, p, q):
+    """True if the closed segment [p, q] meets an obstacle (the tests of rrtqx.planning.geometry)."""
+    cc, cr, pn, pbo, pbc, pbr = O
+    d = p.shape[0]
+    dd = 0.0
+    for c in range(d):
+        t = q[c] - p[c]
+        dd += t * t
+    L = math.sqrt(dd)
+    if dd < 1e-300:
+        dd = 1e-300
+    for k in range(cr.shape[0]):
+        r = cr[k]
+        if not (r >= 0.0):
+            continue  # a free slot
+        ww = 0.0
+        wd = 0.0
+        for c in range(d):
+            w = cc[k, c] - p[c]
+            ww += w * w
+            wd += w * (q[c] - p[c])
+        if math.sqrt(ww) - r > L:
+            continue
+        t = wd / dd
+        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+        e = 0.0
+        for c in range(d):
+            s = cc[k, c] - p[c] - t * (q[c] - p[c])
+            e += s * s
+        if e <= r * r:
+            return True
+    for k in range(pbr.shape[0]):
+        r = pbr[k]
+        if not (r >= 0.0):
+            continue
+        ww = 0.0
+        for c in range(d):
+            w = pbc[k, c] - p[c]
+            ww += w * w
+        if math.sqrt(ww) - r > L:
+            continue
+        lo, hi = 0.0, 1.0
+        out = False
+        for f in range(pn.shape[1]):
+            num = pbo[k, f]
+            den = 0.0
+            for c in range(d):
+                num -= pn[k, f, c] * p[c]
+                den += pn[k, f, c] * (q[c] - p[c])
+            if den < 0.0:
+                t = num / den
+                if t > lo:
+                    lo = t
+            elif den > 0.0:
+                t = num / den
+                if t < hi:
+                    hi = t
+            elif num < 0.0:
+                out = True
+                break
+        if not out and lo <= hi:
+            return True
+    return False
+
+
+@_NJ
+def point_in(O, x):
+    """True if the point lies in an obstacle (touching tolerance included)."""
+    cc, cr, pn, pbo, pbc, pbr = O
+    d = x.shape[0]
+    for k in range(cr.shape[0]):
+        r = cr[k]
+        if not (r >= 0.0):
+            continue
+        s = 0.0
+        for c in range(d):
+            t = x[c] - cc[k, c]
+            s += t * t
+        if s <= r * r:
+            return True
+    for k in range(pbr.shape[0]):
+        if not (pbr[k] >= 0.0):
+            continue
+        inside = True
+        for f in range(pn.shape[1]):
+            s = 0.0
+            for c in range(d):
+                s += pn[k, f, c] * x[c]
+            if not (s <= pbo[k, f]):
+                inside = False
+                break
+        if inside:
+            return True
+    return False
+
+
+# ====================================================================== Algorithms 2, 6, 7
+@_NJ
+def shrinking_ball_radius(st, prm):
+    n = st[0]
+    r = prm[2] * (math.log(1.0 + n) / n) ** (1.0 / st[6]) if n > 0 else INF
+    prm[3] = r if r < prm[0] else prm[0]
+    return prm[3]
+
+
+@_NJ
+def extend(S, P, G, O, st, prm, x, ids, dist, m):
+    """findParent over the free near set (ids[:m], dist[:m]) of x, insert, record neighbours.
+
+    Returns the new node, -1 when no parent was found, -2 when the pair store is full (nothing
+    changed: grow it and call again).
+    """
+    X, g, lmc, parent, nr_max, off, n0len, nr_head, nr_tail = S[0], S[1], S[2], S[3], S[4], S[5], S[6], S[7], S[8]
+    fid, fd = S[20], S[21]
+    pa, pb, pnext = P[0], P[1], P[2]
+    f = 0
+    for i in range(m):
+        u = ids[i]
+        if not segment_hits(O, x, X[u]):
+            fid[f] = u
+            fd[f] = dist[i]
+            f += 1
+    s = st[3]
+    if st[4] == 0:
+        ds = 0.0
+        for c in range(x.shape[0]):
+            t = X[s, c] - x[c]
+            ds += t * t
+        ds = math.sqrt(ds)
+        if ds <= prm[3] and not segment_hits(O, x, X[s]):
+            fid[f] = s
+            fd[f] = ds
+            f += 1
+    if f == 0:
+        return -1
+    if st[1] + f > pa.shape[0]:
+        return -2
+    best, k = INF, -1
+    for i in range(f):
+        c = fd[i] + lmc[fid[i]]
+        if c < best:
+            best, k = c, i
+    if k < 0:
+        return -1
+    v = st[0]
+    st[0] = v + 1
+    X[v] = x
+    g[v] = INF
+    lmc[v] = best
+    parent[v] = -1
+    nr_max[v] = 0.0
+    nr_head[v] = -1
+    nr_tail[v] = -1
+    S[9][v] = -1
+    S[12][v] = False
+    S[13][v] = -1
+    p = fid[k]
+    parent[v] = p
+    ch_add(S, p, v)
+    emax = S[22]
+    emax[v] = 0.0
+    k0 = st[1]
+    off[v] = k0
+    n0len[v] = f
+    for i in range(f):
+        u = fid[i]
+        j = k0 + i
+        pa[j] = v
+        pb[j] = u
+        pnext[j] = -1
+        P[3][j] = False
+        P[4][j] = False
+        if nr_tail[u] >= 0:
+            pnext[nr_tail[u]] = j
+        else:
+            nr_head[u] = j
+        nr_tail[u] = j
+        if fd[i] > nr_max[u]:
+            nr_max[u] = fd[i]
+        if fd[i] > emax[u]:
+            emax[u] = fd[i]
+        if fd[i] > emax[v]:
+            emax[v] = fd[i]
+    st[1] = k0 + f
+    grid_add(S, G, st, prm, v)
+    # new node: its in-neighbours are exactly N0-(v)
+    rewire_neighbors(S, P, st, prm, v)
+    g[v] = lmc[v]
+    if st[4] == 0 and parent[s] >= 0:
+        grid_add(S, G, st, prm, s)
+        st[4] = 1
+    return v
+
+
+@_NJ
+def step(S, P, G, O, st, prm, x, bot):
+    """One iteration of Algorithm 2 for the sample x; returns the new node, -1 (rejected) or -2."""
+    X, ids, dist = S[0], S[18], S[19]
+    r = shrinking_ball_radius(st, prm)
+    m = grid_near(S, G, st, prm, x, r, ids, dist)
+    if m == 0:
+        nn, dn = grid_nearest(S, G, st, prm, x)
+        if dn > prm[0]:
+            sc = prm[0] / dn
+            y = np.empty_like(x)
+            for c in range(x.shape[0]):
+                y[c] = X[nn, c] + (x[c] - X[nn, c]) * sc
+            x = y
+        m = grid_near(S, G, st, prm, x, r, ids, dist)
+        seen = False
+        for i in range(m):
+            if ids[i] == nn:
+                seen = True
+        if not seen:
+            ids[m] = nn
+            dist[m] = _dist2(X, nn, x)
+            m += 1
+    if point_in(O, x):
+        return -1
+    v = extend(S, P, G, O, st, prm, x, ids, dist, m)
+    if v >= 0:
+        reduce_inconsistency(S, P, st, prm, False, bot)
+    return v
+
+
+@_NJ
+def _dist2(X, a, x):
+    s = 0.0
+    for c in range(x.shape[0]):
+        t = X[a, c] - x[c]
+        s += t * t
+    return math.sqrt(s)
+
+
+@_NJ
+def grow(S, P, G, O, st, prm, pts, bot, pair_room):
+    """Run the main loop over the samples ``pts`` in order; stop early when fewer than
+    ``pair_room`` pairs are left or the node store is full.  Returns the samples consumed."""
+    cap = S[1].shape[0]
+    for j in range(pts.shape[0]):
+        if st[0] + 2 > cap or st[1] + pair_room > P[0].shape[0]:
+            return j
+        v = step(S, P, G, O, st, prm, pts[j], bot)
+        if v == -2:
+            return j
+    return pts.shape[0]
+
+
+# ====================================================================== reading the lists
+@_NJ
+def out_neighbors(S, P, v):
+    """N+(v): N0(v), then the running out-neighbours not culled."""
+    off, n0len, nr_head = S[5], S[6], S[7]
+    pa, pb, pnext, pcull = P[0], P[1], P[2], P[4]
+    out = S[18]
+    m = 0
+    for k in range(off[v], off[v] + n0len[v]):
+        out[m] = pb[k]
+        m += 1
+    k = nr_head[v]
+    while k >= 0:
+        if not pcull[k]:
+            out[m] = pa[k]
+            m += 1
+        k = pnext[k]
+    return out[:m].copy()
+
+
+@_NJ
+def in_neighbors(S, P, v):
+    """N-(v): the running in-neighbours, then N0(v) minus those that culled v."""
+    off, n0len, nr_head = S[5], S[6], S[7]
+    pa, pb, pnext, pcull = P[0], P[1], P[2], P[4]
+    out = S[18]
+    m = 0
+    k = nr_head[v]
+    while k >= 0:
+        out[m] = pa[k]
+        m += 1
+        k = pnext[k]
+    for k in range(off[v], off[v] + n0len[v]):
+        if not pcull[k]:
+            out[m] = pb[k]
+            m += 1
+    return out[:m].copy()
+
+
+@_NJ
+def running_pairs(S, P, v):
+    """The pair ids of v's running list (the newer nodes that chose v), in insertion order."""
+    pnext = P[2]
+    out = S[18]
+    m = 0
+    k = S[7][v]
+    while k >= 0:
+        out[m] = k
+        m += 1
+        k = pnext[k]
+    return out[:m].copy()
+
+
+@_NJ
+def pairs_of(S, P, nodes):
+    """Ids of the pairs with an end point in ``nodes`` (own N0 pairs, then running ones; may repeat)."""
+    off, n0len, nr_head = S[5], S[6], S[7]
+    pnext = P[2]
+    tot = 0
+    for v in nodes:
+        tot += n0len[v]
+        k = nr_head[v]
+        while k >= 0:
+            tot += 1
+            k = pnext[k]
+    out = np.empty(tot, dtype=np.int64)
+    m = 0
+    for v in nodes:
+        for k in range(off[v], off[v] + n0len[v]):
+            out[m] = k
+            m += 1
+        k = nr_head[v]
+        while k >= 0:
+            out[m] = k
+            m += 1
+            k = pnext[k]
+    return out
+
+
+@_NJ
+def children_of(S, v):
+    nxt = S[10]
+    m = 0
+    c = S[9][v]
+    while c >= 0:
+        m += 1
+        c = nxt[c]
+    out = np.empty(m, dtype=np.int64)
+    c = S[9][v]
+    m = 0
+    while c >= 0:
+        out[m] = c
+        m += 1
+        c = nxt[c]
+    return out
+
+
+@_NJ
+def detach_orphans(S, O):
+    """Lines 4-7 of Algorithm 9 on the tree's links: every orphan leaves its parent's children
+    (orphan parents' lists are dropped whole) and has no parent."""
+    parent, orph = S[3], S[12]
+    for v in O:
+        p = parent[v]
+        if p >= 0 and not orph[p]:
+            ch_remove(S, p, v)
+    for v in O:
+        S[9][v] = -1
+        S[10][v] = -1
+        S[11][v] = -1
+        parent[v] = -1
+
+
+@_NJ
+def attach(S, vs, ps):
+    """Make ps[i] the parent of vs[i] (vs parentless)."""
+    for i in range(vs.shape[0]):
+        S[3][vs[i]] = ps[i]
+        ch_add(S, ps[i], vs[i])
+
+
+# ====================================================================== obstacle events (Algorithms 11, 12)
+@_NJ
+def pairs_hit(S, P, G, st, prm, O1, c, rad, blocked_only):
+    """Ids of the pairs that the obstacle ``O1`` (the obstacle arrays of one shape) meets, among the
+    pairs at the nodes within ``rad`` of ``c`` (each pair once); with ``blocked_only`` only the
+    pairs already blocked."""
+    X, off, n0len, nr_head, emax = S[0], S[5], S[6], S[7], S[22]
+    pa, pb, pnext, pblk = P[0], P[1], P[2], P[3]
+    ids, dist = S[18], S[19]
+    R = rad - 0.5 * prm[0]  # the shape's bounding radius
+    m = grid_near(S, G, st, prm, c, rad, ids, dist)
+    out = np.empty(64, dtype=np.int64)
+    f = 0
+    for i in range(m):
+        w = ids[i]
+        dw = dist[i] - R
+        if dw > 0.5 * emax[w] + 1e-9 * (1.0 + rad):
+            continue  # no edge at w is long enough to reach the shape from here
+        for side in range(2):
+            k = off[w] if side == 0 else nr_head[w]
+            end = off[w] + n0len[w]
+            while (side == 0 and k < end) or (side == 1 and k >= 0):
+                z = pb[k] if side == 0 else pa[k]
+                s = 0.0
+                ll = 0.0
+                for q in range(c.shape[0]):
+                    t = X[z, q] - c[q]
+                    s += t * t
+                    t = X[z, q] - X[w, q]
+                    ll += t * t
+                # a pair is taken from its end nearer to the shape (ties: the smaller id), which is
+                # in the near set whenever the edge can meet the shape; an edge whose nearer end is
+                # farther than half its length from the shape's ball cannot meet it
+                dz = math.sqrt(s) - R
+                mine = dw < dz or (dw == dz and w < z)
+                if mine and (pblk[k] or not blocked_only) \
+                        and (dw <= 0.0 or 4.0 * dw * dw <= ll * (1.0 + 1e-9)):
+                    if segment_hits(O1, X[w], X[z]):
+                        if f == out.shape[0]:
+                            grown = np.empty(2 * f, dtype=np.int64)
+                            grown[:f] = out
+                            out = grown
+                        out[f] = k
+                        f += 1
+                k = k + 1 if side == 0 else pnext[k]
+    return out[:f].copy()
+
+
+@_NJ
+def pairs_hit_any(S, P, O, pids):
+    """For each pair id, whether some obstacle of ``O`` meets the edge."""
+    X, pa, pb = S[0], P[0], P[1]
+    out = np.zeros(pids.shape[0], dtype=np.bool_)
+    for i in range(pids.shape[0]):
+        out[i] = segment_hits(O, X[pa[pids[i]]], X[pb[pids[i]]])
+    return out
+
+
+@_NJ
+def cull_many(S, P, prm, ids):
+    for v in ids:
+        cull_neighbors(S, P, prm, v)
+
+
+@_NJ
+def update_and_queue(S, P, st, prm, ids):
+    """updateLMC of each node, then verifyQueue when it became inconsistent (else refresh its key)."""
+    g, lmc, qpos = S[1], S[2], S[13]
+    for v in ids:
+        update_lmc(S, P, prm, v)
+        if lmc[v] != g[v] or qpos[v] >= 0:
+            q_push_key(S, st, v)

@@ -1,0 +1,119 @@
+"""The compiled store of RRT^X against plain references: the queue against the reference heap, the
+node grid against brute force, the compiled segment tests against the vectorised ones in space."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from rrtqx.planning import _rrtx_kernel as K
+from rrtqx.planning.geometry import Box, ConvexPolytope, ObstacleSet, Sphere
+from rrtqx.planning.queue import IndexedHeap
+from rrtqx.planning.rrtx import RRTX
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from(["push", "pop", "remove"]), st.integers(2, 40), st.floats(0, 10)),
+                max_size=120))
+def test_compiled_queue_against_the_reference_heap(ops):
+    P = RRTX([[0, 10], [0, 10]], (1, 1), None, delta=1.0, rng=np.random.default_rng(0))
+    P.grow(200)
+    while P._Q:
+        P._Q.pop()
+    Q, ref = P._Q, IndexedHeap()
+    for op, v, k in ops:
+        v = v % P.n
+        if op == "push":
+            Q.push(v, (k, -k)); ref.push(v, (k, -k))
+        elif op == "remove":
+            assert Q.remove(v) == ref.remove(v)
+        elif ref:
+            top = ref.top_key()
+            assert Q.top_key() == top
+            a = Q.pop()
+            assert ref.key(a) == top  # the same item, up to ties of the key
+            ref.remove(a)
+        assert len(Q) == len(ref) and sorted(Q.items()) == sorted(ref.items())
+        assert Q.check() == []
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_grid_near_and_nearest_match_brute_force(d):
+    b = [[-50, 50]] * d
+    P = RRTX(b, [0.0] * d, None, rng=np.random.default_rng(d))
+    rng = np.random.default_rng(10 + d)
+    for n in (50, 2000, 8000):
+        P.grow_to(n)
+        X = P.coords
+        for x in rng.uniform(-60, 60, (40, d)):
+            for r in (0.3, 2.0, 17.0, 200.0):
+                ids, dist = P._near(x, r)
+                D = np.linalg.norm(X - x, axis=1)
+                assert sorted(ids.tolist()) == np.flatnonzero(D <= r).tolist()
+                assert np.allclose(dist, D[ids])
+            v, dv = K.grid_nearest(P._SS, P._G, P._st, P._prm, x)
+            assert np.isclose(dv, D.min()) and np.isclose(D[v], D.min())
+
+
+def test_compiled_segment_tests_in_space_through_churn():
+    rng = np.random.default_rng(5)
+
+    def shapes(tag, k):
+        out = []
+        for i in range(k):
+            c = rng.uniform(-20, 20, 3)
+            kind = i % 3
+            if kind == 0:
+                out.append(Sphere(f"{tag}{i}", c, float(rng.uniform(1, 5))))
+            elif kind == 1:
+                h = rng.uniform(1, 6, 3)
+                out.append(Box(f"{tag}{i}", c - h, c + h))
+            else:
+                out.append(ConvexPolytope(f"{tag}{i}", c + rng.normal(0, 3, (8, 3))))
+        return out
+
+    obs = shapes("a", 9)
+    S = ObstacleSet(obs, bounds=[[-30, 30]] * 3, reach=5.0)
+    for round_ in range(4):
+        O = (S._cc, S._cr, S._pn, S._pb, S._pbc, S._pbr)
+        p = rng.uniform(-25, 25, (400, 3))
+        q = p + rng.normal(0, 6, (400, 3))
+        assert np.array_equal(np.array([K.segment_hits(O, p[i], q[i]) for i in range(400)]), S.segments_hit(p, q))
+        assert np.array_equal(np.array([K.point_in(O, x) for x in p]), S.points_in(p))
+        for o in obs[:2]:
+            S.remove(o.id)
+        obs = obs[2:] + shapes(f"r{round_}_", 2)
+        for o in obs[-2:]:
+            S.add(o)
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_the_event_scan_finds_every_edge_the_shape_meets(d):
+    """The obstacle events test only the edges near the shape (with a length prefilter); they must
+    find exactly the edges that a test of every edge finds."""
+    from rrtqx.planning.geometry import Circle, ConvexPolygon, regular_polygon
+    from rrtqx.planning.rrtx_events import _single
+
+    P = RRTX([[-20, 20]] * d, [0.0] * d, None, rng=np.random.default_rng(d))
+    P.grow_to(6000)
+    rng = np.random.default_rng(40 + d)
+    k = np.arange(P._npairs)
+    a, b = P._pa[k], P._pb[k]
+    for i in range(30):
+        c = rng.uniform(-22, 22, d)
+        r = float(rng.uniform(0.05, 3.0))
+        if d == 2 and i % 2:
+            o = ConvexPolygon(f"p{i}", regular_polygon(int(rng.integers(3, 8)), r, phase=float(rng.uniform())) + c)
+        elif d == 2:
+            o = Circle(f"c{i}", c, r)
+        elif i % 2:
+            h = rng.uniform(0.05, 3.0, 3)
+            o = Box(f"b{i}", c - h, c + h)
+        else:
+            o = Sphere(f"s{i}", c, r)
+        want = np.flatnonzero(o.segments_hit(P._X[a], P._X[b]))
+        got = np.sort(P._pairs_hit(o))
+        assert np.array_equal(got, want), (i, len(got), len(want))
+        assert np.array_equal(K.pairs_hit_any(P._SS, P._PP, _single(o, d), k), o.segments_hit(P._X[a], P._X[b]))
