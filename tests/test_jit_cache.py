@@ -64,6 +64,17 @@ def test_the_closed_loop_drivers_declare_their_kernels():
         assert isinstance(stamp, tuple) and stamp[1] == source_fingerprint(mods)
 
 
+def test_the_planner_kernels_declare_the_modules_they_call():
+    from rrtqx._jit import source_fingerprint
+    from rrtqx.planning import _kernel_grid, _kernel_queue, _kernel_segments
+    from rrtqx.planning import _rrtx_kernel as K
+
+    mods = [_kernel_queue, _kernel_grid, _kernel_segments]
+    for disp in (K.grow, K.extend, K.reduce_inconsistency, K.pairs_hit, K.update_and_queue):
+        stamp = disp._cache._cache_file._source_stamp
+        assert isinstance(stamp, tuple) and stamp[1] == source_fingerprint(mods)
+
+
 SCRIPT = """
 from rrtqx.scenario import load_scenario
 from rrtqx.game import run_game

@@ -2,7 +2,7 @@
 
 Every mutant is a textual edit of one source file in a temporary copy of ``rrtqx``,
 ``rrtqx_verify`` and ``proofs_checks`` (the checkout is never touched). The quick report runs on the
-copy (``PYTHONPATH`` first, a fresh numba cache) over the sections that hold the checks meant to
+copy (``PYTHONPATH`` first, one numba cache that the copies share, see ``shared``) over the sections that hold the checks meant to
 catch it, and must exit 1 naming at least one of them. An unmutated copy over the same kind of
 sections exits 0, so a failure is the mutant's doing, not the copying's.
 """
@@ -59,7 +59,7 @@ MUTANTS = {
                                           "c = self.world.clearance(self.x[:2]) - self.nav.robot_radius",
                                           "c = self.world.clearance(self.x[:2]) - self.nav.robot_radius + 0.5",
                                           "navigation", ("navigation.clearance_geometry",)),
-    "segment_test_one_end_only": Mutant("rrtqx/planning/_rrtx_kernel.py",
+    "segment_test_one_end_only": Mutant("rrtqx/planning/_kernel_segments.py",
                                         "        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)\n",
                                         "        t = 0.0 * t\n", "planner", ("planner.edges",)),
     "rrtx_removal_skips_the_orphans": Mutant("rrtqx/planning/rrtx_events.py",
@@ -76,8 +76,19 @@ MUTANTS = {
 }
 
 
+@pytest.fixture(scope="module")
+def shared(tmp_path_factory) -> Path:
+    """One place for every copy, and one numba cache: a copy always lives at the same path, so the
+    compiled code of the files a mutant leaves alone is reused (numba keys its cache by the source
+    file's path and stamp, and ``cached_njit`` by the dependencies' sources), while the mutated
+    file, and whatever declares it as a dependency, is compiled afresh."""
+    return tmp_path_factory.mktemp("mutants")
+
+
 def _copy(tmp: Path) -> Path:
     dst = tmp / "pkg"
+    if dst.exists():
+        shutil.rmtree(dst)
     for name in PACKAGES:
         shutil.copytree(ROOT / name, dst / name, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
     return dst
@@ -86,6 +97,8 @@ def _copy(tmp: Path) -> Path:
 def _report(tmp: Path, pkg: Path, sections: str) -> tuple[int, dict, str]:
     env = {**os.environ, "PYTHONPATH": str(pkg), "NUMBA_CACHE_DIR": str(tmp / "numba-cache")}
     out = tmp / "out"
+    if out.exists():
+        shutil.rmtree(out)
     r = subprocess.run([sys.executable, "-m", "rrtqx_verify.cli", "report", "--quick", "--seed", "0", "--sections",
                         sections, "--out", str(out)], capture_output=True, text=True, env=env, cwd=tmp, timeout=900)
     rep = json.loads((out / "report.json").read_text()) if (out / "report.json").exists() else {}
@@ -93,22 +106,22 @@ def _report(tmp: Path, pkg: Path, sections: str) -> tuple[int, dict, str]:
 
 
 @pytest.mark.slow
-def test_the_unmutated_copy_passes(tmp_path):
-    rc, rep, err = _report(tmp_path, _copy(tmp_path), "proofs,planner,navigation")
+def test_the_unmutated_copy_passes(shared):
+    rc, rep, err = _report(shared, _copy(shared), "proofs,planner,navigation")
     assert rc == 0, err[-2000:]
     assert rep["summary"]["failed"] == 0 and rep["summary"]["checks"] >= 10
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(MUTANTS))
-def test_mutant_is_caught_by_the_quick_report(name, tmp_path):
+def test_mutant_is_caught_by_the_quick_report(name, shared):
     m = MUTANTS[name]
-    pkg = _copy(tmp_path)
+    pkg = _copy(shared)
     f = pkg / m.path
     text = f.read_text()
     assert text.count(m.old) == 1, f"{name}: the mutated text must occur exactly once in {m.path}"
     f.write_text(text.replace(m.old, m.new))
-    rc, rep, err = _report(tmp_path, pkg, m.sections)
+    rc, rep, err = _report(shared, pkg, m.sections)
     failed = {c["id"] for c in rep.get("checks", []) if c["verdict"] == "FAIL"}
     assert rc == 1, (name, err[-2000:])
     assert failed & set(m.caught_by), (name, sorted(failed))

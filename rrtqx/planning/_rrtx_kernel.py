@@ -1,10 +1,12 @@
 """The compiled hot path of RRT^X: the node store's procedures as numba functions over flat arrays.
 
 One implementation of cull (Algorithm 3), rewire (4), reduceInconsistency (5), the parent search
-and insertion (2, 6), the shrinking ball (7), verifyQueue (13), updateLMC (14) and makeParentOf,
-with the queue, a grid of the nodes for near and nearest queries and the exact segment tests of
-:mod:`rrtqx.planning.geometry`.  The Python methods of :class:`rrtqx.planning.rrtx.RRTX` call these
-(event repair included); the main loop runs here for whole blocks of samples.
+and insertion (2, 6), the shrinking ball (7), updateLMC (14) and makeParentOf, with the queue
+(:mod:`~rrtqx.planning._kernel_queue`), a grid of the nodes for near and nearest queries
+(:mod:`~rrtqx.planning._kernel_grid`) and the exact segment tests of :mod:`rrtqx.planning.geometry`
+(:mod:`~rrtqx.planning._kernel_segments`), which the cache of every function here depends on.  The
+Python methods of :class:`rrtqx.planning.rrtx.RRTX` call these (event repair included); the main loop
+runs here for whole blocks of samples.
 
 The store, as the tuples the functions take (built by :class:`rrtqx.planning.rrtx_store.Store`):
 
@@ -42,113 +44,14 @@ import math
 import numpy as np
 
 from rrtqx._jit import cached_njit
+from rrtqx.planning import _kernel_grid, _kernel_queue, _kernel_segments
+from rrtqx.planning._kernel_grid import grid_add, grid_fill, grid_near, grid_nearest  # noqa: F401
+from rrtqx.planning._kernel_queue import key_less, q_pop, q_push, q_push_key, q_remove  # noqa: F401
+from rrtqx.planning._kernel_segments import point_in, segment_hits  # noqa: F401
 
 INF = math.inf
 
-_NJ = cached_njit(deps=())
-
-
-# ====================================================================== queue (Algorithms 13, 5)
-@_NJ
-def _less(a1, a2, b1, b2):
-    return a1 < b1 or (a1 == b1 and a2 < b2)
-
-
-@_NJ
-def q_up(S, i):
-    qpos, heap, k1, k2 = S[13], S[14], S[15], S[16]
-    v = heap[i]
-    while i > 0:
-        j = (i - 1) >> 1
-        u = heap[j]
-        if not _less(k1[v], k2[v], k1[u], k2[u]):
-            break
-        heap[i] = u
-        qpos[u] = i
-        i = j
-    heap[i] = v
-    qpos[v] = i
-
-
-@_NJ
-def q_down(S, st, i):
-    qpos, heap, k1, k2 = S[13], S[14], S[15], S[16]
-    n = st[2]
-    v = heap[i]
-    while True:
-        c = 2 * i + 1
-        if c >= n:
-            break
-        u = heap[c]
-        if c + 1 < n:
-            w = heap[c + 1]
-            if _less(k1[w], k2[w], k1[u], k2[u]):
-                c += 1
-                u = w
-        if not _less(k1[u], k2[u], k1[v], k2[v]):
-            break
-        heap[i] = u
-        qpos[u] = i
-        i = c
-    heap[i] = v
-    qpos[v] = i
-
-
-@_NJ
-def q_push(S, st, v, a, b):
-    """Insert v with key (a, b), or update its key (verifyQueue)."""
-    qpos, heap, k1, k2 = S[13], S[14], S[15], S[16]
-    i = qpos[v]
-    if i >= 0:
-        lower = _less(a, b, k1[v], k2[v])
-        higher = _less(k1[v], k2[v], a, b)
-        k1[v] = a
-        k2[v] = b
-        if lower:
-            q_up(S, i)
-        elif higher:
-            q_down(S, st, i)
-        return
-    i = st[2]
-    st[2] = i + 1
-    heap[i] = v
-    k1[v] = a
-    k2[v] = b
-    q_up(S, i)
-
-
-@_NJ
-def q_push_key(S, st, v):
-    """verifyQueue with the current key (min(g, lmc), g)."""
-    g, l = S[1][v], S[2][v]
-    q_push(S, st, v, g if g < l else l, g)
-
-
-@_NJ
-def q_remove(S, st, v):
-    qpos, heap, k1, k2 = S[13], S[14], S[15], S[16]
-    i = qpos[v]
-    if i < 0:
-        return False
-    qpos[v] = -1
-    n = st[2] - 1
-    st[2] = n
-    if i < n:
-        last = heap[n]
-        heap[i] = last
-        qpos[last] = i
-        if _less(k1[last], k2[last], k1[v], k2[v]):
-            q_up(S, i)
-        else:
-            q_down(S, st, i)
-    return True
-
-
-@_NJ
-def q_pop(S, st):
-    v = S[14][0]
-    q_remove(S, st, v)
-    return v
+_NJ = cached_njit(deps=(_kernel_queue, _kernel_grid, _kernel_segments))
 
 
 # ====================================================================== children, makeParentOf
@@ -307,7 +210,7 @@ def reduce_inconsistency(S, P, st, prm, full, b):
         if not full:
             t = heap[0]
             bk1 = g[b] if g[b] < lmc[b] else lmc[b]
-            if not (_less(k1[t], k2[t], bk1, g[b]) or lmc[b] != g[b] or g[b] == INF or qpos[b] >= 0):
+            if not (key_less(k1[t], k2[t], bk1, g[b]) or lmc[b] != g[b] or g[b] == INF or qpos[b] >= 0):
                 break
         v = q_pop(S, st)
         pops += 1
@@ -316,199 +219,6 @@ def reduce_inconsistency(S, P, st, prm, full, b):
             rewire_neighbors(S, P, st, prm, v)
         g[v] = lmc[v]
     return pops
-
-
-# ====================================================================== the node grid
-@_NJ
-def _cell_axis(prm, st, x, k):
-    i = int(math.floor((x - prm[5 + k]) / prm[4]))
-    m = st[7 + k]
-    return 0 if i < 0 else (m - 1 if i >= m else i)
-
-
-@_NJ
-def grid_add(S, G, st, prm, v):
-    X, nxt = S[0], S[17]
-    c = 0
-    for k in range(st[6]):
-        c = c * st[7 + k] + _cell_axis(prm, st, X[v, k], k)
-    nxt[v] = G[c]
-    G[c] = v
-
-
-@_NJ
-def grid_fill(S, G, st, prm, ids):
-    G[:] = -1
-    for v in ids:
-        grid_add(S, G, st, prm, v)
-
-
-@_NJ
-def _cell_range(prm, st, x, r, k):
-    return _cell_axis(prm, st, x[k] - r, k), _cell_axis(prm, st, x[k] + r, k)
-
-
-@_NJ
-def grid_near(S, G, st, prm, x, r, out_ids, out_d):
-    """The indexed nodes within r of x (written to out_ids, out_d); returns their count."""
-    X, nxt = S[0], S[17]
-    d = st[6]
-    i0, i1 = _cell_range(prm, st, x, r, 0)
-    j0, j1 = _cell_range(prm, st, x, r, 1)
-    l0, l1 = (_cell_range(prm, st, x, r, 2) if d == 3 else (0, 0))
-    ny = st[8]
-    nz = st[9] if d == 3 else 1
-    r2 = r * r
-    m = 0
-    for i in range(i0, i1 + 1):
-        for j in range(j0, j1 + 1):
-            for l in range(l0, l1 + 1):
-                v = G[(i * ny + j) * nz + l]
-                while v >= 0:
-                    s = 0.0
-                    for c in range(d):
-                        t = X[v, c] - x[c]
-                        s += t * t
-                    if s <= r2:
-                        out_ids[m] = v
-                        out_d[m] = math.sqrt(s)
-                        m += 1
-                    v = nxt[v]
-    return m
-
-
-@_NJ
-def grid_nearest(S, G, st, prm, x):
-    """The indexed node nearest to x and its distance (-1, inf if none): rings of cells outwards."""
-    X, nxt = S[0], S[17]
-    d = st[6]
-    h = prm[4]
-    ci = np.zeros(3, dtype=np.int64)
-    for k in range(d):
-        ci[k] = _cell_axis(prm, st, x[k], k)
-    nx, ny = st[7], st[8]
-    nz = st[9] if d == 3 else 1
-    best, bv = INF, -1
-    ring = 0
-    top = max(nx, ny, nz)
-    while ring <= top:
-        for i in range(max(ci[0] - ring, 0), min(ci[0] + ring, nx - 1) + 1):
-            for j in range(max(ci[1] - ring, 0), min(ci[1] + ring, ny - 1) + 1):
-                for l in range(max(ci[2] - ring, 0), min(ci[2] + ring, nz - 1) + 1):
-                    if max(abs(i - ci[0]), abs(j - ci[1]), abs(l - ci[2])) != ring:
-                        continue
-                    v = G[(i * ny + j) * nz + l]
-                    while v >= 0:
-                        s = 0.0
-                        for c in range(d):
-                            t = X[v, c] - x[c]
-                            s += t * t
-                        if s < best:
-                            best, bv = s, v
-                        v = nxt[v]
-        # every cell beyond this ring is at least ring * h away from x
-        if bv >= 0 and math.sqrt(best) <= ring * h:
-            break
-        ring += 1
-    return bv, math.sqrt(best)
-
-
-# ====================================================================== exact segment tests
-@_NJ
-def segment_hits(O, p, q):
-    """True if the closed segment [p, q] meets an obstacle (the tests of rrtqx.planning.geometry)."""
-    cc, cr, pn, pbo, pbc, pbr = O
-    d = p.shape[0]
-    dd = 0.0
-    for c in range(d):
-        t = q[c] - p[c]
-        dd += t * t
-    L = math.sqrt(dd)
-    if dd < 1e-300:
-        dd = 1e-300
-    for k in range(cr.shape[0]):
-        r = cr[k]
-        if not (r >= 0.0):
-            continue  # a free slot
-        ww = 0.0
-        wd = 0.0
-        for c in range(d):
-            w = cc[k, c] - p[c]
-            ww += w * w
-            wd += w * (q[c] - p[c])
-        if math.sqrt(ww) - r > L:
-            continue
-        t = wd / dd
-        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-        e = 0.0
-        for c in range(d):
-            s = cc[k, c] - p[c] - t * (q[c] - p[c])
-            e += s * s
-        if e <= r * r:
-            return True
-    for k in range(pbr.shape[0]):
-        r = pbr[k]
-        if not (r >= 0.0):
-            continue
-        ww = 0.0
-        for c in range(d):
-            w = pbc[k, c] - p[c]
-            ww += w * w
-        if math.sqrt(ww) - r > L:
-            continue
-        lo, hi = 0.0, 1.0
-        out = False
-        for f in range(pn.shape[1]):
-            num = pbo[k, f]
-            den = 0.0
-            for c in range(d):
-                num -= pn[k, f, c] * p[c]
-                den += pn[k, f, c] * (q[c] - p[c])
-            if den < 0.0:
-                t = num / den
-                if t > lo:
-                    lo = t
-            elif den > 0.0:
-                t = num / den
-                if t < hi:
-                    hi = t
-            elif num < 0.0:
-                out = True
-                break
-        if not out and lo <= hi:
-            return True
-    return False
-
-
-@_NJ
-def point_in(O, x):
-    """True if the point lies in an obstacle (touching tolerance included)."""
-    cc, cr, pn, pbo, pbc, pbr = O
-    d = x.shape[0]
-    for k in range(cr.shape[0]):
-        r = cr[k]
-        if not (r >= 0.0):
-            continue
-        s = 0.0
-        for c in range(d):
-            t = x[c] - cc[k, c]
-            s += t * t
-        if s <= r * r:
-            return True
-    for k in range(pbr.shape[0]):
-        if not (pbr[k] >= 0.0):
-            continue
-        inside = True
-        for f in range(pn.shape[1]):
-            s = 0.0
-            for c in range(d):
-                s += pn[k, f, c] * x[c]
-            if not (s <= pbo[k, f]):
-                inside = False
-                break
-        if inside:
-            return True
-    return False
 
 
 # ====================================================================== Algorithms 2, 6, 7
