@@ -119,27 +119,31 @@ from rrtqx.game import learner_config
 from rrtqx.plant import LinearPlant
 from rrtqx.planning.rrtx import RRTX
 from rrtqx.scenario import Scenario
+from rrtqx.planning.geometry import grown
 from rrtqx.world import World, random_forest
+from rrtqx.world_city import random_city
 
 __all__ = ["kinodynamic_distance", "augmentation_radius", "augment", "navigate", "NavigationResult",
            "absolute_hold_input"]
 
 
-def kinodynamic_distance(xbar0, xbar) -> np.ndarray:
+def kinodynamic_distance(xbar0, xbar, dim: int = 2) -> np.ndarray:
     """The kinodynamic distance (7), ``|xbar_0 x xbar| / D_0`` on the position components.
 
     Parameters
     ----------
     xbar0 : array_like (..., n)
-        Error state at the start of the BVP (n >= 2; components 0, 1 are the positions).
+        Error state at the start of the BVP (n >= dim; components 0 .. dim-1 are the positions).
     xbar : array_like (..., n)
         Current error state.
+    dim : {2, 3}
+        Positions in the plane or in space.
 
     Returns
     -------
     ndarray
-        Distance in the plane from the position to the line through ``x_r`` along ``xbar0``
-        (0 where ``xbar0`` has zero position).
+        Distance from the position to the line through ``x_r`` along ``xbar0`` (the norm of the
+        cross product in space), 0 where ``xbar0`` has zero position.
 
     References
     ----------
@@ -147,8 +151,12 @@ def kinodynamic_distance(xbar0, xbar) -> np.ndarray:
     """
     a = np.asarray(xbar0, float)
     b = np.asarray(xbar, float)
-    cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-    d0 = np.hypot(a[..., 0], a[..., 1])
+    if dim == 3:
+        cross = np.linalg.norm(np.cross(a[..., :3], b[..., :3]), axis=-1)
+        d0 = np.linalg.norm(a[..., :3], axis=-1)
+    else:
+        cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+        d0 = np.hypot(a[..., 0], a[..., 1])
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(d0 > 0, np.abs(cross) / np.where(d0 > 0, d0, 1.0), 0.0)
 
@@ -172,19 +180,23 @@ def augmentation_radius(d_kin: float, step: float, margin: float = 0.0) -> float
 
 
 def augment(obstacle, radius: float, p_kin: int):
-    """The augmented obstacle (8): Minkowski sum with a ``p_kin``-gon circumscribing the disc.
+    """The augmented obstacle (8): in the plane the Minkowski sum with a ``p_kin``-gon circumscribing
+    the disc; in space a shape that contains the sum with the ball (a box grown by the radius on
+    every side, :func:`rrtqx.planning.geometry.grown`).
 
     Parameters
     ----------
-    obstacle : ConvexPolygon
+    obstacle : ConvexPolygon, or Box (and the other shapes of space)
     radius : float
         Augmentation radius (>= D_rob^kin).
     p_kin : int
-        Vertices of the regular polygon.
+        Vertices of the regular polygon (the plane).
     """
     if radius <= 0:
         return obstacle
-    return obstacle.minkowski_regular(p_kin, radius, circumscribed=True)
+    if hasattr(obstacle, "minkowski_regular"):
+        return obstacle.minkowski_regular(p_kin, radius, circumscribed=True)
+    return grown(obstacle, radius)
 
 
 def absolute_hold_input(A, B, x_r) -> np.ndarray:
@@ -291,7 +303,10 @@ class _Navigator:
                 r = scenario.world.endpoint_jitter * math.sqrt(rng_end.uniform())
                 a = rng_end.uniform(0, 2 * math.pi)
                 x[:2] += r * np.array([math.cos(a), math.sin(a)])
-        self.goal_xy = self.x_goal[:2].copy()
+        self.pd = pd = len(scenario.world.bounds) if world is None else len(world.bounds)
+        self.goal_xy = self.x_goal[:pd].copy()
+        if world is None and scenario.world.kind == "city":
+            world = random_city(scenario.world, self.x_start[:pd], self.goal_xy, rng_world)
         self.world = world if world is not None else random_forest(scenario.world, self.x_start[:2], self.goal_xy,
                                                                    rng_world, horizon=nav.max_time)
         self.bounds = np.asarray(self.world.bounds, float)
@@ -314,9 +329,11 @@ class _Navigator:
         self.bvp_records: list[dict] = []
         self.failure: str | None = None
         self.bound = DIVERGENCE_FACTOR * max(1.0, float(np.max(np.abs(self.bounds))))
-        self.extent = float(np.hypot(*(self.bounds[:, 1] - self.bounds[:, 0])))
+        self.extent = float(np.linalg.norm(self.bounds[:, 1] - self.bounds[:, 0]))
         self.hist: dict[str, list] = {"t": [], "x": [], "y": [], "clearance": [], "d_rob": [], "paths": [],
-                                      "bvp_starts": [], "trajectory": [self.x_start[:2].copy()]}
+                                      "bvp_starts": [], "trajectory": [self.x_start[:pd].copy()]}
+        if pd == 3:
+            self.hist["z"] = []
         self.plan_wall = 0.0
         self._plan(rng_plan)
 
@@ -328,10 +345,10 @@ class _Navigator:
 
     def _plan(self, rng_plan) -> None:
         nav, ps = self.nav, self.ps
-        self.known: dict = dict(self.world.perceive(self.x_start[:2], nav.perception_radius))
+        self.known: dict = dict(self.world.perceive(self.x_start[:self.pd], nav.perception_radius))
         self.perceived_ids = set(self.known)
         self.aug_r = self._inflation()
-        self.planner = RRTX(self.bounds, self.goal_xy, self.x_start[:2], delta=ps.delta, epsilon=ps.epsilon,
+        self.planner = RRTX(self.bounds, self.goal_xy, self.x_start[:self.pd], delta=ps.delta, epsilon=ps.epsilon,
                             rng=rng_plan, obstacles=[augment(o, self.aug_r, ps.p_kin) for o in self.known.values()])
         self.planner.grow_to(ps.initial_nodes)
         extra = 0
@@ -349,7 +366,7 @@ class _Navigator:
 
     def robot_xy(self) -> np.ndarray:
         """The rover's position, clipped to the world (the planner's robot)."""
-        return np.clip(self.x[:2], self.bounds[:, 0], self.bounds[:, 1])
+        return np.clip(self.x[:self.pd], self.bounds[:, 0], self.bounds[:, 1])
 
     def sync_target(self, force: bool = False, reason: str = "replan") -> None:
         """After a planner change: count a replan, and switch the BVP when v_bot moved (``reason`` ends the old one)."""
@@ -365,7 +382,7 @@ class _Navigator:
             if self.record:
                 self.hist["paths"].append((self.t, path.copy()))
         self.last_path = path
-        if len(path) >= 2 and (force or not np.allclose(path[1], self.x_r[:2], atol=1e-12)):
+        if len(path) >= 2 and (force or not np.allclose(path[1], self.x_r[:self.pd], atol=1e-12)):
             self.switch_bvp(path[1], reason)
 
     def perceive_and_replan(self) -> None:
@@ -427,8 +444,8 @@ class _Navigator:
 
     def measure_truth(self) -> float:
         """The world's scheduled changes, and the true clearance (distance minus the robot radius)."""
-        self.world.advance(self.t, self.x[:2])
-        c = self.world.clearance(self.x[:2]) - self.nav.robot_radius
+        self.world.advance(self.t, self.x[:self.pd])
+        c = self.world.clearance(self.x[:self.pd]) - self.nav.robot_radius
         self.min_clear = min(self.min_clear, c)
         if c <= 0.0:
             self.stats["collision_steps"] += 1
@@ -439,7 +456,7 @@ class _Navigator:
     # -- lines 8-13: kinodynamic distance (7) and augmentation (8) ---------------------------------
     def augment_obstacles(self) -> float:
         """Update D_rob^kin; when the augmentation radius grows, inflate every known tree and replan."""
-        drob = float(kinodynamic_distance(self.xbar0, self.xbar))
+        drob = float(kinodynamic_distance(self.xbar0, self.xbar, self.pd))
         if drob > self.d_kin:
             self.d_kin = drob
             r_new = self._inflation()
@@ -476,18 +493,18 @@ class _Navigator:
                 self.close_bvp("reached")
                 return True
             self.stats["reached"] += 1
-            _advance_waypoint(self.planner, self.x_r[:2], self.robot_xy())
+            _advance_waypoint(self.planner, self.x_r[:self.pd], self.robot_xy())
             self.sync_target(force=True, reason="reached")
         elif self.t_bvp >= self.p.T - 1e-9:
             self.stats["timeouts"] += 1
             if self.target_goal:
-                self.switch_bvp(self.x_r[:2].copy(), "timeout", keep_d0=True)
+                self.switch_bvp(self.x_r[:self.pd].copy(), "timeout", keep_d0=True)
             else:
                 before = self.bvp["index"]
-                _advance_waypoint(self.planner, self.x_r[:2], self.robot_xy())
+                _advance_waypoint(self.planner, self.x_r[:self.pd], self.robot_xy())
                 self.sync_target(force=True, reason="timeout")
                 if self.bvp["index"] == before:  # no path to proceed on: a new BVP to the same waypoint
-                    self.switch_bvp(self.x_r[:2].copy(), "timeout", keep_d0=True)
+                    self.switch_bvp(self.x_r[:self.pd].copy(), "timeout", keep_d0=True)
         return False
 
     # -- switch BVP -----------------------------------------------------------------------------------
@@ -515,7 +532,7 @@ class _Navigator:
         self.close_bvp(reason)
         n = self.p.n
         self.x_r = np.zeros(n)
-        self.x_r[:2] = target_xy
+        self.x_r[:self.pd] = target_xy
         self.xbar = self.x - self.x_r
         self.xbar0 = self.xbar.copy()
         if not keep_d0:
@@ -529,7 +546,7 @@ class _Navigator:
                     "cost": 0.0, "u_energy": 0.0, "ff_energy": 0.0}
         self.stats["bvps"] += 1
         if self.record:
-            self.hist["bvp_starts"].append((self.t, self.x[0], self.x[1], float(target_xy[0]), float(target_xy[1])))
+            self.hist["bvp_starts"].append((self.t, *self.x[:self.pd].tolist(), *map(float, target_xy)))
 
     def step(self) -> bool:
         """Lines 5-20 once; True when the goal is reached."""
@@ -546,10 +563,12 @@ class _Navigator:
             return False
         self.perceive_and_replan()
         if self.record:
-            self.hist["trajectory"].append(self.x[:2].copy())
+            self.hist["trajectory"].append(self.x[:self.pd].copy())
         if self.record and int(round(self.t / self.dt)) % self.rec_stride == 0:
             for k_, v in (("t", self.t), ("x", self.x[0]), ("y", self.x[1]), ("clearance", c), ("d_rob", drob)):
                 self.hist[k_].append(v)
+            if self.pd == 3:
+                self.hist["z"].append(self.x[2])
         if self.bvp is None:
             return False
         return self.evaluate_rho()
@@ -639,7 +658,7 @@ def _result(nv: _Navigator, reached: bool, time_to_goal, wall: float) -> Navigat
         min_inter_event_time=(st["min_iet"] if ev else None), max_kinodynamic_distance=float(nv.d_kin),
         augmentation_radius=float(nv.aug_r), bvps=st["bvps"], bvp_timeouts=st["timeouts"],
         waypoints_reached=st["reached"], no_path_events=st["nopath"],
-        final_distance_to_goal=float(np.hypot(*(nv.x[:2] - nv.goal_xy))), obstacles_perceived=len(nv.perceived_ids),
+        final_distance_to_goal=float(np.linalg.norm(nv.x[:nv.pd] - nv.goal_xy)), obstacles_perceived=len(nv.perceived_ids),
         world_changes=nv.world.changes, world_deferred=nv.world.deferred, start=nv.x_start.tolist(),
         goal=nv.x_goal.tolist(), dynamics=nv.dyn, controller=nv.ctl.name,
         status=("ok" if nv.failure is None else "diverged" if nv.failure.startswith("diverged") else "blocked"),
@@ -650,7 +669,7 @@ def _result(nv: _Navigator, reached: bool, time_to_goal, wall: float) -> Navigat
         bvp_records=recs, learner=nv.ctl.diagnostics(),
         timing={"wall_time_s": wall, "planning_wall_time_s": nv.plan_wall,
                 "real_time_factor": (nv.t / wall if wall > 0 else None)},
-        history={k_: (np.asarray(v) if k_ in ("t", "x", "y", "clearance", "d_rob", "trajectory") else v)
+        history={k_: (np.asarray(v) if k_ in ("t", "x", "y", "z", "clearance", "d_rob", "trajectory") else v)
                  for k_, v in nv.hist.items()} if nv.record else {},
         planner=nv.planner if nv.record else None, world=nv.world if nv.record else None,
         known=dict(nv.known) if nv.record else {})

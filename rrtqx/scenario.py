@@ -36,7 +36,10 @@ A scenario holds the game of the paper and everything a run needs around it. The
     ``endpoint_jitter`` (Monte-Carlo trials move start and goal by up to this much),
     ``dynamic`` (``"static"``, ``"vanish"`` or ``"move"``), ``dynamic_fraction``,
     ``mean_present``, ``mean_absent`` (mean holding times of the random schedules, seconds)
-    and ``move_distance``.
+    and ``move_distance``.  ``kind = "city"`` draws a 3-D city of box buildings instead
+    (:mod:`rrtqx.world_city`): ``bounds`` (3x2), ``blocks`` (per side), ``street_width``,
+    ``building_height`` ``[lo, hi]``, ``footprint_fill`` ``[lo, hi]`` (fractions of a block's free
+    side) and ``clear_radius``; the navigation's first three state components are then positions.
 ``[planner]``
     RRT^X and the augmentation (8): ``delta``, ``epsilon``, ``initial_nodes`` (grown before the
     rover moves), ``samples_per_second`` (samples drawn per simulated second while moving),
@@ -257,6 +260,11 @@ _SCHEMA: dict[str, dict[str, tuple[Callable[[Any], Any], Any]]] = {
         "mean_present": (_POSITIVE, 15.0),
         "mean_absent": (_POSITIVE, 10.0),
         "move_distance": (_NONNEG, 8.0),
+        "kind": (_choice("forest", "city"), "forest"),
+        "blocks": (_integer(1), 5),
+        "street_width": (_POSITIVE, 8.0),
+        "building_height": (_range(lo=0.1), (8.0, 35.0)),
+        "footprint_fill": (_range(lo=0.01), (0.6, 1.0)),
     },
     "planner": {
         "delta": (_POSITIVE, 5.0),
@@ -356,6 +364,11 @@ class WorldSpec:
     mean_present: float = 15.0
     mean_absent: float = 10.0
     move_distance: float = 8.0
+    kind: str = "forest"
+    blocks: int = 5
+    street_width: float = 8.0
+    building_height: tuple = (8.0, 35.0)
+    footprint_fill: tuple = (0.6, 1.0)
 
 
 @dataclass(frozen=True)
@@ -555,13 +568,22 @@ def parse_scenario(raw: Mapping[str, Any], origin: str = "scenario", name: str =
                                     goal=state_vector("navigation", "goal"), **rest)
         if n < 2:
             raise fail("navigation", f"expected a state with planar positions (n >= 2); found n = {n}")
+        pd = len(np.asarray(parsed.get("world", {}).get("bounds", [[0, 1], [0, 1]])))
+        if n < pd:
+            raise fail("navigation", f"expected a state with {pd} position components (n >= {pd}); found n = {n}")
         if nv["dt"] > problem.T:
             raise fail("navigation.dt", f"expected a step no longer than the horizon {problem.T:g}; found {nv['dt']:g}")
     world = WorldSpec()
     if "world" in parsed:
         w = dict(parsed["world"])
         b = np.asarray(w["bounds"], float)
-        if b.shape != (2, 2) or not np.all(b[:, 1] > b[:, 0]):
+        if w["kind"] == "city":
+            if b.shape != (3, 2) or not np.all(b[:, 1] > b[:, 0]):
+                raise fail("world.bounds", f"expected [[xmin, xmax], [ymin, ymax], [zmin, zmax]] with min < max "
+                                           f"for a city; found {b.tolist()}")
+            if w["footprint_fill"][1] > 1.0:
+                raise fail("world.footprint_fill", f"expected fractions <= 1; found {list(w['footprint_fill'])}")
+        elif b.shape != (2, 2) or not np.all(b[:, 1] > b[:, 0]):
             raise fail("world.bounds", f"expected [[xmin, xmax], [ymin, ymax]] with min < max; found {b.tolist()}")
         w["bounds"] = b
         world = WorldSpec(**w)

@@ -15,7 +15,7 @@ import numpy as np
 
 from rrtqx.io import atomic_write_bytes
 
-__all__ = ["save_figure3", "save_figure4", "save_figure5"]
+__all__ = ["save_figure3", "save_figure3_space", "save_figure4", "save_figure5"]
 
 
 def _plt():
@@ -44,6 +44,9 @@ def save_figure3(result, path) -> None:
     path : str or path-like
         PNG destination.
     """
+    if result.planner.dim == 3:
+        save_figure3_space(result, path)
+        return
     plt = _plt()
     from matplotlib.patches import Circle as MCircle, Polygon as MPolygon
 
@@ -76,6 +79,51 @@ def save_figure3(result, path) -> None:
                  f"(augmentation {r_aug:.2f}, {p_kin}-gon), t={s['sim_time']:.1f}s, replans={s['replans']}",
                  fontsize=9)
     ax.legend(loc="lower left", fontsize=8)
+    _save(fig, path)
+
+
+def _box_faces(lo, hi) -> list:
+    x0, y0, z0 = lo
+    x1, y1, z1 = hi
+    c = np.array([[x0, y0, z0], [x1, y0, z0], [x1, y1, z0], [x0, y1, z0],
+                  [x0, y0, z1], [x1, y0, z1], [x1, y1, z1], [x0, y1, z1]])
+    return [c[[0, 1, 2, 3]], c[[4, 5, 6, 7]], c[[0, 1, 5, 4]], c[[2, 3, 7, 6]], c[[1, 2, 6, 5]], c[[0, 3, 7, 4]]]
+
+
+def save_figure3_space(result, path) -> None:
+    """Figure 3 in space (the city): the buildings, the RRT^X path at the start and its replans, the
+    flown trajectory, and beside it the true clearance over time."""
+    plt = _plt()
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    h = result.history
+    fig = plt.figure(figsize=(13, 6), dpi=110)
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    faces = [f for o in result.world.present.values() for f in _box_faces(o.lo, o.hi)]
+    ax.add_collection3d(Poly3DCollection(faces, facecolor="#1f3b8c", edgecolor="#0b1740", linewidths=0.2,
+                                         alpha=0.35))
+    for _, pth in h["paths"][1:]:
+        ax.plot(pth[:, 0], pth[:, 1], pth[:, 2], color="0.5", alpha=0.3, linewidth=0.7)
+    if h.get("initial_path") is not None:
+        ip = h["initial_path"]
+        ax.plot(ip[:, 0], ip[:, 1], ip[:, 2], color="black", linewidth=1.4, label="RRT^X path (start)")
+    tr = np.asarray(h["trajectory"], float)
+    ax.plot(tr[:, 0], tr[:, 1], tr[:, 2], color="red", linewidth=1.8, label="flown trajectory")
+    b = result.planner.bounds
+    ax.set_xlim(b[0]); ax.set_ylim(b[1]); ax.set_zlim(b[2])
+    ax.set_box_aspect(tuple(b[:, 1] - b[:, 0]))
+    ax.set_xlabel("x"); ax.set_ylabel("y"); ax.set_zlabel("z")
+    ax.legend(loc="upper left", fontsize=8)
+    s = result.summary()
+    ax.set_title(f"reached={s['reached_goal']} collisions={s['collisions']} min clearance={s['min_clearance']:.2f}\n"
+                 f"D_rob^kin={s['max_kinodynamic_distance']:.2f} (boxes grown by {h['aug_radius']:.2f}), "
+                 f"t={s['sim_time']:.1f}s, replans={s['replans']}", fontsize=9)
+    ax2 = fig.add_subplot(1, 2, 2)
+    ax2.plot(h["t"], h["clearance"], color="red", linewidth=0.9)
+    ax2.axhline(0.0, color="black", linewidth=0.8)
+    ax2.set_xlabel("time [s]")
+    ax2.set_ylabel("distance to the nearest building minus the radius")
+    ax2.set_ylim(bottom=min(0.0, float(np.min(h["clearance"])) if len(h["clearance"]) else 0.0) - 0.2)
     _save(fig, path)
 
 
