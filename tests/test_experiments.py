@@ -26,6 +26,23 @@ def _strip(out):
     return out
 
 
+def _blas_env(_):
+    import os
+
+    return os.environ.get("OPENBLAS_NUM_THREADS")
+
+
+def test_process_workers_share_the_cores_among_their_blas_threads(monkeypatch):
+    import os
+
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    per = str(max(1, (os.cpu_count() or 1) // 2))
+    assert map_tasks(_blas_env, range(2), executor="process", workers=2) == [per, per]
+    assert "OPENBLAS_NUM_THREADS" not in os.environ  # the parent's environment is left as it was
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "3")  # a user's setting wins
+    assert map_tasks(_blas_env, range(2), executor="process", workers=2) == ["3", "3"]
+
+
 def test_map_tasks_order_and_errors():
     assert map_tasks(_square, range(5), executor="serial") == [0, 1, 4, 9, 16]
     assert map_tasks(_square, range(5), executor="process", workers=2) == [0, 1, 4, 9, 16]

@@ -55,6 +55,8 @@ def register(subparsers) -> None:
     p.add_argument("--controller", choices=("learner", "zero"), default="learner",
                    help="the scenario's learner (default) or zero control (the oracle: rrtqx-verify navigate)")
     p.add_argument("--plot", metavar="FIG3.png", help="write the Figure 3 plot")
+    p.add_argument("--robots", type=int, default=None, metavar="K",
+                   help="fly K vehicles (2-8) through one city, each with its own planner and learner (uam-city)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=run_navigate)
 
@@ -69,6 +71,7 @@ def register(subparsers) -> None:
     m.add_argument("--seed", type=int, default=0)
     m.add_argument("--controller", choices=("learner", "zero"), default="learner")
     m.add_argument("--plot", metavar="FIG4.png", help="write the Figure 4 plot")
+    m.add_argument("--robots", type=int, default=None, metavar="K", help="fleet trials of K vehicles (uam-city)")
     m.add_argument("--json", action="store_true")
     m.set_defaults(func=run_montecarlo_cmd)
 
@@ -103,6 +106,8 @@ def run_navigate(args) -> int:
 
     _check_seed(args.seed)
     sc = with_dynamic(load_scenario(args.scenario), args.dynamic)
+    if args.robots is not None:
+        return _run_fleet(args, sc)
     bar = _bar(None, "sim s", "navigate")
     try:
         r = navigate(sc, args.seed, dynamics=args.dynamics, record=bool(args.plot), progress=bar.update,
@@ -151,6 +156,8 @@ def run_montecarlo_cmd(args) -> int:
     _pos_int("--trials", args.trials)
     _pos_int("--workers", args.workers)
     sc = with_dynamic(load_scenario(args.scenario), args.dynamic)
+    if args.robots is not None:
+        return _run_fleet_montecarlo(args, sc)
     bar = _bar(args.trials, "trial", "montecarlo")
     try:
         out = run_montecarlo(sc, args.trials, args.seed, executor=args.executor, workers=args.workers,
@@ -173,6 +180,62 @@ def run_montecarlo_cmd(args) -> int:
     if tt["collision_free"] < tt["trials"] or tt["reached_goal"] < tt["trials"]:
         print(f"rrtqx montecarlo {sc.name}: {tt['trials'] - tt['collision_free']} of {tt['trials']} trials collide, "
               f"{tt['trials'] - tt['reached_goal']} do not reach the goal", file=sys.stderr)
+        return EXIT_FINDING
+    return EXIT_OK
+
+
+def _run_fleet(args, sc) -> int:
+    """``rrtqx navigate SCENARIO --robots K``."""
+    from rrtqx.fleet import navigate_fleet
+
+    r = navigate_fleet(sc, args.seed, args.robots, controller=args.controller, record=bool(args.plot))
+    out = {"scenario": sc.name, "seed": args.seed}
+    out.update(r.summary())
+    if args.plot:
+        from rrtqx.experiments.plots import save_fleet_figure
+
+        save_fleet_figure(r, args.plot)
+    if args.json:
+        print_json(out)
+    else:
+        print(f"{sc.name} seed {args.seed}, {out['robots']} vehicles ({args.controller}): reached {out['reached']}/"
+              f"{out['robots']} building_collisions={out['building_collisions']} fleet_collisions="
+              f"{out['fleet_collisions']} min_clearance={out['min_clearance']:.3f} min_separation="
+              f"{out['min_separation']:.3f} sim={out['sim_time']:.1f}s wall={out['timing']['wall_time_s']:.2f}s "
+              f"real_time_factor={out['timing']['real_time_factor']:.1f}")
+    bad = [f"vehicle {j}: {m}" for j, v in enumerate(out["vehicles"]) if (m := _navigation_finding(v))]
+    if out["fleet_collisions"]:
+        bad.insert(0, f"{out['fleet_collisions']} vehicle-vehicle collision(s), minimum separation "
+                      f"{out['min_separation']:.3g}")
+    if bad:
+        print(f"rrtqx navigate {sc.name} --robots {args.robots}: {'; '.join(bad)}", file=sys.stderr)
+        return EXIT_FINDING
+    return EXIT_OK
+
+
+def _run_fleet_montecarlo(args, sc) -> int:
+    """``rrtqx montecarlo SCENARIO --robots K --trials N``."""
+    from rrtqx.experiments.montecarlo import run_fleet_montecarlo
+
+    bar = _bar(args.trials, "trial", "montecarlo")
+    try:
+        out = run_fleet_montecarlo(sc, args.trials, args.robots, args.seed, executor=args.executor,
+                                   workers=args.workers, scheduler=args.scheduler, progress=bar.update,
+                                   controller=args.controller)
+    finally:
+        bar.close()
+    tt = out["totals"]
+    if args.json:
+        print_json(out)
+    else:
+        print(f"{sc.name}: {tt['trials']} trials of {tt['robots']} vehicles, collision_free {tt['collision_free']}, "
+              f"all reached {tt['all_reached']}, per-vehicle reach {[round(s, 3) for s in tt['vehicle_reach_share']]}, "
+              f"min_separation {tt['min_separation']:.3f}, min_clearance {tt['min_clearance']:.3f}, "
+              f"min real-time factor {tt['min_real_time_factor']:.1f}, wall {out['timing']['wall_time_s']:.1f}s")
+    if tt["collision_free"] < tt["trials"] or min(tt["vehicle_reach_share"]) < 0.98:
+        print(f"rrtqx montecarlo {sc.name} --robots {tt['robots']}: {tt['trials'] - tt['collision_free']} of "
+              f"{tt['trials']} trials collide; the least per-vehicle reach share is "
+              f"{min(tt['vehicle_reach_share']):.3f} (target 0.98)", file=sys.stderr)
         return EXIT_FINDING
     return EXIT_OK
 

@@ -20,7 +20,7 @@ from rrtqx.experiments.executors import map_tasks
 from rrtqx.navigation import navigate
 from rrtqx.scenario import Scenario
 
-__all__ = ["run_trial", "run_montecarlo", "with_dynamic"]
+__all__ = ["run_trial", "run_montecarlo", "run_fleet_trial", "run_fleet_montecarlo", "with_dynamic"]
 
 #: Fields of a navigation summary kept in a trial row.
 ROW_FIELDS = ("reached_goal", "collisions", "collision_steps", "min_clearance", "time_to_goal", "replans",
@@ -122,3 +122,62 @@ def run_montecarlo(scenario: Scenario, trials: int, seed: int = 0, *, executor: 
     if histories is not None:
         out["histories"] = histories
     return out
+
+
+#: Fields of a fleet summary kept in a fleet trial row.
+FLEET_FIELDS = ("robots", "all_reached", "reached", "building_collisions", "fleet_collisions", "min_separation",
+                "min_clearance", "sim_time")
+
+
+def run_fleet_trial(task: tuple) -> dict:
+    """One fleet trial: ``task = (scenario, index, seed_sequence, robots, controller)``; returns a row with
+    the fleet's fields and the per-vehicle rows (``vehicles``)."""
+    from rrtqx.fleet import navigate_fleet
+
+    scenario, index, ss, robots, controller = task
+    s = navigate_fleet(scenario, ss, robots, controller=controller).summary()
+    row: dict[str, Any] = {"trial": index}
+    row.update({k: s[k] for k in FLEET_FIELDS})
+    row["vehicles"] = [{k: v[k] for k in ROW_FIELDS} for v in s["vehicles"]]
+    row["timing"] = s["timing"]
+    return row
+
+
+def run_fleet_montecarlo(scenario: Scenario, trials: int, robots: int, seed: int = 0, *, executor: str = "process",
+                         workers: int = 2, scheduler: str | None = None,
+                         progress: Callable[[int], None] | None = None, controller="learner") -> dict:
+    """``trials`` fleet runs (:func:`rrtqx.fleet.navigate_fleet`), trial i on the i-th child seed.
+
+    Returns
+    -------
+    dict
+        ``trials`` (rows), ``totals``: ``trials``, ``collision_free`` (no vehicle-building and no
+        vehicle-vehicle collision), ``all_reached`` (every vehicle reached its goal),
+        ``vehicle_reach_share`` (per vehicle index, the share of trials in which it reached its goal),
+        ``min_separation``, ``min_clearance``, ``min_real_time_factor``; and ``timing``.
+    """
+    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
+        raise ParameterError(f"--trials: expected a positive integer; found {trials!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ParameterError(f"--seed: expected a non-negative integer; found {seed!r}")
+    wall0 = time.perf_counter()
+    children = np.random.SeedSequence(seed).spawn(trials)
+    tasks = [(scenario, i, children[i], robots, controller) for i in range(trials)]
+    rows = map_tasks(run_fleet_trial, tasks, executor=executor, workers=workers, scheduler=scheduler,
+                     progress=progress)
+    timing = [r.pop("timing") for r in rows]
+    totals = {
+        "trials": trials, "robots": robots,
+        "collision_free": sum(1 for r in rows if r["building_collisions"] == 0 and r["fleet_collisions"] == 0),
+        "all_reached": sum(1 for r in rows if r["all_reached"]),
+        "vehicle_reach_share": [sum(r["vehicles"][j]["reached_goal"] for r in rows) / trials for j in range(robots)],
+        "building_collisions": int(sum(r["building_collisions"] for r in rows)),
+        "fleet_collisions": int(sum(r["fleet_collisions"] for r in rows)),
+        "min_separation": float(min(r["min_separation"] for r in rows)),
+        "min_clearance": float(min(r["min_clearance"] for r in rows)),
+        "min_real_time_factor": float(min(t["real_time_factor"] for t in timing)),
+    }
+    return {"scenario": scenario.name, "seed": seed, "robots": robots, "totals": totals, "trials": rows,
+            "timing": {"wall_time_s": time.perf_counter() - wall0, "executor": executor, "workers": workers,
+                       "trial_wall_time_s": [t["wall_time_s"] for t in timing],
+                       "trial_real_time_factor": [t["real_time_factor"] for t in timing]}}

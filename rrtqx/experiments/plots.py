@@ -15,7 +15,7 @@ import numpy as np
 
 from rrtqx.io import atomic_write_bytes
 
-__all__ = ["save_figure3", "save_figure3_space", "save_figure4", "save_figure5"]
+__all__ = ["save_figure3", "save_figure3_space", "save_fleet_figure", "save_figure4", "save_figure5"]
 
 
 def _plt():
@@ -124,6 +124,46 @@ def save_figure3_space(result, path) -> None:
     ax2.set_xlabel("time [s]")
     ax2.set_ylabel("distance to the nearest building minus the radius")
     ax2.set_ylim(bottom=min(0.0, float(np.min(h["clearance"])) if len(h["clearance"]) else 0.0) - 0.2)
+    _save(fig, path)
+
+
+def save_fleet_figure(fleet, path) -> None:
+    """A fleet run (:class:`rrtqx.fleet.FleetResult`, recorded): the buildings and every vehicle's
+    flown trajectory in 3-D; beside it each vehicle's clearance to the buildings and the least
+    vehicle-vehicle separation over time."""
+    plt = _plt()
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    v0 = fleet.vehicles[0]
+    fig = plt.figure(figsize=(13, 6), dpi=110)
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    faces = [f for o in v0.world.city.present.values() for f in _box_faces(o.lo, o.hi)]
+    ax.add_collection3d(Poly3DCollection(faces, facecolor="#1f3b8c", edgecolor="#0b1740", linewidths=0.2,
+                                         alpha=0.3))
+    ax2 = fig.add_subplot(1, 2, 2)
+    for j, v in enumerate(fleet.vehicles):
+        tr = np.asarray(v.history["trajectory"], float)
+        line, = ax.plot(tr[:, 0], tr[:, 1], tr[:, 2], linewidth=1.6, label=f"vehicle {j}")
+        ax.scatter(*tr[0], color=line.get_color(), marker="o", s=20)
+        ax.scatter(*tr[-1], color=line.get_color(), marker="*", s=60)
+        ax2.plot(v.history["t"], v.history["clearance"], color=line.get_color(), linewidth=0.8,
+                 label=f"vehicle {j}: clearance to buildings")
+    ax2.plot(fleet.history["t"], fleet.history["separation"], color="black", linewidth=1.0,
+             label="least vehicle-vehicle separation")
+    ax2.axhline(0.0, color="red", linewidth=0.8)
+    b = v0.planner.bounds
+    ax.set_xlim(b[0]); ax.set_ylim(b[1]); ax.set_zlim(b[2])
+    ax.set_box_aspect(tuple(b[:, 1] - b[:, 0]))
+    ax.set_xlabel("x"); ax.set_ylabel("y"); ax.set_zlabel("z")
+    ax.legend(loc="upper left", fontsize=7)
+    s = fleet.summary()
+    ax.set_title(f"{s['robots']} vehicles: reached {s['reached']}, building collisions {s['building_collisions']}, "
+                 f"vehicle collisions {s['fleet_collisions']}", fontsize=9)
+    ax2.set_xlabel("time [s]")
+    ax2.set_ylabel("distance minus the radii")
+    ax2.set_yscale("symlog", linthresh=1.0)
+    ax2.legend(fontsize=7)
+    ax2.set_title(f"min clearance {s['min_clearance']:.2f}, min separation {s['min_separation']:.2f}", fontsize=9)
     _save(fig, path)
 
 

@@ -1,0 +1,158 @@
+"""The report's uam-city section: Algorithm 1 in a 3-D city, one vehicle beside zero control and the
+oracle, its clearance against independent geometry, and fleets of four vehicles.
+
+Checks (they gate the report):
+
+- ``navigation.uam-city``: the consistent learner's flights (the targets of rover-di: no collision,
+  >= 98 % reach the goal, gain error <= 0.10 from BVP 5, total cost within 1.15x the oracle's);
+- ``navigation.uam-city.clearance_geometry``: the reported minimum clearance of one recorded flight
+  against the distance of the flown polyline (chords included, five points a chord) to the true
+  buildings, computed by projection onto each box (not the city's own distance);
+- ``navigation.uam-city.fleet``: fleets of four vehicles (``rrtqx montecarlo uam-city --robots 4``):
+  no vehicle-building or vehicle-vehicle collision in any trial, every vehicle reaches its goal in
+  >= 98 % of the trials, every trial at least 5x real time.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from proofs_checks.common import CheckResult as Check
+from rrtqx.scenario import load_scenario
+
+__all__ = ["UAM_TRIALS", "uam_city_section", "uam_city_markdown", "polyline_clearance_to_boxes"]
+
+#: (single-vehicle trials per controller, fleet trials) per mode
+UAM_TRIALS = {"quick": (2, 2), "full": (20, 20)}
+#: the fleet's targets
+FLEET_ROBOTS, FLEET_REACH, FLEET_REAL_TIME = 4, 0.98, 5.0
+
+
+def polyline_clearance_to_boxes(points: np.ndarray, boxes, per_chord: int = 5) -> float:
+    """Least distance from the polyline through ``points`` (sampled ``per_chord`` times a chord) to
+    the boxes, by projection onto each box."""
+    p = np.asarray(points, float)
+    t = np.linspace(0.0, 1.0, per_chord)[:, None, None]
+    dense = (p[:-1][None] + t * (p[1:] - p[:-1])[None]).reshape(-1, p.shape[1])
+    return min((float(np.linalg.norm(dense - np.clip(dense, o.lo, o.hi), axis=1).min()) for o in boxes),
+               default=float("inf"))
+
+
+def _clearance_check(sc, seed: int, out_dir: Path | None) -> tuple[Check, str | None]:
+    from rrtqx.navigation import navigate
+
+    r = navigate(sc, seed)
+    tr = np.asarray(r.history["trajectory"], float)
+    boxes = list(r.world.present.values())
+    fig = None
+    if out_dir is not None:
+        from rrtqx.experiments.plots import save_figure3_space
+
+        fig = "uam-city-flight.png"
+        save_figure3_space(r, str(out_dir / fig))
+    if tr.shape[0] < 2 or not boxes:
+        return Check(id="navigation.uam-city.clearance_geometry", reference="Algorithm 1 in space",
+                     claim="the reported clearance is the true one", measured=None, threshold=None, verdict="FAIL",
+                     evidence="evaluated nothing: no trajectory or no building"), fig
+    truth = polyline_clearance_to_boxes(tr, boxes) - r.robot_radius
+    seg = float(np.max(np.linalg.norm(np.diff(tr, axis=0), axis=1)))
+    gap = r.min_clearance - truth
+    ok = -1e-9 <= gap <= seg + 1e-9
+    return Check(id="navigation.uam-city.clearance_geometry", reference="Algorithm 1 in space",
+                 claim="the reported minimum clearance is the distance of the flown polyline to the true buildings",
+                 measured=gap, threshold=[0.0, seg], verdict="PASS" if ok else "FAIL",
+                 evidence=(f"{tr.shape[0]} positions, {len(boxes)} buildings: projected distance of the polyline minus "
+                           f"the radius {truth:.6g}, reported {r.min_clearance:.6g} (measured at the samples, so at most "
+                           f"the longest step {seg:.3g} above)")), fig
+
+
+def _fleet_check(sc, trials: int, seed: int, out_dir: Path | None) -> tuple[Check, dict, str | None]:
+    from rrtqx.experiments.montecarlo import run_fleet_montecarlo
+
+    out = run_fleet_montecarlo(sc, trials, FLEET_ROBOTS, seed, executor="process", workers=2)
+    tt = out["totals"]
+    fails = []
+    if tt["collision_free"] < trials:
+        fails.append(f"{trials - tt['collision_free']} of {trials} trials collide (buildings "
+                     f"{tt['building_collisions']}, vehicles {tt['fleet_collisions']})")
+    if min(tt["vehicle_reach_share"]) < FLEET_REACH:
+        fails.append(f"a vehicle reaches its goal in {min(tt['vehicle_reach_share']):.3f} of the trials (< {FLEET_REACH})")
+    if tt["min_real_time_factor"] < FLEET_REAL_TIME:
+        fails.append(f"a trial ran {tt['min_real_time_factor']:.2f}x real time (< {FLEET_REAL_TIME:g}x)")
+    fig = None
+    if out_dir is not None:
+        from rrtqx.experiments.plots import save_fleet_figure
+        from rrtqx.fleet import navigate_fleet
+
+        fig = "uam-city-fleet.png"
+        save_fleet_figure(navigate_fleet(sc, seed, FLEET_ROBOTS, record=True), str(out_dir / fig))
+    check = Check(id="navigation.uam-city.fleet", reference="Algorithm 1 in space, several vehicles",
+                  claim=(f"{FLEET_ROBOTS} vehicles, each with its own RRT^X and online learner, never touch a building "
+                         f"or each other, each reaches its goal in >= 98 % of the trials, at >= 5x real time"),
+                  measured=[f"{tt['collision_free']}/{trials}", min(tt["vehicle_reach_share"]),
+                            tt["min_real_time_factor"]],
+                  threshold=["all", FLEET_REACH, FLEET_REAL_TIME], verdict="FAIL" if fails else "PASS",
+                  evidence="; ".join(fails) or f"rrtqx montecarlo uam-city --robots {FLEET_ROBOTS} --trials {trials}")
+    return check, tt, fig
+
+
+def uam_city_section(rep, out_dir: Path | None, seed: int, mode: str) -> None:
+    """Run the section's checks and record its numbers in ``rep.sections["uam_city"]``."""
+    from rrtqx_verify.navcheck import CONTROLLERS, run_navigation_check
+
+    sc = load_scenario("uam-city")
+    n1, nf = UAM_TRIALS[mode]
+    t0 = time.perf_counter()
+    res = run_navigation_check(sc, CONTROLLERS, n1, seed, executor="process", workers=2)
+    v = res["verdict"]
+    L = res["learner"]["totals"]
+    rep.checks.append(Check(
+        id="navigation.uam-city", reference="Algorithm 1 in space with the consistent learner (uam-city)",
+        claim=("the consistent learner flies uam-city online from zero knowledge: no collision, the goal reached, "
+               "gain error <= 0.10 from BVP 5, total cost within 1.15x the oracle's"),
+        measured=[f"{L['collision_free']}/{L['trials']}", f"{L['reached_goal']}/{L['trials']}",
+                  res["learner"]["gain_error_by_bvp"]["median_from_bvp"], res.get("cost_ratio_learner_to_oracle")],
+        threshold=["all", ">= 98 %", 0.10, 1.15], verdict="PASS" if v["holds"] else "FAIL",
+        evidence="; ".join(v["failures"]) or f"rrtqx-verify navigate uam-city --trials {n1}"))
+    check, fig1 = _clearance_check(sc, seed, out_dir)
+    rep.checks.append(check)
+    fcheck, ftot, fig2 = _fleet_check(sc, nf, seed, out_dir)
+    rep.checks.append(fcheck)
+    rep.timing["uam_city"] = time.perf_counter() - t0
+    rep.sections["uam_city"] = {"trials": n1, "totals": {c: res[c]["totals"] for c in CONTROLLERS},
+                                "gain_error_by_bvp": res["learner"]["gain_error_by_bvp"],
+                                "cost_ratio_learner_to_oracle": res.get("cost_ratio_learner_to_oracle"),
+                                "zero_does_as_well": res.get("zero_does_as_well"), "verdict": v,
+                                "fleet": ftot, "figures": [f for f in (fig1, fig2) if f]}
+
+
+def uam_city_markdown(sec: dict, fmt) -> list[str]:
+    """The section in report.md."""
+    L = ["## Urban air mobility in 3-D: uam-city (Algorithm 1 in space, one vehicle and fleets)", ""]
+    L.append(f"{sec['trials']} seeded cities; the same cities, endpoints and disturbance for every controller.")
+    L.append("")
+    L.append("| controller | reached | collision-free | min clearance | mean time to goal | game cost | input energy |")
+    L.append("|---|---|---|---|---|---|---|")
+    for c, t in sec["totals"].items():
+        L.append(f"| {c} | {t['reached_goal']}/{t['trials']} | {t['collision_free']}/{t['trials']} | "
+                 f"{fmt(t['min_clearance'])} | {fmt(t['mean_time_to_goal'])} | {fmt(t['total_cost'])} | "
+                 f"{fmt(t['input_energy'])} |")
+    L.append("")
+    g = sec["gain_error_by_bvp"]
+    L.append(f"- Learner's gain error: median {fmt(g['median_from_bvp'])} from BVP {g['from_bvp']} on; total cost "
+             f"{fmt(sec['cost_ratio_learner_to_oracle'])} times the oracle's.")
+    if sec.get("zero_does_as_well"):
+        L.append("- **Zero control does as well as the learner.**")
+    f = sec["fleet"]
+    L.append(f"- Fleets of {f['robots']} vehicles, {f['trials']} trials: {f['collision_free']} collision-free, every "
+             f"vehicle reached in {f['all_reached']}, per-vehicle reach {[round(s, 3) for s in f['vehicle_reach_share']]}, "
+             f"least separation {fmt(f['min_separation'])}, least clearance {fmt(f['min_clearance'])}, least real-time "
+             f"factor {fmt(f['min_real_time_factor'])}.")
+    L.append("")
+    for fig in sec.get("figures", []):
+        L.append(f"![{fig}]({fig})")
+        L.append("")
+    return L

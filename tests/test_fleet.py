@@ -1,0 +1,90 @@
+"""Several vehicles in one city (rrtqx.fleet): endpoints, the others as moving spheres, and flights
+that never bring two vehicles or a vehicle and a building into contact."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from rrtqx.fleet import MIN_TRIP, SPHERE_QUANTUM, Fleet, FleetView, fleet_endpoints, navigate_fleet
+from rrtqx.scenario import load_scenario
+from rrtqx.world_city import City
+
+
+@pytest.fixture(scope="module")
+def sc():
+    return load_scenario("uam-city")
+
+
+@pytest.mark.parametrize("k", [2, 4, 8])
+def test_endpoints_are_distinct_street_crossings(sc, k):
+    ends = fleet_endpoints(sc, k, np.random.default_rng(k))
+    pts = [tuple(p[:2]) for pair in ends for p in pair]
+    assert len(set(pts)) == 2 * k
+    for a, b in ends:
+        assert np.linalg.norm(a[:2] - b[:2]) >= MIN_TRIP and np.all(a[3:] == 0) and np.all(b[3:] == 0)
+
+
+def test_the_others_are_spheres_of_their_reach(sc):
+    fleet = Fleet(3, [np.zeros(6), np.array([10.0, 0, 10, 0, 0, 0]), np.array([40.0, 0, 10, 0, 0, 0])], 0.5, 0.1)
+    view = FleetView(City(sc.world.bounds, {}), fleet, 0)
+    fleet.move(1, np.array([10.0, 0.0, 10.0, 3.0, 4.0, 0.0]))
+    seen = view.perceive(np.zeros(3), 20.0)
+    assert set(seen) == {"vehicle1"}  # vehicle 2 is beyond the perception radius, vehicle 0 is the viewer
+    s = seen["vehicle1"]
+    assert np.allclose(s.center, [10, 0, 10]) and np.isclose(s.radius, 0.5 + 5.0 * 0.1 + SPHERE_QUANTUM)
+    fleet.move(1, np.array([10.1, 0.0, 10.0, 3.0, 4.0, 0.0]))  # less than the quantum: the same sphere
+    assert view.perceive(np.zeros(3), 20.0)["vehicle1"] is s
+    fleet.move(1, np.array([10.0 + SPHERE_QUANTUM, 0.0, 10.0, 3.0, 4.0, 0.0]))
+    assert view.perceive(np.zeros(3), 20.0)["vehicle1"] is not s
+
+
+def _parked_on_the_route(sc, monkeypatch):
+    """An empty city; vehicle 0 flies corner to corner; vehicle 1 hovers at the point that vehicle 0,
+    blind to it, flies through 15 m after its start (found by a first blind run with vehicle 1 far away)."""
+    import rrtqx.fleet as fleet_mod
+
+    monkeypatch.setattr(fleet_mod, "random_city", lambda spec, s, g, rng: City(spec.bounds, {}))
+    a = (np.array([-30.0, -30.0, 10.0, 0, 0, 0]), np.array([30.0, 30.0, 10.0, 0, 0, 0]))
+    far = np.array([45.0, -45.0, 38.0, 0, 0, 0])
+    with monkeypatch.context() as m:
+        m.setattr(Fleet, "spheres", lambda self, i: {})
+        r = navigate_fleet(sc, 0, 2, endpoints=[a, (far, far.copy())], record=True)
+    tr = np.asarray(r.vehicles[0].history["trajectory"], float)
+    arc = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(tr, axis=0), axis=1))]
+    p = np.r_[tr[np.searchsorted(arc, 15.0)], 0.0, 0.0, 0.0]
+    return [a, (p, p.copy())]
+
+
+def test_a_vehicle_avoids_one_hovering_on_its_route(sc, monkeypatch):
+    ends = _parked_on_the_route(sc, monkeypatch)
+    r = navigate_fleet(sc, 0, 2, endpoints=ends).summary()
+    assert r["all_reached"] and r["fleet_collisions"] == 0 and r["building_collisions"] == 0
+    assert r["min_separation"] > 0.0
+
+
+def test_a_blind_vehicle_flies_into_one_hovering_on_its_route(sc, monkeypatch):
+    """The check can fail: without the others' spheres the same flight collides."""
+    ends = _parked_on_the_route(sc, monkeypatch)
+    monkeypatch.setattr(Fleet, "spheres", lambda self, i: {})
+    r = navigate_fleet(sc, 0, 2, endpoints=ends).summary()
+    assert r["fleet_collisions"] > 0 and r["min_separation"] <= 0.0
+
+
+def test_a_fleet_run_is_deterministic_per_seed(sc):
+    a = navigate_fleet(sc, 11, 3).summary()
+    b = navigate_fleet(sc, 11, 3).summary()
+    for k in ("reached", "fleet_collisions", "building_collisions", "min_separation", "min_clearance", "sim_time"):
+        assert a[k] == b[k], k
+    assert a["reached"] == 3 and a["fleet_collisions"] == 0 and a["building_collisions"] == 0
+
+
+@pytest.mark.parametrize("argv, field", [(["navigate", "uam-city", "--robots", "1"], "--robots"),
+                                         (["navigate", "rover-di", "--robots", "2"], "--robots"),
+                                         (["montecarlo", "uam-city", "--robots", "9", "--trials", "1"], "--robots")])
+def test_bad_fleet_requests_are_usage_errors(argv, field):
+    r = subprocess.run([sys.executable, "-m", "rrtqx.cli", *argv], capture_output=True, text=True)
+    assert r.returncode == 2 and field in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
