@@ -25,8 +25,9 @@ from rrtqx.scenario import load_scenario
 
 __all__ = ["UAM_TRIALS", "uam_city_section", "uam_city_markdown", "polyline_clearance_to_boxes"]
 
-#: (single-vehicle trials per controller, fleet trials) per mode
-UAM_TRIALS = {"quick": (2, 2), "full": (20, 20)}
+#: (single-vehicle trials per controller, fleet trials) per mode; the learner-to-oracle cost ratio of one trial
+#: ranges 1.01-1.30 over 20 seeds (1.12 pooled), so the quick report pools six
+UAM_TRIALS = {"quick": (6, 2), "full": (20, 20)}
 #: the fleet's targets
 FLEET_ROBOTS, FLEET_REACH, FLEET_REAL_TIME = 4, 0.98, 5.0
 

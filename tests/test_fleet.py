@@ -88,3 +88,20 @@ def test_a_fleet_run_is_deterministic_per_seed(sc):
 def test_bad_fleet_requests_are_usage_errors(argv, field):
     r = subprocess.run([sys.executable, "-m", "rrtqx.cli", *argv], capture_output=True, text=True)
     assert r.returncode == 2 and field in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def _strip_timing(out: dict) -> dict:
+    out = dict(out)
+    out.pop("timing")
+    out["trials"] = [{k: v for k, v in r.items() if k != "timing"} for r in out["trials"]]
+    return out
+
+
+def test_fleet_trials_are_the_same_on_every_executor(sc):
+    from rrtqx.experiments.montecarlo import run_fleet_montecarlo
+
+    runs = [run_fleet_montecarlo(sc, 2, 2, 4, executor=e, workers=2) for e in ("serial", "process", "dask")]
+    want = _strip_timing(runs[0])
+    for r in runs[1:]:
+        assert _strip_timing(r) == want
+    assert want["totals"]["collision_free"] == 2
