@@ -10,7 +10,8 @@ Checks (they gate the report):
   buildings, computed by projection onto each box (not the city's own distance);
 - ``navigation.uam-city.fleet``: fleets of four vehicles (``rrtqx montecarlo uam-city --robots 4``):
   no vehicle-building or vehicle-vehicle collision in any trial, every vehicle reaches its goal in
-  >= 98 % of the trials, every trial at least 5x real time.
+  >= 98 % of the trials.  Their least real-time factor goes under ``timing`` (a measurement of the
+  machine, not a check; the >= 5x target is timed by ``benchmarks/fleet.py``).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ __all__ = ["UAM_TRIALS", "uam_city_section", "uam_city_markdown", "polyline_clea
 #: ranges 1.01-1.30 over 20 seeds (1.12 pooled), so the quick report pools six
 UAM_TRIALS = {"quick": (6, 2), "full": (20, 20)}
 #: the fleet's targets
-FLEET_ROBOTS, FLEET_REACH, FLEET_REAL_TIME = 4, 0.98, 5.0
+FLEET_ROBOTS, FLEET_REACH = 4, 0.98
 
 
 def polyline_clearance_to_boxes(points: np.ndarray, boxes, per_chord: int = 5) -> float:
@@ -70,7 +71,7 @@ def _clearance_check(sc, seed: int, out_dir: Path | None) -> tuple[Check, str | 
                            f"the longest step {seg:.3g} above)")), fig
 
 
-def _fleet_check(sc, trials: int, seed: int, out_dir: Path | None) -> tuple[Check, dict, str | None]:
+def _fleet_check(sc, trials: int, seed: int, out_dir: Path | None) -> tuple[Check, dict, float, str | None]:
     from rrtqx.experiments.montecarlo import run_fleet_montecarlo
 
     out = run_fleet_montecarlo(sc, trials, FLEET_ROBOTS, seed, executor="process", workers=2)
@@ -81,8 +82,6 @@ def _fleet_check(sc, trials: int, seed: int, out_dir: Path | None) -> tuple[Chec
                      f"{tt['building_collisions']}, vehicles {tt['fleet_collisions']})")
     if min(tt["vehicle_reach_share"]) < FLEET_REACH:
         fails.append(f"a vehicle reaches its goal in {min(tt['vehicle_reach_share']):.3f} of the trials (< {FLEET_REACH})")
-    if tt["min_real_time_factor"] < FLEET_REAL_TIME:
-        fails.append(f"a trial ran {tt['min_real_time_factor']:.2f}x real time (< {FLEET_REAL_TIME:g}x)")
     fig = None
     if out_dir is not None:
         from rrtqx.experiments.plots import save_fleet_figure
@@ -92,12 +91,11 @@ def _fleet_check(sc, trials: int, seed: int, out_dir: Path | None) -> tuple[Chec
         save_fleet_figure(navigate_fleet(sc, seed, FLEET_ROBOTS, record=True), str(out_dir / fig))
     check = Check(id="navigation.uam-city.fleet", reference="Algorithm 1 in space, several vehicles",
                   claim=(f"{FLEET_ROBOTS} vehicles, each with its own RRT^X and online learner, never touch a building "
-                         f"or each other, each reaches its goal in >= 98 % of the trials, at >= 5x real time"),
-                  measured=[f"{tt['collision_free']}/{trials}", min(tt["vehicle_reach_share"]),
-                            tt["min_real_time_factor"]],
-                  threshold=["all", FLEET_REACH, FLEET_REAL_TIME], verdict="FAIL" if fails else "PASS",
+                         f"or each other, and each reaches its goal in >= 98 % of the trials"),
+                  measured=[f"{tt['collision_free']}/{trials}", min(tt["vehicle_reach_share"])],
+                  threshold=["all", FLEET_REACH], verdict="FAIL" if fails else "PASS",
                   evidence="; ".join(fails) or f"rrtqx montecarlo uam-city --robots {FLEET_ROBOTS} --trials {trials}")
-    return check, tt, fig
+    return check, tt, out["timing"]["min_real_time_factor"], fig
 
 
 def uam_city_section(rep, out_dir: Path | None, seed: int, mode: str) -> None:
@@ -120,9 +118,10 @@ def uam_city_section(rep, out_dir: Path | None, seed: int, mode: str) -> None:
         evidence="; ".join(v["failures"]) or f"rrtqx-verify navigate uam-city --trials {n1}"))
     check, fig1 = _clearance_check(sc, seed, out_dir)
     rep.checks.append(check)
-    fcheck, ftot, fig2 = _fleet_check(sc, nf, seed, out_dir)
+    fcheck, ftot, rtf, fig2 = _fleet_check(sc, nf, seed, out_dir)
     rep.checks.append(fcheck)
     rep.timing["uam_city"] = time.perf_counter() - t0
+    rep.timing["uam_city.fleet_min_real_time_factor"] = rtf
     rep.sections["uam_city"] = {"trials": n1, "totals": {c: res[c]["totals"] for c in CONTROLLERS},
                                 "gain_error_by_bvp": res["learner"]["gain_error_by_bvp"],
                                 "cost_ratio_learner_to_oracle": res.get("cost_ratio_learner_to_oracle"),
@@ -150,8 +149,8 @@ def uam_city_markdown(sec: dict, fmt) -> list[str]:
     f = sec["fleet"]
     L.append(f"- Fleets of {f['robots']} vehicles, {f['trials']} trials: {f['collision_free']} collision-free, every "
              f"vehicle reached in {f['all_reached']}, per-vehicle reach {[round(s, 3) for s in f['vehicle_reach_share']]}, "
-             f"least separation {fmt(f['min_separation'])}, least clearance {fmt(f['min_clearance'])}, least real-time "
-             f"factor {fmt(f['min_real_time_factor'])}.")
+             f"least separation {fmt(f['min_separation'])}, least clearance {fmt(f['min_clearance'])} (their "
+             f"real-time factor: `timing.uam_city.fleet_min_real_time_factor`).")
     L.append("")
     for fig in sec.get("figures", []):
         L.append(f"![{fig}]({fig})")

@@ -231,7 +231,7 @@ def _run_fleet_montecarlo(args, sc) -> int:
         print(f"{sc.name}: {tt['trials']} trials of {tt['robots']} vehicles, collision_free {tt['collision_free']}, "
               f"all reached {tt['all_reached']}, per-vehicle reach {[round(s, 3) for s in tt['vehicle_reach_share']]}, "
               f"min_separation {tt['min_separation']:.3f}, min_clearance {tt['min_clearance']:.3f}, "
-              f"min real-time factor {tt['min_real_time_factor']:.1f}, wall {out['timing']['wall_time_s']:.1f}s")
+              f"min real-time factor {out['timing']['min_real_time_factor']:.1f}, wall {out['timing']['wall_time_s']:.1f}s")
     if tt["collision_free"] < tt["trials"] or min(tt["vehicle_reach_share"]) < 0.98:
         print(f"rrtqx montecarlo {sc.name} --robots {tt['robots']}: {tt['trials'] - tt['collision_free']} of "
               f"{tt['trials']} trials collide; the least per-vehicle reach share is "

@@ -154,7 +154,8 @@ def run_fleet_montecarlo(scenario: Scenario, trials: int, robots: int, seed: int
         ``trials`` (rows), ``totals``: ``trials``, ``collision_free`` (no vehicle-building and no
         vehicle-vehicle collision), ``all_reached`` (every vehicle reached its goal),
         ``vehicle_reach_share`` (per vehicle index, the share of trials in which it reached its goal),
-        ``min_separation``, ``min_clearance``, ``min_real_time_factor``; and ``timing``.
+        ``min_separation``, ``min_clearance``; and ``timing`` (wall times, real-time factors per trial and
+        their least, ``min_real_time_factor``).
     """
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
         raise ParameterError(f"--trials: expected a positive integer; found {trials!r}")
@@ -175,9 +176,9 @@ def run_fleet_montecarlo(scenario: Scenario, trials: int, robots: int, seed: int
         "fleet_collisions": int(sum(r["fleet_collisions"] for r in rows)),
         "min_separation": float(min(r["min_separation"] for r in rows)),
         "min_clearance": float(min(r["min_clearance"] for r in rows)),
-        "min_real_time_factor": float(min(t["real_time_factor"] for t in timing)),
     }
     return {"scenario": scenario.name, "seed": seed, "robots": robots, "totals": totals, "trials": rows,
             "timing": {"wall_time_s": time.perf_counter() - wall0, "executor": executor, "workers": workers,
+                       "min_real_time_factor": float(min(t["real_time_factor"] for t in timing)),
                        "trial_wall_time_s": [t["wall_time_s"] for t in timing],
                        "trial_real_time_factor": [t["real_time_factor"] for t in timing]}}
