@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="utf-8"?>
-<testsuite name="rrtqx-verify" tests="26" failures="0" errors="0" skipped="0">
+<testsuite name="rrtqx-verify" tests="29" failures="0" errors="0" skipped="0">
   <testcase classname="gamma_star" name="gamma_star.sdp_vs_hamiltonian.paper-vi-a" />
   <testcase classname="gamma_star" name="gamma_star.certificate.paper-vi-a" />
   <testcase classname="gamma_T" name="gamma_T.below_gamma_star.paper-vi-a" />
@@ -26,4 +26,7 @@
   <testcase classname="planner" name="planner.edges" />
   <testcase classname="navigation" name="navigation.clearance_geometry" />
   <testcase classname="navigation" name="navigation.rover-di" />
+  <testcase classname="navigation" name="navigation.uam-city" />
+  <testcase classname="navigation" name="navigation.uam-city.clearance_geometry" />
+  <testcase classname="navigation" name="navigation.uam-city.fleet" />
 </testsuite>
