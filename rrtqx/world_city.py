@@ -35,8 +35,6 @@ class City:
     buildings : dict of str -> Box
     """
 
-    appear_margin = 0.0
-
     def __init__(self, bounds, buildings: dict):
         self.bounds = np.asarray(bounds, float)
         self.trees = dict(buildings)

@@ -192,6 +192,21 @@ def run_navigation_check(scenario: Scenario, controllers=CONTROLLERS, trials: in
     return res
 
 
+def learner_targets_check(res: dict, scenario: str, reference: str, verb: str, trials: int):
+    """The gating check of :func:`run_navigation_check`'s verdict on the learner (the report's rows)."""
+    from proofs_checks.common import CheckResult
+
+    v, L = res["verdict"], res["learner"]["totals"]
+    return CheckResult(
+        id=f"navigation.{scenario}", reference=reference,
+        claim=(f"the consistent learner {verb} {scenario} online from zero knowledge: no collision, the goal reached, "
+               "gain error <= 0.10 from BVP 5, total cost within 1.15x the oracle's"),
+        measured=[f"{L['collision_free']}/{L['trials']}", f"{L['reached_goal']}/{L['trials']}",
+                  res["learner"]["gain_error_by_bvp"]["median_from_bvp"], res.get("cost_ratio_learner_to_oracle")],
+        threshold=["all", ">= 98 %", 0.10, 1.15], verdict="PASS" if v["holds"] else "FAIL",
+        evidence="; ".join(v["failures"]) or f"rrtqx-verify navigate {scenario} --trials {trials}")
+
+
 def plot_navigation_check(res: dict, path: str) -> None:
     """Gain error per BVP (learner) and cost per BVP (learner and oracle, medians over trials).
 

@@ -432,7 +432,7 @@ ROVER_DI_TRIALS = {"quick": 4, "full": 30}
 
 def _rover_di_section(rep: Report, out_dir: Path | None, seed: int, mode: str) -> None:
     """rover-di: the consistent learner online across BVPs beside zero control and the oracle."""
-    from rrtqx_verify.navcheck import CONTROLLERS, plot_navigation_check, run_navigation_check
+    from rrtqx_verify.navcheck import CONTROLLERS, learner_targets_check, plot_navigation_check, run_navigation_check
 
     trials = ROVER_DI_TRIALS[mode]
     t0 = time.perf_counter()
@@ -467,16 +467,8 @@ def _rover_di_section(rep: Report, out_dir: Path | None, seed: int, mode: str) -
         evidence="; ".join(f"trial {r['trial']}: {r['failure'] or ('reached' if r['reached_goal'] else 'not reached')}"
                            f" ({r['collisions']} collisions)" for r in prow)
         + f"; rrtqx-verify navigate rover-di --learner paper --controller learner --trials {len(prow)}"))
-    v = res["verdict"]
-    L = res["learner"]["totals"]
-    rep.checks.append(Check(
-        id="navigation.rover-di", reference="Algorithm 1 with the consistent learner (rover-di)",
-        claim=("the consistent learner navigates rover-di online from zero knowledge: no collision, the goal reached, "
-               "gain error <= 0.10 from BVP 5, total cost within 1.15x the oracle's"),
-        measured=[f"{L['collision_free']}/{L['trials']}", f"{L['reached_goal']}/{L['trials']}",
-                  res["learner"]["gain_error_by_bvp"]["median_from_bvp"], res.get("cost_ratio_learner_to_oracle")],
-        threshold=["all", ">= 98 %", 0.10, 1.15], verdict="PASS" if v["holds"] else "FAIL",
-        evidence="; ".join(v["failures"]) or f"rrtqx-verify navigate rover-di --trials {trials}"))
+    rep.checks.append(learner_targets_check(res, "rover-di", "Algorithm 1 with the consistent learner (rover-di)",
+                                            "navigates", trials))
 
 
 #: The sections of the report, in order (``--sections`` picks a subset).

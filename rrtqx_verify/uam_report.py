@@ -100,22 +100,15 @@ def _fleet_check(sc, trials: int, seed: int, out_dir: Path | None) -> tuple[Chec
 
 def uam_city_section(rep, out_dir: Path | None, seed: int, mode: str) -> None:
     """Run the section's checks and record its numbers in ``rep.sections["uam_city"]``."""
-    from rrtqx_verify.navcheck import CONTROLLERS, run_navigation_check
+    from rrtqx_verify.navcheck import CONTROLLERS, learner_targets_check, run_navigation_check
 
     sc = load_scenario("uam-city")
     n1, nf = UAM_TRIALS[mode]
     t0 = time.perf_counter()
     res = run_navigation_check(sc, CONTROLLERS, n1, seed, executor="process", workers=2)
     v = res["verdict"]
-    L = res["learner"]["totals"]
-    rep.checks.append(Check(
-        id="navigation.uam-city", reference="Algorithm 1 in space with the consistent learner (uam-city)",
-        claim=("the consistent learner flies uam-city online from zero knowledge: no collision, the goal reached, "
-               "gain error <= 0.10 from BVP 5, total cost within 1.15x the oracle's"),
-        measured=[f"{L['collision_free']}/{L['trials']}", f"{L['reached_goal']}/{L['trials']}",
-                  res["learner"]["gain_error_by_bvp"]["median_from_bvp"], res.get("cost_ratio_learner_to_oracle")],
-        threshold=["all", ">= 98 %", 0.10, 1.15], verdict="PASS" if v["holds"] else "FAIL",
-        evidence="; ".join(v["failures"]) or f"rrtqx-verify navigate uam-city --trials {n1}"))
+    rep.checks.append(learner_targets_check(res, "uam-city", "Algorithm 1 in space with the consistent learner "
+                                            "(uam-city)", "flies", n1))
     check, fig1 = _clearance_check(sc, seed, out_dir)
     rep.checks.append(check)
     fcheck, ftot, rtf, fig2 = _fleet_check(sc, nf, seed, out_dir)

@@ -39,6 +39,15 @@ def with_dynamic(scenario: Scenario, dynamic: str | None) -> Scenario:
     return dataclasses.replace(scenario, world=dataclasses.replace(scenario.world, dynamic=dynamic))
 
 
+def _trial_seeds(trials, seed) -> list:
+    """The trials' seed sequences, ``SeedSequence(seed).spawn(trials)`` (ParameterError on bad input)."""
+    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
+        raise ParameterError(f"--trials: expected a positive integer; found {trials!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ParameterError(f"--seed: expected a non-negative integer; found {seed!r}")
+    return np.random.SeedSequence(seed).spawn(trials)
+
+
 def run_trial(task: tuple) -> dict:
     """One trial: ``task = (scenario, index, seed_sequence, keep_history[, controller])``; returns a row.
 
@@ -86,12 +95,8 @@ def run_montecarlo(scenario: Scenario, trials: int, seed: int = 0, *, executor: 
         ``trials`` (rows), ``totals`` (``trials``, ``collision_free``, ``reached_goal``,
         ``min_clearance``, ...), ``timing``; ``histories`` when kept.
     """
-    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
-        raise ParameterError(f"--trials: expected a positive integer; found {trials!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ParameterError(f"--seed: expected a non-negative integer; found {seed!r}")
+    children = _trial_seeds(trials, seed)
     wall0 = time.perf_counter()
-    children = np.random.SeedSequence(seed).spawn(trials)
     tasks = [(scenario, i, children[i], keep_history, controller) for i in range(trials)]
     rows = map_tasks(run_trial, tasks, executor=executor, workers=workers, scheduler=scheduler, progress=progress)
     trial_timing = [r.pop("timing") for r in rows]
@@ -157,12 +162,8 @@ def run_fleet_montecarlo(scenario: Scenario, trials: int, robots: int, seed: int
         ``min_separation``, ``min_clearance``; and ``timing`` (wall times, real-time factors per trial and
         their least, ``min_real_time_factor``).
     """
-    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
-        raise ParameterError(f"--trials: expected a positive integer; found {trials!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ParameterError(f"--seed: expected a non-negative integer; found {seed!r}")
+    children = _trial_seeds(trials, seed)
     wall0 = time.perf_counter()
-    children = np.random.SeedSequence(seed).spawn(trials)
     tasks = [(scenario, i, children[i], robots, controller) for i in range(trials)]
     rows = map_tasks(run_fleet_trial, tasks, executor=executor, workers=workers, scheduler=scheduler,
                      progress=progress)

@@ -90,18 +90,28 @@ def _box_faces(lo, hi) -> list:
     return [c[[0, 1, 2, 3]], c[[4, 5, 6, 7]], c[[0, 1, 5, 4]], c[[2, 3, 7, 6]], c[[1, 2, 6, 5]], c[[0, 3, 7, 4]]]
 
 
+def _city_axes(fig, boxes, bounds, alpha: float):
+    """The left 3-D panel: the buildings, the world's limits and aspect, labelled axes."""
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    faces = [f for o in boxes for f in _box_faces(o.lo, o.hi)]
+    ax.add_collection3d(Poly3DCollection(faces, facecolor="#1f3b8c", edgecolor="#0b1740", linewidths=0.2,
+                                         alpha=alpha))
+    b = np.asarray(bounds, float)
+    ax.set_xlim(b[0]); ax.set_ylim(b[1]); ax.set_zlim(b[2])
+    ax.set_box_aspect(tuple(b[:, 1] - b[:, 0]))
+    ax.set_xlabel("x"); ax.set_ylabel("y"); ax.set_zlabel("z")
+    return ax
+
+
 def save_figure3_space(result, path) -> None:
     """Figure 3 in space (the city): the buildings, the RRT^X path at the start and its replans, the
     flown trajectory, and beside it the true clearance over time."""
     plt = _plt()
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-
     h = result.history
     fig = plt.figure(figsize=(13, 6), dpi=110)
-    ax = fig.add_subplot(1, 2, 1, projection="3d")
-    faces = [f for o in result.world.present.values() for f in _box_faces(o.lo, o.hi)]
-    ax.add_collection3d(Poly3DCollection(faces, facecolor="#1f3b8c", edgecolor="#0b1740", linewidths=0.2,
-                                         alpha=0.35))
+    ax = _city_axes(fig, result.world.present.values(), result.planner.bounds, 0.35)
     for _, pth in h["paths"][1:]:
         ax.plot(pth[:, 0], pth[:, 1], pth[:, 2], color="0.5", alpha=0.3, linewidth=0.7)
     if h.get("initial_path") is not None:
@@ -109,10 +119,6 @@ def save_figure3_space(result, path) -> None:
         ax.plot(ip[:, 0], ip[:, 1], ip[:, 2], color="black", linewidth=1.4, label="RRT^X path (start)")
     tr = np.asarray(h["trajectory"], float)
     ax.plot(tr[:, 0], tr[:, 1], tr[:, 2], color="red", linewidth=1.8, label="flown trajectory")
-    b = result.planner.bounds
-    ax.set_xlim(b[0]); ax.set_ylim(b[1]); ax.set_zlim(b[2])
-    ax.set_box_aspect(tuple(b[:, 1] - b[:, 0]))
-    ax.set_xlabel("x"); ax.set_ylabel("y"); ax.set_zlabel("z")
     ax.legend(loc="upper left", fontsize=8)
     s = result.summary()
     ax.set_title(f"reached={s['reached_goal']} collisions={s['collisions']} min clearance={s['min_clearance']:.2f}\n"
@@ -132,14 +138,9 @@ def save_fleet_figure(fleet, path) -> None:
     flown trajectory in 3-D; beside it each vehicle's clearance to the buildings and the least
     vehicle-vehicle separation over time."""
     plt = _plt()
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-
     v0 = fleet.vehicles[0]
     fig = plt.figure(figsize=(13, 6), dpi=110)
-    ax = fig.add_subplot(1, 2, 1, projection="3d")
-    faces = [f for o in v0.world.city.present.values() for f in _box_faces(o.lo, o.hi)]
-    ax.add_collection3d(Poly3DCollection(faces, facecolor="#1f3b8c", edgecolor="#0b1740", linewidths=0.2,
-                                         alpha=0.3))
+    ax = _city_axes(fig, v0.world.city.present.values(), v0.planner.bounds, 0.3)
     ax2 = fig.add_subplot(1, 2, 2)
     for j, v in enumerate(fleet.vehicles):
         tr = np.asarray(v.history["trajectory"], float)
@@ -151,10 +152,6 @@ def save_fleet_figure(fleet, path) -> None:
     ax2.plot(fleet.history["t"], fleet.history["separation"], color="black", linewidth=1.0,
              label="least vehicle-vehicle separation")
     ax2.axhline(0.0, color="red", linewidth=0.8)
-    b = v0.planner.bounds
-    ax.set_xlim(b[0]); ax.set_ylim(b[1]); ax.set_zlim(b[2])
-    ax.set_box_aspect(tuple(b[:, 1] - b[:, 0]))
-    ax.set_xlabel("x"); ax.set_ylabel("y"); ax.set_zlabel("z")
     ax.legend(loc="upper left", fontsize=7)
     s = fleet.summary()
     ax.set_title(f"{s['robots']} vehicles: reached {s['reached']}, building collisions {s['building_collisions']}, "

@@ -49,7 +49,7 @@ def _cell_range(prm, st, x, r, k):
 
 
 @_NJ
-def _sq_to(X, v, x, d):
+def sq_to_point(X, v, x, d):
     s = 0.0
     for c in range(d):
         t = X[v, c] - x[c]
@@ -74,7 +74,7 @@ def grid_near(S, G, st, prm, x, r, out_ids, out_d):
             for l in range(l0, l1 + 1):
                 v = G[(i * ny + j) * nz + l]
                 while v >= 0:
-                    s = _sq_to(X, v, x, d)
+                    s = sq_to_point(X, v, x, d)
                     if s <= r2:
                         out_ids[m] = v
                         out_d[m] = math.sqrt(s)
@@ -105,7 +105,7 @@ def grid_nearest(S, G, st, prm, x):
                         continue
                     v = G[(i * ny + j) * nz + l]
                     while v >= 0:
-                        s = _sq_to(X, v, x, d)
+                        s = sq_to_point(X, v, x, d)
                         if s < best:
                             best, bv = s, v
                         v = nxt[v]

@@ -45,7 +45,7 @@ import numpy as np
 
 from rrtqx._jit import cached_njit
 from rrtqx.planning import _kernel_grid, _kernel_queue, _kernel_segments
-from rrtqx.planning._kernel_grid import grid_add, grid_fill, grid_near, grid_nearest  # noqa: F401
+from rrtqx.planning._kernel_grid import sq_to_point, grid_add, grid_fill, grid_near, grid_nearest  # noqa: F401
 from rrtqx.planning._kernel_queue import key_less, q_pop, q_push, q_push_key, q_remove  # noqa: F401
 from rrtqx.planning._kernel_segments import point_in, segment_hits  # noqa: F401
 
@@ -340,7 +340,7 @@ def step(S, P, G, O, st, prm, x, bot):
                 seen = True
         if not seen:
             ids[m] = nn
-            dist[m] = _dist2(X, nn, x)
+            dist[m] = math.sqrt(sq_to_point(X, nn, x, x.shape[0]))
             m += 1
     if point_in(O, x):
         return -1
@@ -348,15 +348,6 @@ def step(S, P, G, O, st, prm, x, bot):
     if v >= 0:
         reduce_inconsistency(S, P, st, prm, False, bot)
     return v
-
-
-@_NJ
-def _dist2(X, a, x):
-    s = 0.0
-    for c in range(x.shape[0]):
-        t = X[a, c] - x[c]
-        s += t * t
-    return math.sqrt(s)
 
 
 @_NJ

@@ -329,11 +329,6 @@ class TreeCore:
                         d[k] = INF
         return d
 
-    def _n0(self, v: int) -> np.ndarray:
-        """N0(v) (stored once, never changed)."""
-        o = int(self._off[v])
-        return self._pb[o:o + int(self._n0len[v])].copy()
-
     def out_neighbors(self, v: int) -> np.ndarray:
         """N+(v) = N0+(v) U Nr+(v) as an array of node ids."""
         return K.out_neighbors(self._SS, self._PP, int(v))
@@ -344,7 +339,7 @@ class TreeCore:
 
     def running_out_neighbors(self, v: int) -> list[int]:
         """Nr+(v): the running out-neighbours (culled by cullNeighbors)."""
-        k = K.running_pairs(self._SS, self._PP, int(v))
+        k = self._running_pairs(v)
         return self._pa[k[~self._pcull[k]]].tolist()
 
     def _running_pairs(self, v: int) -> np.ndarray:
@@ -352,7 +347,7 @@ class TreeCore:
 
     def culled_out(self, v: int) -> list[int]:
         """The newer nodes culled from Nr+(v), in insertion order."""
-        k = K.running_pairs(self._SS, self._PP, int(v))
+        k = self._running_pairs(v)
         return self._pa[k[self._pcull[k]]].tolist()
 
     def children(self, v: int) -> list[int]:
@@ -371,10 +366,6 @@ class TreeCore:
     def _verify_queue(self, v: int) -> None:
         """Algorithm 13: insert v in Q or update its key."""
         K.q_push_key(self._SS, self._st, int(v))
-
-    def _touch(self, v: int) -> None:
-        if self._qpos[v] >= 0:
-            K.q_push_key(self._SS, self._st, int(v))
 
     def _rewire_neighbors(self, v: int) -> None:
         """Algorithm 4: offer v as parent to its in-neighbours when that lowers their lmc."""
