@@ -26,7 +26,7 @@ is computed from it.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -35,6 +35,7 @@ from rrtqx.closed_loop import DIVERGENCE_FACTOR
 from rrtqx.disturbance import Disturbance
 from rrtqx.errors import ParameterError
 from rrtqx.learning.config import LearnerConfig
+from rrtqx.learning.excitation import ExcitationRule
 from rrtqx.plant import LinearPlant
 from rrtqx.scenario import Scenario
 from rrtqx.timegrid import step_lengths
@@ -67,6 +68,10 @@ def learner_config(scenario: Scenario, **overrides: Any) -> LearnerConfig:
     kw: dict[str, Any] = dict(n=p.n, m=p.m, q=p.q, M=p.M, R=p.R, gamma=p.gamma, P_T=p.P_T, T=p.T, dt=dt,
                               alpha_c=lr.alpha_c, alpha_a=lr.alpha_a, alpha_d=lr.alpha_d, beta=tr.beta, L=tr.L,
                               L1=tr.L1, upper_bar=tr.upper_bar, dwell=tr.dwell, bellman_window=lr.bellman_window)
+    if lr.time_basis:
+        kw["time_basis"] = lr.time_basis
+    if lr.probe_scale != ExcitationRule.scale:
+        kw["extra"] = {"excitation": replace(ExcitationRule(), scale=lr.probe_scale)}
     kw.update(overrides)
     return LearnerConfig(**kw)
 
@@ -126,8 +131,8 @@ class GameRun:
         Cost (3) achieved in each horizon (with the applied u and the measured d); None after a divergence.
     events, min_inter_event_time, mean_inter_event_time, threshold_nonpositive : per-horizon lists
     actor_gains : list of ndarray
-        The control actor's gain on the grid ``actor_gain_times`` at the end of each horizon (online
-        protocol).
+        The control actor's gain on the grid ``actor_gain_times`` at the end of each horizon (both
+        protocols; in the episodes protocol it is what the next episode starts from).
     actor_gain_times : ndarray
     status : {"ok", "diverged"}
     failure : str or None
@@ -196,7 +201,8 @@ class _History:
 
 
 def _actor_gain_table(lrn, tw: np.ndarray) -> np.ndarray:
-    return np.stack([-lrn.gains(t)[0][0] for t in tw])
+    """The control gain ``K = -W_a' mu(t)`` (u = -K x) on the grid ``tw``."""
+    return -lrn.actor_gain_table(tw)
 
 
 def _run_python(lrn, plant, x, dist, tt, hs, hist: _History | None, stride: int) -> tuple[np.ndarray, float | None]:
@@ -326,8 +332,7 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
             run["costs"].append(None)
             break
         run["costs"].append(float(lrn.C[0] + 0.5 * x_new[0] @ cfg.P_T @ x_new[0]))
-        if protocol == "online":
-            run["actor"].append(_actor_gain_table(lrn, tw_grid))
+        run["actor"].append(_actor_gain_table(lrn, tw_grid))
         x = x_new
     arr = hist.arrays() if hist is not None else None
     if arr is None or arr["t_w"].size == 0:  # diverged before the last horizon: empty histories

@@ -13,8 +13,11 @@ A scenario holds the game of the paper and everything a run needs around it. The
     ``hold`` seconds, uniform in ``[-amplitude, amplitude]``).
 ``[learning]``
     Learning-rate constants of (35)-(37): ``alpha_c``, ``alpha_a``, ``alpha_d``, the Bellman
-    window ``bellman_window`` (Delta t of (26), seconds) and ``learner`` (``"paper"`` or
-    ``"consistent"``).
+    window ``bellman_window`` (Delta t of (26), seconds), ``learner`` (``"paper"`` or
+    ``"consistent"``), ``time_basis`` (the learner's time basis: ``"constant"`` or ``"legendre:K"``
+    for the paper's learner, ``"hat:N"`` for the consistent one; empty, the default, is the
+    learner's own default) and ``probe_scale`` (the consistent learner's initial probe amplitude
+    as a fraction of the cost-balanced one, :mod:`rrtqx.learning.excitation`; default 0.01).
 ``[trigger]``
     Event-trigger constants of (41): ``beta`` in [0, 1), Lipschitz constants ``L`` and ``L1``,
     ``upper_bar`` (the fraction of the threshold that fires an event; 0.95 in VI-A) and ``dwell``
@@ -197,6 +200,20 @@ def _typename(v: Any) -> str:
             dict: "a table"}.get(type(v), type(v).__name__)
 
 
+def _time_basis(value: Any) -> str:
+    spec = _text(value)
+    if spec == "":
+        return spec
+    from rrtqx.errors import ParameterError
+    from rrtqx.learning.basis import parse_time_basis
+
+    try:
+        parse_time_basis(spec, 1.0)
+    except ParameterError:
+        raise _Bad(f"expected 'constant', 'legendre:K' or 'hat:N' (K, N >= 1); found {spec!r}") from None
+    return spec
+
+
 _POSITIVE = _real(0.0, lo_open=True, what="a positive number")
 _NONNEG = _real(0.0, what="a non-negative number")
 
@@ -226,6 +243,8 @@ _SCHEMA: dict[str, dict[str, tuple[Callable[[Any], Any], Any]]] = {
         "alpha_d": (_POSITIVE, _REQUIRED),
         "bellman_window": (_POSITIVE, 0.01),
         "learner": (_choice("paper", "consistent"), "paper"),
+        "time_basis": (_time_basis, ""),
+        "probe_scale": (_NONNEG, 0.01),
     },
     "trigger": {
         "beta": (_real(0.0, 1.0, hi_open=True, what="a number"), _REQUIRED),
@@ -314,6 +333,8 @@ class LearningSpec:
     alpha_d: float
     bellman_window: float = 0.01
     learner: str = "paper"
+    time_basis: str = ""
+    probe_scale: float = 0.01
 
 
 @dataclass(frozen=True)

@@ -11,12 +11,35 @@ zero control does as well as a learner, the learner's result says little about l
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from rrtqx.plant import LinearPlant
 from rrtqx.problem import GameProblem
 from rrtqx.timegrid import step_lengths
 
 __all__ = ["episode_cost", "baseline_costs"]
+
+
+@njit(cache=True)
+def _cost_loop(Ad, Bd, Fd, Ad1, Bd1, Fd1, hs, x0, D, K, use_gain, M, R, g2, P_T, lim):
+    """The horizon of :func:`episode_cost` (the last step with ``Ad1, Bd1, Fd1``); NaN when it diverges."""
+    n, m = x0.shape[0], Bd.shape[1]
+    x = x0.copy()
+    u = np.zeros(m)
+    C = 0.0
+    last = hs.shape[0] - 1
+    for k in range(hs.shape[0]):
+        if use_gain:
+            u = -(K[k] @ x)
+        A_, B_, F_ = (Ad1, Bd1, Fd1) if k == last else (Ad, Bd, Fd)
+        xn = A_ @ x + B_ @ u + F_ @ D[k]
+        for i in range(n):
+            if not abs(xn[i]) <= lim:
+                return np.nan
+        xm = 0.5 * (x + xn)
+        C += 0.5 * hs[k] * (xm @ M @ xm + u @ R @ u - g2 * (D[k] @ D[k]))
+        x = xn
+    return C + 0.5 * (x @ P_T @ x)
 
 
 def episode_cost(problem: GameProblem, xbar0: np.ndarray, D: np.ndarray, dt: float, gains: np.ndarray | None = None,
@@ -40,19 +63,14 @@ def episode_cost(problem: GameProblem, xbar0: np.ndarray, D: np.ndarray, dt: flo
     """
     p = problem
     plant = LinearPlant(p.A, p.B, p.F, dt)
-    hs = step_lengths(p.T, dt)
+    hs = np.asarray(step_lengths(p.T, dt), float)
     x = np.asarray(xbar0, float).copy()
     lim = bound * max(1.0, float(np.max(np.abs(x))))
-    C = 0.0
-    for k, h in enumerate(hs):
-        u = np.zeros(p.m) if gains is None else -gains[k] @ x
-        xn = plant.step(x[None], u[None], D[k][None], h)[0]
-        if not np.all(np.abs(xn) <= lim):
-            return None
-        xm = 0.5 * (x + xn)
-        C += 0.5 * h * (xm @ p.M @ xm + u @ p.R @ u - p.gamma**2 * D[k] @ D[k])
-        x = xn
-    return float(C + 0.5 * x @ p.P_T @ x)
+    K = np.zeros((1, p.m, p.n)) if gains is None else np.ascontiguousarray(gains, float)
+    mats = plant.matrices(dt) + plant.matrices(float(hs[-1]))
+    C = _cost_loop(*mats, hs, x, np.ascontiguousarray(D, float), K, gains is not None, np.asarray(p.M, float),
+                   np.asarray(p.R, float), float(p.gamma) ** 2, np.asarray(p.P_T, float), lim)
+    return None if not np.isfinite(C) else float(C)
 
 
 def baseline_costs(sol, xbar0: np.ndarray, D: np.ndarray, t: np.ndarray, dt: float) -> dict:

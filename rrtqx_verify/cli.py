@@ -232,6 +232,61 @@ def _cmd_navigate(args: argparse.Namespace) -> int:
     return EXIT_OK if v["holds"] else EXIT_FINDING
 
 
+def _cmd_tune(args: argparse.Namespace) -> int:
+    from rrtqx.errors import ParameterError
+    from rrtqx_verify.tune import summary_line, tune
+    from rrtqx_verify.tune_output import plot_pareto, write_tuned_scenario
+
+    if args.workers < 1:
+        raise ParameterError(f"--workers: expected a positive integer; found {args.workers}")
+    sc = load_scenario(args.scenario)
+    out = tune(sc, learner=args.learner, objective=args.objective, trials=args.trials, seeds=args.seeds,
+               held_out=args.held_out, horizons=args.horizons, protocol=args.protocol, seed=args.seed,
+               executor=args.executor, workers=args.workers, batch=args.batch, min_share=args.min_share,
+               progress=not args.json)
+    if args.plot:
+        plot_pareto(out, args.plot)
+    if args.out_toml and out["chosen"] is not None:
+        write_tuned_scenario(args.out_toml, args.scenario, out["chosen"]["constants"], args.learner)
+    line = summary_line(out)
+    if args.json:
+        print_json(out)
+        if not out["verdict"]["holds"]:
+            sys.stderr.write(line + "\n")
+    else:
+        _print_tune(out)
+        sys.stdout.write(line + "\n")
+    return EXIT_OK if out["verdict"]["holds"] else EXIT_FINDING
+
+
+def _print_tune(out: dict) -> None:
+    from rrtqx_verify.tune_output import pareto_table
+
+    w = sys.stdout.write
+    fmt = lambda v: "-" if v is None else f"{v:.4g}"  # noqa: E731
+    w(f"tune {out['scenario']}: {out['learner']} learner, objective {out['objective']}, {out['trials']} candidates "
+      f"({out['conditions_failed']} failed a condition), {out['feasible']} converged at all {len(out['search_seeds'])} "
+      f"search seeds; {out['horizons']} horizons per run ({out['protocol']})\n\nPareto front:\n")
+    w(pareto_table(out))
+    if out["chosen"] is None:
+        b = out.get("best_reached")
+        if b is not None:
+            w(f"\nbest reached (candidate {b['index']}): gain error {fmt(b['score']['gain_error'])}, failures: "
+              f"{'; '.join(b['score']['failures'][:3])}\n")
+        return
+    h, d = out["chosen"]["held_out"], out["defaults_held_out"]
+    w(f"\non {h['seeds']} held-out seeds (never seen by the search):\n")
+    w(f"  {'':10s} {'converged':>9s} {'events/hor.':>11s} {'min iet':>8s} {'gain err.':>9s} {'integrated':>10s} "
+      f"{'cost':>9s} {'saddle pol.':>11s} {'zero ctrl':>9s}\n")
+    for name, s in (("chosen", h), ("defaults", d)):
+        w(f"  {name:10s} {s['converged']:>4d}/{s['seeds']:<4d} {fmt(s['events_per_horizon']):>11s} "
+          f"{fmt(s['min_inter_event_time']):>8s} {fmt(s['gain_error']):>9s} {fmt(s['gain_error_integrated']):>10s} "
+          f"{fmt(s['learner_cost']):>9s} {fmt(s['saddle_point_cost']):>11s} {fmt(s['zero_control_cost']):>9s}\n")
+    if out["chosen"].get("zero_does_as_well"):
+        w("  ZERO CONTROL DOES AS WELL: its cost is within 1 % of the learner's on these seeds\n")
+    w("\n# paste into the scenario (accepted by rrtqx-verify gains and learn):\n" + out["chosen"]["toml"])
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from rrtqx.errors import ParameterError
     from rrtqx_verify.report import SECTIONS, run_report
@@ -301,6 +356,26 @@ def build_parser() -> OneLineParser:
     nv.add_argument("--plot", default=None, help="write the gain error and cost per BVP to this PNG")
     nv.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     nv.set_defaults(func=_cmd_navigate)
+
+    tu = sub.add_parser("tune", help="choose the learner's constants by simulation, inside the conditions of gains")
+    tu.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
+    tu.add_argument("--learner", choices=("consistent", "paper"), default="consistent")
+    tu.add_argument("--objective", choices=("events", "time", "cost"), default="events",
+                    help="what the chosen point minimises: events per horizon, time to converge, cost")
+    tu.add_argument("--trials", type=int, default=48, help="candidates the optimiser draws (default 48)")
+    tu.add_argument("--seeds", type=int, default=3, help="seeds per candidate in the search (default 3)")
+    tu.add_argument("--held-out", type=int, default=20, help="held-out seeds of the re-measurement (default 20)")
+    tu.add_argument("--horizons", type=int, default=4, help="horizons per run, as learn --episodes (default 4)")
+    tu.add_argument("--protocol", choices=("episodes", "online"), default="episodes")
+    tu.add_argument("--min-share", type=float, default=0.95, help="held-out convergence share asked (default 0.95)")
+    tu.add_argument("--batch", type=int, default=16, help="candidates per optimiser batch (default 16)")
+    tu.add_argument("--seed", type=int, default=0)
+    tu.add_argument("--executor", choices=("serial", "process", "dask"), default="process")
+    tu.add_argument("--workers", type=int, default=2)
+    tu.add_argument("--plot", default=None, help="write the Pareto figure to this PNG")
+    tu.add_argument("--out-toml", default=None, help="write the scenario with the chosen constants to this TOML")
+    tu.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    tu.set_defaults(func=_cmd_tune)
 
     pr = sub.add_parser("proofs", help="run every registered numerical check of the paper's lemmas and theorems")
     pr.add_argument("--scenario", default=None, help="the game to check on (default paper-vi-b-game)")

@@ -31,7 +31,7 @@ from rrtqx.scenario import Scenario
 from rrtqx_verify.gamma import gamma_horizon, gamma_star_hamiltonian
 from rrtqx_verify.riccati import solve_riccati
 
-__all__ = ["Condition", "check_conditions", "suggest_constants", "suggestion_toml", "ALPHA_RATIO"]
+__all__ = ["Condition", "ConditionTruth", "condition_truth", "check_conditions", "suggest_constants", "suggestion_toml", "ALPHA_RATIO"]
 
 #: The reading of alpha_c >> alpha_a.
 ALPHA_RATIO = 10.0
@@ -62,8 +62,54 @@ def _cond(id_, ref, claim, lhs, rhs, strict=True) -> Condition:
     return Condition(id_, ref, claim, float(lhs), float(rhs), float(margin), bool(holds))
 
 
+@dataclass(frozen=True, eq=False)
+class ConditionTruth:
+    """What the conditions need of the model, computed once per game (the constants do not enter it).
+
+    ``g_star`` and ``g_T`` are gamma* and gamma_T; ``K_norm`` the largest ``||R^-1 B'P(t)||_2`` over
+    [0, T] (None without a saddle point); ``xs``, ``us``, ``ds`` the state, u* and d* along the
+    saddle-point trajectory of the scenario's game (None without ``[game]`` or saddle point).
+    """
+
+    lmin_M: float
+    lmin_R: float
+    lmax_R: float
+    gamma: float
+    g_star: float
+    g_T: float
+    K_norm: float | None
+    xs: np.ndarray | None = None
+    us: np.ndarray | None = None
+    ds: np.ndarray | None = None
+
+
+def condition_truth(scenario: Scenario) -> ConditionTruth:
+    """The model-side quantities of :func:`check_conditions` for the scenario's game."""
+    p = scenario.problem
+    wR = np.linalg.eigvalsh(p.R)
+    base = dict(lmin_M=float(np.linalg.eigvalsh(p.M)[0]), lmin_R=float(wR[0]), lmax_R=float(wR[-1]),
+                gamma=float(p.gamma), g_star=gamma_star_hamiltonian(p), g_T=gamma_horizon(p))
+    try:
+        sol = solve_riccati(p, np.linspace(0, p.T, 1001))
+    except NoSaddlePoint:
+        return ConditionTruth(K_norm=None, **base)
+    Kn = max(float(np.linalg.norm(sol.K_at(t), 2)) for t in sol.t)
+    if scenario.game is None:
+        return ConditionTruth(K_norm=Kn, **base)
+    from scipy.integrate import solve_ivp
+
+    def f(t, x):
+        return (p.A - p.B @ sol.K_at(t) + p.F @ sol.L_at(t)) @ x
+
+    ts = np.linspace(0, p.T, 501)
+    xs = solve_ivp(f, (0, p.T), scenario.game.x0 - scenario.game.x_r, t_eval=ts, rtol=1e-9, atol=1e-12).y.T
+    us = np.array([sol.u_star(t, x) for t, x in zip(ts, xs)])
+    ds = np.array([sol.d_star(t, x) for t, x in zip(ts, xs)])
+    return ConditionTruth(K_norm=Kn, xs=xs, us=us, ds=ds, **base)
+
+
 def check_conditions(scenario: Scenario, eta: float = 1.0, alpha_d_reading: str = "magnitude",
-                     ratio: float = ALPHA_RATIO) -> list[Condition]:
+                     ratio: float = ALPHA_RATIO, truth: ConditionTruth | None = None) -> list[Condition]:
     """Every condition of Theorems 2 and 3 for the scenario's constants.
 
     Parameters
@@ -76,6 +122,9 @@ def check_conditions(scenario: Scenario, eta: float = 1.0, alpha_d_reading: str 
         Reading of the alpha_d bound of (42) (see the module docstring).
     ratio : float
         The reading of alpha_c >> alpha_a.
+    truth : ConditionTruth, optional
+        :func:`condition_truth` of this scenario's game, when already computed (a search over the
+        constants computes it once).
 
     Returns
     -------
@@ -85,11 +134,9 @@ def check_conditions(scenario: Scenario, eta: float = 1.0, alpha_d_reading: str 
         raise ParameterError(f"scenario {scenario.name}: gains needs the [learning] and [trigger] tables")
     if alpha_d_reading not in ("magnitude", "as_printed"):
         raise ParameterError(f"alpha_d_reading: expected 'magnitude' or 'as_printed'; found {alpha_d_reading!r}")
-    p = scenario.problem
+    tt = truth if truth is not None else condition_truth(scenario)
     lr, tr = scenario.learning, scenario.trigger
-    lM = float(np.linalg.eigvalsh(p.M)[0])
-    wR = np.linalg.eigvalsh(p.R)
-    lminR, lmaxR = float(wR[0]), float(wR[-1])
+    lM, lminR, lmaxR = tt.lmin_M, tt.lmin_R, tt.lmax_R
     b2 = tr.beta**2
     out: list[Condition] = []
     # (42), second part: lmin(M)/lmax(R) > 2 L1^2 / beta^2
@@ -97,7 +144,7 @@ def check_conditions(scenario: Scenario, eta: float = 1.0, alpha_d_reading: str 
                      2 * tr.L1**2 / b2 if b2 > 0 else math.inf, lM / lmaxR))
     # (42), first part: 0 < alpha_d <= bound
     num = b2 * lM - 2 * lmaxR * tr.L1**2
-    qdd_inv = -1.0 / p.gamma**2
+    qdd_inv = -1.0 / tt.gamma**2
     lam = abs(qdd_inv) if alpha_d_reading == "magnitude" else qdd_inv
     bound = num / (eta * lam)
     out.append(_cond("eq42.alpha_d", "(42)",
@@ -110,39 +157,22 @@ def check_conditions(scenario: Scenario, eta: float = 1.0, alpha_d_reading: str 
     out.append(_cond("eq43.alpha_c", "(43)", f"alpha_c >> alpha_a, read as alpha_c >= {ratio:g} alpha_a",
                      ratio * lr.alpha_a, lr.alpha_c, strict=False))
     # gamma against gamma* and gamma_T
-    g_star = gamma_star_hamiltonian(p)
-    g_T = gamma_horizon(p)
     out.append(_cond("gamma.star", "Section II-A", "gamma >= gamma* (the smallest attenuation that stabilizes (1))",
-                     g_star, p.gamma, strict=False))
+                     tt.g_star, tt.gamma, strict=False))
     out.append(_cond("gamma.horizon", "(11), Theorem 1", "gamma >= gamma_T (no conjugate point of (11) on [0, T])",
-                     g_T, p.gamma, strict=False))
+                     tt.g_T, tt.gamma, strict=False))
     # Fact 1 and the threshold (41) along the optimal trajectory
-    try:
-        sol = solve_riccati(p, np.linspace(0, p.T, 1001))
-    except NoSaddlePoint:
+    if tt.K_norm is None:
         out.append(Condition("fact1.L", "Fact 1", "L >= max_t ||R^-1 B' P(t)|| over [0, T]", None, tr.L, None, False))
         out.append(Condition("eq41.positive", "(41)", "the threshold of (41) is positive along the optimal trajectory",
                              None, None, None, False))
         return out
-    Kn = max(float(np.linalg.norm(sol.K_at(t), 2)) for t in sol.t)
-    out.append(_cond("fact1.L", "Fact 1", "L >= max_t ||R^-1 B' P(t)||_2 over [0, T]", Kn, tr.L, strict=False))
-    if scenario.game is not None:
-        from scipy.integrate import solve_ivp
-
-        x0 = scenario.game.x0 - scenario.game.x_r
-
-        def f(t, x):
-            K = sol.K_at(t)
-            Lg = sol.L_at(t)
-            return (p.A - p.B @ K + p.F @ Lg) @ x
-
-        ts = np.linspace(0, p.T, 501)
-        xs = solve_ivp(f, (0, p.T), x0, t_eval=ts, rtol=1e-9, atol=1e-12).y.T
-        worst = math.inf
-        for t, x in zip(ts, xs):
-            u = sol.u_star(t, x)
-            dd = sol.d_star(t, x)
-            worst = min(worst, ((1 - b2) * lM * x @ x + lminR * u @ u - p.gamma**2 * dd @ dd) / max(x @ x, 1e-300))
+    out.append(_cond("fact1.L", "Fact 1", "L >= max_t ||R^-1 B' P(t)||_2 over [0, T]", tt.K_norm, tr.L, strict=False))
+    if tt.xs is not None:
+        xx = np.einsum("ij,ij->i", tt.xs, tt.xs)
+        num41 = ((1 - b2) * lM * xx + lminR * np.einsum("ij,ij->i", tt.us, tt.us)
+                 - tt.gamma**2 * np.einsum("ij,ij->i", tt.ds, tt.ds))
+        worst = float(np.min(num41 / np.maximum(xx, 1e-300)))
         out.append(_cond("eq41.positive", "(41)",
                          "the threshold of (41) is positive along the saddle-point trajectory (min over t of "
                          "numerator / ||x||^2)", 0.0, worst))
@@ -190,7 +220,6 @@ def suggest_constants(scenario: Scenario, eta: float = 1.0, ratio: float = ALPHA
     if a_cap <= 0:
         raise ParameterError(f"cost.R: lambda_max(R) = {lmaxR:g} <= 0.25, so no alpha_a satisfies (43)")
     g2 = p.gamma**2
-    d_cap = (lM * 0.99**2) * g2 / eta
 
     def feasible(t: float):
         s = cp.Variable(nonneg=True)  # L1^2

@@ -51,6 +51,7 @@ def _run_record(run: GameRun, scenario: Scenario, learner: str, protocol: str) -
         "status": run.status, "failure": run.failure,
         "events": run.events[-1], "events_per_episode": run.events,
         "min_inter_event_time": run.min_inter_event_time[-1], "mean_inter_event_time": run.mean_inter_event_time[-1],
+        "min_inter_event_time_per_episode": run.min_inter_event_time,
         "threshold_nonpositive_samples": run.threshold_nonpositive[-1],
         "threshold_nonpositive_per_episode": run.threshold_nonpositive,
         "samples_per_episode": int(run.t.size - 1),

@@ -141,6 +141,11 @@ class ConsistentLearner:
         """Actor gains ``W_a' mu(t)`` (B, m, n) and ``W_d' xi(t)`` (B, q, n)."""
         return self._actor(self.Wa0, self.WaT, self.ca, t), self._actor(self.Wd0, self.WdT, self.cd, t)
 
+    def actor_gain_table(self, times: np.ndarray, index: int = 0) -> np.ndarray:
+        """The control actor's gains ``W_a' mu(t)`` of one game at many times, shape (len(times), m, n)."""
+        W = self.WaT[index] + self.ca[index] * (self.Wa0[index] - self.WaT[index])
+        return np.einsum("tk,knm->tmn", self.basis(np.asarray(times, float)), W)
+
     def _critic_P(self, t: float, bi: int) -> np.ndarray | None:
         sol = self.solutions[bi]
         if sol is None or not sol.ok:

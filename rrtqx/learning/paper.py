@@ -144,6 +144,10 @@ class PaperLearner:
         Gd = np.einsum("k,bknq->bqn", b, self.Wd)
         return Ga, Gd
 
+    def actor_gain_table(self, times: np.ndarray, index: int = 0) -> np.ndarray:
+        """The control actor's gains ``W_a' mu(t)`` of one game at many times, shape (len(times), m, n)."""
+        return np.einsum("tk,knm->tmn", self.basis(np.asarray(times, float)), self.Wa[index])
+
     def kernel(self, t: float) -> np.ndarray:
         """The critic's kernel ``Qbar_hat(t)`` (B, N, N) (``mat`` of the weights)."""
         w = np.einsum("k,bkp->bp", self.basis(t), self.Wc)
