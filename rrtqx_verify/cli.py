@@ -392,7 +392,8 @@ def build_parser() -> OneLineParser:
     rep.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
     rep.add_argument("--scenario", action="append", help="limit to these scenarios (repeatable)")
     rep.add_argument("--sections", default=None, help="run only these sections (comma-separated): ground_truth, "
-                     "conditions, learning, proofs, planner, navigation, montecarlo, rover_di")
+                     "conditions, learning, proofs, planner, navigation, montecarlo, rover_di, uam_city, "
+                     "parameter_selection (full mode only)")
     rep.set_defaults(func=_cmd_report)
     return p
 

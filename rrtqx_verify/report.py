@@ -32,6 +32,7 @@ from rrtqx._cli import EXIT_FINDING, EXIT_OK
 from rrtqx._timelimit import time_limit
 from rrtqx.io import atomic_write_text, dumps_json, to_jsonable
 from rrtqx.scenario import list_presets, load_scenario
+from rrtqx_verify.tune_report import parameter_selection_markdown, parameter_selection_section
 from rrtqx_verify.uam_report import uam_city_markdown, uam_city_section
 
 __all__ = ["Check", "Claim", "run_report", "build_report"]
@@ -473,7 +474,7 @@ def _rover_di_section(rep: Report, out_dir: Path | None, seed: int, mode: str) -
 
 #: The sections of the report, in order (``--sections`` picks a subset).
 SECTIONS = ("ground_truth", "conditions", "learning", "proofs", "planner", "navigation", "montecarlo", "rover_di",
-            "uam_city")
+            "uam_city", "parameter_selection")
 
 
 def build_report(mode: str = "quick", seed: int = 0, scenarios: list[str] | None = None,
@@ -509,7 +510,8 @@ def build_report(mode: str = "quick", seed: int = 0, scenarios: list[str] | None
              ("navigation", _navigation_single_section, (rep, out_dir, seed, mode)),
              ("montecarlo", _navigation_section, (rep, out_dir, seed, mode)),
              ("rover_di", _rover_di_section, (rep, out_dir, seed, mode)),
-             ("uam_city", uam_city_section, (rep, out_dir, seed, mode)))
+             ("uam_city", uam_city_section, (rep, out_dir, seed, mode)),
+             ("parameter_selection", parameter_selection_section, (rep, out_dir, seed, mode)))
     for name, fn, args in steps:
         if name in want:
             _guarded(rep, name, fn, *args)
@@ -626,6 +628,8 @@ def render_markdown(rep: Report) -> str:
         L.extend(_rover_di_markdown(rep.sections["rover_di"]))
     if "uam_city" in rep.sections:
         L.extend(uam_city_markdown(rep.sections["uam_city"], _fmt))
+    if "parameter_selection" in rep.sections:
+        L.extend(parameter_selection_markdown(rep.sections["parameter_selection"], _fmt))
     if "navigation" in rep.sections:
         nv = rep.sections["navigation"]
         L.append("## Navigation (Figures 3, 4, 5)")

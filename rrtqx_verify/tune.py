@@ -125,16 +125,20 @@ def pareto_front(candidates: list[dict[str, Any]]) -> list[int]:
 
 
 def _evaluate(candidates: list[dict], scenario: Scenario, learner: str, seeds: list[int], horizons: int,
-              protocol: str, executor: str, workers: int) -> None:
-    """Simulate every candidate that holds its conditions on every seed (one map over the executor)."""
-    run = [c for c in candidates if c["conditions_hold"]]
+              protocol: str, executor: str, workers: int, keep_rows: bool = False, force: bool = False) -> None:
+    """Simulate every candidate that holds its conditions (all of them with ``force``: the defaults are
+    the reference even when they fail one) on every seed, in one map over the executor; ``keep_rows``
+    keeps each seed's scores under ``score["rows"]``."""
+    run = [c for c in candidates if c["conditions_hold"] or force]
     tasks = [(with_constants(scenario, c["constants"], learner), learner, horizons, protocol, s)
              for c in run for s in seeds]
     rows = map_tasks(_score_seed, tasks, executor=executor, workers=workers) if tasks else []
     k = len(seeds)
     for j, c in enumerate(run):
         c["score"] = score_candidate(rows[j * k:(j + 1) * k])
-        c["feasible"] = c["score"]["converged"] == k
+        if keep_rows:
+            c["score"]["rows"] = rows[j * k:(j + 1) * k]
+        c["feasible"] = c["conditions_hold"] and c["score"]["converged"] == k
     for c in candidates:
         c.setdefault("score", None)
         c.setdefault("feasible", False)
@@ -200,11 +204,10 @@ def tune(scenario: Scenario, learner: str = "consistent", objective: str = "even
     space = SearchSpace(scenario, truth, learner)
     search_seeds = [seed + i for i in range(seeds)]
     defaults = _candidate(-1, scenario_constants(scenario, learner), scenario, learner, truth)
-    _evaluate([defaults], scenario, learner, search_seeds, horizons, protocol, executor, workers)
+    _evaluate([defaults], scenario, learner, search_seeds, horizons, protocol, executor, workers, force=True)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     sampler = optuna.samplers.TPESampler(seed=seed, multivariate=True, constant_liar=True,
-                                         n_startup_trials=min(batch, trials),
-                                         constraints_func=lambda ft: ft.user_attrs["constraints"])
+                                         n_startup_trials=min(batch, trials))
     study = optuna.create_study(direction="minimize", sampler=sampler)
     cands: list[dict[str, Any]] = []
     while len(cands) < trials:
@@ -213,7 +216,8 @@ def tune(scenario: Scenario, learner: str = "consistent", objective: str = "even
         _evaluate(new, scenario, learner, search_seeds, horizons, protocol, executor, workers)
         for tr, c in zip(asked, new):
             conv = c["score"]["converged"] if c["score"] else 0
-            tr.set_user_attr("constraints", [float(len(c["conditions_failed"])), float(seeds - conv)])
+            tr.set_constraint("conditions_failed", float(len(c["conditions_failed"])))
+            tr.set_constraint("seeds_not_converged", float(seeds - conv))
             study.tell(tr, _objective_value(c["score"], objective) if c["score"] else _PENALTY)
         cands.extend(new)
         if progress:
@@ -240,7 +244,7 @@ def _conclude(scenario, learner, objective, cands, defaults, search_seeds, held_
     held = [seed + HELD_OUT_OFFSET + i for i in range(held_out)]
     out["held_out_seeds"] = held
     dref = dict(defaults, score=None)
-    _evaluate([dref], scenario, learner, held, horizons, protocol, executor, workers)
+    _evaluate([dref], scenario, learner, held, horizons, protocol, executor, workers, keep_rows=True, force=True)
     out["defaults_held_out"] = dref["score"]
     if not feas:
         out["chosen"] = None
@@ -249,7 +253,7 @@ def _conclude(scenario, learner, objective, cands, defaults, search_seeds, held_
     else:
         best = min(feas, key=lambda c: _sort_key(c["score"], objective))
         chosen = dict(best, score=None)
-        _evaluate([chosen], scenario, learner, held, horizons, protocol, executor, workers)
+        _evaluate([chosen], scenario, learner, held, horizons, protocol, executor, workers, keep_rows=True)
         out["chosen"] = {"index": best["index"], "constants": best["constants"], "search_score": best["score"],
                          "held_out": chosen["score"], "toml": scenario_snippet(best["constants"], learner),
                          "zero_does_as_well": _zero_as_well(chosen["score"])}

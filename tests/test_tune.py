@@ -1,0 +1,260 @@
+"""rrtqx-verify tune: the search space inside the conditions, the scores, the Pareto front, the TOML
+that reproduces the measurement, determinism, exit codes, and mutants the section must catch."""
+
+from __future__ import annotations
+
+import json
+import tomllib
+
+import numpy as np
+import optuna
+import pytest
+
+from rrtqx.scenario import load_scenario, parse_scenario
+from rrtqx_verify.cli import main
+from rrtqx_verify.conditions import check_conditions, condition_truth
+from rrtqx_verify.randomgames import random_game
+from rrtqx_verify.tune import HELD_OUT_OFFSET, pareto_front, tune
+from rrtqx_verify.tune_output import dump_toml, scenario_snippet, tuned_scenario_text
+from rrtqx_verify.tune_space import SearchSpace, with_constants
+
+#: a search small enough for the test suite (serial: monkeypatched mutants reach the runs)
+SMALL = {"trials": 4, "seeds": 1, "held_out": 2, "horizons": 2, "batch": 4, "executor": "serial"}
+
+
+def _sample(space: SearchSpace, k: int, seed: int = 0) -> list[dict]:
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=seed))
+    out = []
+    for _ in range(k):
+        tr = study.ask()
+        out.append(space.sample(tr))
+        study.tell(tr, 0.0)
+    return out
+
+
+@pytest.mark.parametrize("which", ["rover-di-game", "paper-vi-b-game", 1, 2, 5])
+def test_every_candidate_holds_the_bounds_it_is_drawn_inside(which):
+    sc = load_scenario(which) if isinstance(which, str) else random_game(which)[0]
+    truth = condition_truth(sc)
+    for learner in ("consistent", "paper"):
+        space = SearchSpace(sc, truth, learner)
+        for c in _sample(space, 25):
+            conds = {x.id: x for x in check_conditions(with_constants(sc, c, learner), truth=truth)}
+            bad = [k for k in ("eq42.L1", "eq42.alpha_d", "eq43.alpha_a", "eq43.alpha_c", "fact1.L")
+                   if not conds[k].holds]
+            assert not bad, (which, learner, c, bad)
+            assert sc.game.dt <= c["dwell"] <= sc.problem.T / 20 * (1 + 1e-3)
+
+
+def test_check_conditions_with_the_precomputed_truth_is_the_same():
+    sc = load_scenario("rover-di-game")
+    a = [c.as_dict() for c in check_conditions(sc)]
+    b = [c.as_dict() for c in check_conditions(sc, truth=condition_truth(sc))]
+    assert a == b
+
+
+def test_pareto_front_against_brute_force(rng):
+    cands = []
+    for i in range(40):
+        feas = bool(rng.random() < 0.8)
+        cands.append({"index": i, "feasible": feas,
+                      "score": {"events_per_horizon": float(rng.integers(1, 8)), "time_to_converge":
+                                float(rng.integers(1, 4)), "cost_ratio": float(rng.integers(1, 6))}})
+    front = set(pareto_front(cands))
+    key = lambda c: (c["score"]["events_per_horizon"], c["score"]["time_to_converge"], c["score"]["cost_ratio"])  # noqa: E731
+    for c in cands:
+        if not c["feasible"]:
+            assert c["index"] not in front
+            continue
+        dom = any(o["feasible"] and all(a <= b for a, b in zip(key(o), key(c))) and key(o) != key(c) for o in cands)
+        assert (c["index"] in front) == (not dom)
+
+
+def test_toml_writer_round_trips_a_preset():
+    c = {"alpha_c": 90.0, "alpha_a": 0.25, "alpha_d": 1.5, "bellman_window": 0.02, "time_basis": "hat:100",
+         "probe_scale": 0.05, "beta": 0.3, "L": 7.5, "L1": 0.4, "dwell": 0.01}
+    text = tuned_scenario_text("rover-di-game", c, "consistent")
+    sc = parse_scenario(tomllib.loads(text), origin="tuned")
+    ref = load_scenario("rover-di-game")
+    assert np.array_equal(sc.problem.A, ref.problem.A) and np.array_equal(sc.game.x0, ref.game.x0)
+    assert sc.trigger.dwell == 0.01 and sc.trigger.L == 7.5 and sc.learning.time_basis == "hat:100"
+    assert sc.learning.probe_scale == 0.05 and sc.learning.learner == "consistent"
+    snip = tomllib.loads(scenario_snippet(c, "consistent"))
+    assert snip["trigger"]["beta"] == 0.3 and snip["learning"]["alpha_a"] == 0.25
+    assert tomllib.loads(dump_toml({"a": [[1.0, 2.0]], "t": {"s": 'q"x'}})) == {"a": [[1.0, 2.0]], "t": {"s": 'q"x'}}
+
+
+@pytest.fixture(scope="module")
+def small_rover():
+    return tune(load_scenario("rover-di-game"), **SMALL)
+
+
+def test_small_tune_scores_and_reproduces(small_rover):
+    out = small_rover
+    assert out["trials"] == 4 and out["search_seeds"] == [0]
+    assert out["held_out_seeds"] == [HELD_OUT_OFFSET, HELD_OUT_OFFSET + 1]
+    assert out["defaults"]["score"]["seeds"] == 1
+    for c in out["candidates"]:
+        assert c["conditions_hold"] == (not c["conditions_failed"])
+        if c["score"] is not None:
+            assert 0 <= c["score"]["convergence_share"] <= 1
+    assert out["chosen"] is not None
+    # the printed TOML, run through learn at a held-out seed, gives what the search recorded
+    from rrtqx_verify.learn import learn_summary
+
+    row = out["chosen"]["held_out"]["rows"][1]
+    sc = parse_scenario(tomllib.loads(tuned_scenario_text("rover-di-game", out["chosen"]["constants"], "consistent")))
+    got = learn_summary(sc, "consistent", episodes=2, seed=row["seed"])
+    assert float(np.mean(got["events_per_episode"])) == row["events_per_horizon"]
+    assert got["gain_error"] == row["gain_error"]
+    assert all(c.holds for c in check_conditions(sc))
+
+
+def test_tune_is_deterministic(small_rover):
+    again = tune(load_scenario("rover-di-game"), **SMALL)
+    a = {k: v for k, v in small_rover.items() if k != "timing"}
+    b = {k: v for k, v in again.items() if k != "timing"}
+    assert json.dumps(a, sort_keys=True, default=str) == json.dumps(b, sort_keys=True, default=str)
+
+
+def test_process_pool_gives_the_same_candidates(small_rover):
+    par = tune(load_scenario("rover-di-game"), **dict(SMALL, executor="process"))
+    assert [c["constants"] for c in par["candidates"]] == [c["constants"] for c in small_rover["candidates"]]
+    assert par["chosen"]["held_out"] == small_rover["chosen"]["held_out"]
+
+
+def _cli(capsys, *argv):
+    rc = main(["tune", *argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+@pytest.mark.parametrize("argv, field", [
+    (["rover-di-game", "--trials", "0"], "--trials"),
+    (["rover-di-game", "--held-out", "-1"], "--held-out"),
+    (["rover-di-game", "--min-share", "1.5"], "--min-share"),
+    (["rover-di-game", "--objective", "speed"], "--objective"),
+    (["paper-vi-b"], "[game]"),
+    (["paper-vi-a"], "saddle point"),
+])
+def test_bad_input_exits_2_with_one_line(capsys, argv, field):
+    rc, out, err = _cli(capsys, *argv)
+    assert rc == 2 and out == ""
+    assert field in err and len(err.strip().splitlines()) == 1
+
+
+def test_paper_learner_nothing_converges_is_a_finding(capsys, tmp_path):
+    png = tmp_path / "p.png"
+    rc, out, err = _cli(capsys, "paper-vi-b-game", "--learner", "paper", "--trials", "2", "--seeds", "1",
+                        "--held-out", "1", "--horizons", "1", "--executor", "serial", "--json", "--plot", str(png))
+    d = json.loads(out)
+    assert rc == 1 and d["chosen"] is None and not d["verdict"]["holds"]
+    assert "converged" in err and len(err.strip().splitlines()) == 1
+    assert d["best_reached"]["score"]["gain_error"] > 0.1
+    assert png.stat().st_size > 10_000
+
+
+def test_cli_writes_a_scenario_that_gains_and_learn_accept(capsys, tmp_path):
+    toml = tmp_path / "tuned.toml"
+    rc, out, _ = _cli(capsys, "rover-di-game", "--trials", "4", "--seeds", "1", "--held-out", "2", "--horizons",
+                      "2", "--batch", "4", "--executor", "serial", "--out-toml", str(toml))
+    assert rc in (0, 1) and "paste into the scenario" in out
+    assert main(["gains", str(toml)]) == 0
+    capsys.readouterr()
+    assert main(["learn", str(toml), "--learner", "consistent", "--episodes", "2", "--seed", "3"]) in (0, 1)
+
+
+# --- the report section and its mutants -----------------------------------------------------------
+
+
+def _section(presets=("rover-di-game", "paper-vi-b-game"), paper=True, trials=6):
+    from rrtqx_verify.report import Report
+    from rrtqx_verify.tune_report import parameter_selection_section
+
+    rep = Report(mode="full", seed=0)
+    parameter_selection_section(rep, None, 0, "full", budget=dict(SMALL, trials=trials, batch=trials),
+                                presets=presets, paper=paper)
+    return rep
+
+
+def test_section_passes_and_records_the_paper_learner():
+    rep = _section(trials=12)
+    ids = {c.id: c.verdict for c in rep.checks}
+    assert ids == {"tune.rover-di-game": "PASS", "tune.rover-di-game.toml": "PASS",
+                   "tune.paper-vi-b-game": "PASS", "tune.paper-vi-b-game.toml": "PASS"}, ids
+    claims = {c.id: c.verdict for c in rep.claims}
+    assert claims["tune.paper-vi-b-game.paper_learner"] == "NOT REPRODUCED"
+    assert rep.sections["parameter_selection"]["paper-vi-b-game"]["consistent"]["chosen"]["constants"]["dwell"] > 0
+
+
+def test_mutant_toml_drops_the_dwell_is_caught(monkeypatch):
+    import rrtqx_verify.tune_output as to
+
+    real = to._tables
+
+    def drop(constants, learner):
+        t = real(constants, learner)
+        t["trigger"].pop("dwell")
+        return t
+
+    monkeypatch.setattr(to, "_tables", drop)
+    rep = _section(("paper-vi-b-game",), paper=False)
+    assert {c.id: c.verdict for c in rep.checks}["tune.paper-vi-b-game.toml"] == "FAIL"
+
+
+def test_mutant_actor_never_jumps_is_caught(monkeypatch):
+    from rrtqx.learning.consistent import ConsistentLearner
+
+    real = ConsistentLearner.kernel_args
+
+    def frozen(self):
+        c, s = real(self)
+        return c[:9] + (0.0,) + c[10:], s  # alpha_a = 0: the control actor never moves
+
+    monkeypatch.setattr(ConsistentLearner, "kernel_args", frozen)
+    rep = _section(("paper-vi-b-game",), paper=False)
+    assert {c.id: c.verdict for c in rep.checks}["tune.paper-vi-b-game"] == "FAIL"
+
+
+def test_mutant_search_outside_fact1_with_a_blind_filter_is_caught(monkeypatch):
+    import rrtqx_verify.tune as tu
+    import rrtqx_verify.tune_space as ts
+
+    real = ts.SearchSpace.sample
+    def low(self, trial):
+        c = real(self, trial)
+        return dict(c, L=0.9 * self.truth.K_norm)  # below Fact 1
+
+    monkeypatch.setattr(ts.SearchSpace, "sample", low)
+    real_check = tu.check_conditions
+
+    def blind(*a, **k):
+        out = real_check(*a, **k)
+        for c in out:
+            c.holds = True
+        return out
+
+    monkeypatch.setattr(tu, "check_conditions", blind)
+    rep = _section(("paper-vi-b-game",), paper=False)
+    chk = {c.id: c for c in rep.checks}["tune.paper-vi-b-game"]
+    assert chk.verdict == "FAIL" and "fact1.L" in chk.measured
+
+
+def test_probe_scale_and_time_basis_reach_the_learner():
+    from rrtqx.game import learner_config, make_learner
+
+    sc = load_scenario("rover-di-game")
+    tuned = with_constants(sc, {"probe_scale": 0.2, "time_basis": "hat:50"}, "consistent")
+    lrn = make_learner("consistent", learner_config(tuned))
+    assert lrn.rule.scale == 0.2 and lrn.K == 51
+    assert make_learner("consistent", learner_config(sc)).rule.scale == 0.01
+
+
+def test_bad_time_basis_is_a_scenario_error(tmp_path, capsys):
+    text = tuned_scenario_text("rover-di-game", {"alpha_c": 90.0, "alpha_a": 0.8, "alpha_d": 3.0,
+                                                 "bellman_window": 0.01, "time_basis": "hat:0", "beta": 0.9,
+                                                 "L": 10.0, "L1": 2.5, "dwell": 0.0}, "consistent")
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    assert main(["gains", str(f)]) == 2
+    assert "learning.time_basis" in capsys.readouterr().err
