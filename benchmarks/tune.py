@@ -10,8 +10,11 @@ game's own constants on the same seeds (the verdict of ``tune``). Each line show
 events per horizon of the chosen constants and of the defaults, and the learner's cost beside
 the saddle-point policy's and zero control's on the same seeds.
 
+A game whose every candidate fails a condition (the threshold (41) negative along the saddle-point
+trajectory for every beta, say) has no constants inside the conditions; it is counted apart.
+
 Last line: ``RATIO tune_rover_s=... tune_vib_s=... rover_events_ratio=... vib_events_ratio=...
-random_success_share=...``.
+random_success_share=... random_success_share_inside_conditions=...``.
 
 Run: ``python benchmarks/tune.py [--games 10] [--random-trials 24]``.
 """
@@ -49,12 +52,13 @@ def main() -> None:
         out = tune(load_scenario(name))
         res[name] = (out, time.perf_counter() - t0)
         print(_line(name, out, res[name][1]), flush=True)
-    ok = 0
+    ok = empty = 0
     for seed in range(args.first, args.first + args.games):
         sc, info = random_game(seed)
         t0 = time.perf_counter()
         out = tune(sc, trials=args.random_trials)
         ok += out["verdict"]["holds"]
+        empty += out["chosen"] is None and all(not c["conditions_hold"] for c in out["candidates"])
         tag = f"random-{seed} n{info['n']}m{info['m']}{'u' if info['unstable'] else 's'}"
         print(_line(tag, out, time.perf_counter() - t0), flush=True)
 
@@ -64,9 +68,13 @@ def main() -> None:
         return "nan" if r is None else f"{r:.4f}"
 
     share = ok / args.games if args.games else float("nan")
+    inside = args.games - empty
+    print(f"random games: {ok}/{args.games} hold; {empty} have no constants inside the conditions (every candidate "
+          f"fails one); {ok}/{inside} of those that have")
     print(f"RATIO tune_rover_s={res['rover-di-game'][1]:.1f} tune_vib_s={res['paper-vi-b-game'][1]:.1f} "
           f"rover_events_ratio={ratio('rover-di-game')} vib_events_ratio={ratio('paper-vi-b-game')} "
-          f"random_success_share={share:.3f}")
+          f"random_success_share={share:.3f} random_success_share_inside_conditions="
+          f"{ok / inside if inside else float('nan'):.3f}")
 
 
 if __name__ == "__main__":

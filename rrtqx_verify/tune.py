@@ -41,13 +41,26 @@ from rrtqx.scenario import Scenario
 from rrtqx_verify.conditions import check_conditions, condition_truth
 from rrtqx_verify.tune_space import SearchSpace, scenario_constants, with_constants
 
-__all__ = ["OBJECTIVES", "HELD_OUT_OFFSET", "tune", "score_candidate", "pareto_front"]
+__all__ = ["HELD_OUT_OFFSET", "OBJECTIVES", "pareto_front", "score_candidate", "summary_line", "tune"]
 
 OBJECTIVES = ("events", "time", "cost")
 #: held-out seed i is ``seed + HELD_OUT_OFFSET + i``; search seed i is ``seed + i``
 HELD_OUT_OFFSET = 10_000
 #: the value told to the optimiser for a candidate that has no number (never simulated, diverged)
 _PENALTY = 1e12
+
+
+def _violation(row: dict[str, Any]) -> float:
+    """How far one seed's run is from converged: 0 converged; 1 plus the largest relative excess of a
+    threshold (capped at 100) otherwise; 100 for a run without a gain (diverged). The optimiser is told
+    the sum over seeds, so it can move toward convergence."""
+    if row["converged"]:
+        return 0.0
+    if row["gain_error"] is None:
+        return 100.0
+    ex = [(row[k] or 0.0) / lim - 1.0 for k, lim in (("gain_error", 0.10), ("gain_error_integrated", 0.05),
+                                                     ("disturbance_gain_error", 0.20))]
+    return 1.0 + min(100.0, max(0.0, *ex))
 
 
 def _score_seed(task: tuple) -> dict[str, Any]:
@@ -92,6 +105,7 @@ def score_candidate(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "zero_control_cost": _mean([r["zero_control_cost"] for r in rows]),
             "learner_cost": _mean([r["cost"] for r in rows]),
             "time_to_converge": _worst([r["time_to_converge"] for r in rows]),
+            "violation": float(sum(_violation(r) for r in rows)),
             "failures": sorted({f for r in rows for f in r["failures"]})[:5]}
 
 
@@ -215,9 +229,8 @@ def tune(scenario: Scenario, learner: str = "consistent", objective: str = "even
         new = [_candidate(len(cands) + j, space.sample(tr), scenario, learner, truth) for j, tr in enumerate(asked)]
         _evaluate(new, scenario, learner, search_seeds, horizons, protocol, executor, workers)
         for tr, c in zip(asked, new):
-            conv = c["score"]["converged"] if c["score"] else 0
             tr.set_constraint("conditions_failed", float(len(c["conditions_failed"])))
-            tr.set_constraint("seeds_not_converged", float(seeds - conv))
+            tr.set_constraint("not_converged", c["score"]["violation"] if c["score"] else 100.0 * seeds)
             study.tell(tr, _objective_value(c["score"], objective) if c["score"] else _PENALTY)
         cands.extend(new)
         if progress:
@@ -249,7 +262,8 @@ def _conclude(scenario, learner, objective, cands, defaults, search_seeds, held_
     if not feas:
         out["chosen"] = None
         out["best_reached"] = _best_reached(cands)
-        out["verdict"] = {"holds": False, "failures": [_nothing_line(learner, out["best_reached"], len(search_seeds))]}
+        out["verdict"] = {"holds": False, "failures": [_nothing_line(learner, out["best_reached"], len(search_seeds),
+                                                                     cands)]}
     else:
         best = min(feas, key=lambda c: _sort_key(c["score"], objective))
         chosen = dict(best, score=None)
@@ -272,18 +286,27 @@ def _best_reached(cands: list[dict]) -> dict[str, Any] | None:
     scored = [c for c in cands if c["score"] and c["score"]["gain_error"] is not None]
     if not scored:
         return None
-    b = min(scored, key=lambda c: (-c["score"]["converged"], c["score"]["gain_error"]))
+    b = min(scored, key=lambda c: (-c["score"]["converged"], c["score"]["violation"], c["score"]["gain_error"]))
     return {"index": b["index"], "constants": b["constants"], "score": b["score"]}
 
 
-def _nothing_line(learner: str, best: dict | None, k: int) -> str:
+def _nothing_line(learner: str, best: dict | None, k: int, cands: list[dict]) -> str:
+    if all(not c["conditions_hold"] for c in cands):
+        counts: dict[str, int] = {}
+        for c in cands:
+            for cid in c["conditions_failed"]:
+                counts[cid] = counts.get(cid, 0) + 1
+        worst = ", ".join(f"{cid} in {n}" for cid, n in sorted(counts.items(), key=lambda kv: -kv[1]))
+        return (f"no constants inside the conditions: every one of the {len(cands)} candidates fails a condition of "
+                f"gains ({worst}), so nothing was simulated")
     if best is None:
         return (f"the {learner} learner converged at no candidate, and no candidate produced a gain to compare "
-                f"(every run diverged or failed a condition)")
+                f"(every run diverged)")
     s = best["score"]
+    why = f": {s['failures'][0]}" if s["failures"] else ""
     return (f"the {learner} learner converged at every one of the {k} search seeds for no candidate; the best "
             f"reached gain error {s['gain_error']:.3g} (integrated {s['gain_error_integrated']:.3g}), converged at "
-            f"{s['converged']}/{s['seeds']} seeds (candidate {best['index']})")
+            f"{s['converged']}/{s['seeds']} seeds (candidate {best['index']}{why})")
 
 
 def _verdict(held: dict, dflt: dict, objective: str, min_share: float) -> dict[str, Any]:

@@ -12,7 +12,7 @@ from typing import Any
 from rrtqx.io import atomic_write_bytes, atomic_write_text
 from rrtqx.scenario import list_presets
 
-__all__ = ["scenario_snippet", "tuned_scenario_text", "pareto_table", "plot_pareto", "dump_toml"]
+__all__ = ["dump_toml", "pareto_table", "plot_pareto", "scenario_snippet", "tuned_scenario_text", "write_tuned_scenario"]
 
 
 def _tables(constants: dict[str, Any], learner: str) -> dict[str, dict[str, Any]]:
@@ -66,7 +66,19 @@ def tuned_scenario_text(spec: str, constants: dict[str, Any], learner: str) -> s
 
 
 def write_tuned_scenario(path: str, spec: str, constants: dict[str, Any], learner: str) -> None:
-    """Write :func:`tuned_scenario_text` atomically."""
+    """Write :func:`tuned_scenario_text` atomically.
+
+    Parameters
+    ----------
+    path : str
+        The TOML file to write.
+    spec : str
+        The scenario (a preset or a TOML path).
+    constants : dict
+        The chosen constants.
+    learner : str
+        The learner they are for.
+    """
     atomic_write_text(path, tuned_scenario_text(spec, constants, learner))
 
 

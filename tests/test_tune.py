@@ -110,6 +110,20 @@ def test_small_tune_scores_and_reproduces(small_rover):
     assert all(c.holds for c in check_conditions(sc))
 
 
+def test_chosen_point_is_the_best_feasible_in_the_objective(small_rover):
+    from rrtqx_verify.tune import _sort_key
+
+    out = small_rover
+    pool = [c for c in out["candidates"] + [out["defaults"]] if c["feasible"]]
+    assert pool and out["chosen"]["index"] == min(pool, key=lambda c: _sort_key(c["score"], "events"))["index"]
+    assert out["chosen"]["search_score"]["events_per_horizon"] == min(c["score"]["events_per_horizon"] for c in pool)
+    assert set(out["pareto_front"]) <= {c["index"] for c in pool}
+    assert out["chosen"]["index"] in out["pareto_front"]
+    for objective, key in (("cost", "cost_ratio"), ("time", "time_to_converge")):
+        best = min(pool, key=lambda c: _sort_key(c["score"], objective))
+        assert best["score"][key] == min(c["score"][key] for c in pool)
+
+
 def test_tune_is_deterministic(small_rover):
     again = tune(load_scenario("rover-di-game"), **SMALL)
     a = {k: v for k, v in small_rover.items() if k != "timing"}
