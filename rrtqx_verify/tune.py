@@ -139,11 +139,11 @@ def pareto_front(candidates: list[dict[str, Any]]) -> list[int]:
 
 
 def _evaluate(candidates: list[dict], scenario: Scenario, learner: str, seeds: list[int], horizons: int,
-              protocol: str, executor: str, workers: int, keep_rows: bool = False, force: bool = False) -> None:
-    """Simulate every candidate that holds its conditions (all of them with ``force``: the defaults are
-    the reference even when they fail one) on every seed, in one map over the executor; ``keep_rows``
-    keeps each seed's scores under ``score["rows"]``."""
-    run = [c for c in candidates if c["conditions_hold"] or force]
+              protocol: str, executor: str, workers: int, keep_rows: bool = False) -> None:
+    """Simulate, on every seed and in one map over the executor, every candidate that holds its
+    conditions, and the defaults (index -1: the reference, simulated even when they fail one);
+    ``keep_rows`` keeps each seed's scores under ``score["rows"]``."""
+    run = [c for c in candidates if c["conditions_hold"] or c["index"] == -1]
     tasks = [(with_constants(scenario, c["constants"], learner), learner, horizons, protocol, s)
              for c in run for s in seeds]
     rows = map_tasks(_score_seed, tasks, executor=executor, workers=workers) if tasks else []
@@ -218,7 +218,6 @@ def tune(scenario: Scenario, learner: str = "consistent", objective: str = "even
     space = SearchSpace(scenario, truth, learner)
     search_seeds = [seed + i for i in range(seeds)]
     defaults = _candidate(-1, scenario_constants(scenario, learner), scenario, learner, truth)
-    _evaluate([defaults], scenario, learner, search_seeds, horizons, protocol, executor, workers, force=True)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     sampler = optuna.samplers.TPESampler(seed=seed, multivariate=True, constant_liar=True,
                                          n_startup_trials=min(batch, trials))
@@ -227,7 +226,9 @@ def tune(scenario: Scenario, learner: str = "consistent", objective: str = "even
     while len(cands) < trials:
         asked = [study.ask() for _ in range(min(batch, trials - len(cands)))]
         new = [_candidate(len(cands) + j, space.sample(tr), scenario, learner, truth) for j, tr in enumerate(asked)]
-        _evaluate(new, scenario, learner, search_seeds, horizons, protocol, executor, workers)
+        # the defaults (the reference, simulated even outside the conditions) ride with the first batch
+        first = [] if cands else [defaults]
+        _evaluate(first + new, scenario, learner, search_seeds, horizons, protocol, executor, workers)
         for tr, c in zip(asked, new):
             tr.set_constraint("conditions_failed", float(len(c["conditions_failed"])))
             tr.set_constraint("not_converged", c["score"]["violation"] if c["score"] else 100.0 * seeds)
@@ -238,11 +239,11 @@ def tune(scenario: Scenario, learner: str = "consistent", objective: str = "even
                              f"({time.perf_counter() - t0:.0f} s)\n")
     t_search = time.perf_counter() - t0
     return _conclude(scenario, learner, objective, cands, defaults, search_seeds, held_out, horizons, protocol,
-                     seed, executor, workers, min_share, truth, t0, t_search)
+                     seed, executor, workers, min_share, t0, t_search)
 
 
 def _conclude(scenario, learner, objective, cands, defaults, search_seeds, held_out, horizons, protocol, seed,
-              executor, workers, min_share, truth, t0, t_search) -> dict[str, Any]:
+              executor, workers, min_share, t0, t_search) -> dict[str, Any]:
     """Pareto front, chosen point, held-out re-measurement, verdict."""
     from rrtqx_verify.tune_output import scenario_snippet
 
@@ -257,7 +258,10 @@ def _conclude(scenario, learner, objective, cands, defaults, search_seeds, held_
     held = [seed + HELD_OUT_OFFSET + i for i in range(held_out)]
     out["held_out_seeds"] = held
     dref = dict(defaults, score=None)
-    _evaluate([dref], scenario, learner, held, horizons, protocol, executor, workers, keep_rows=True, force=True)
+    best = min(feas, key=lambda c: _sort_key(c["score"], objective)) if feas else None
+    chosen = dict(best, score=None) if best else None
+    _evaluate([dref] + ([chosen] if chosen else []), scenario, learner, held, horizons, protocol, executor, workers,
+              keep_rows=True)
     out["defaults_held_out"] = dref["score"]
     if not feas:
         out["chosen"] = None
@@ -265,9 +269,6 @@ def _conclude(scenario, learner, objective, cands, defaults, search_seeds, held_
         out["verdict"] = {"holds": False, "failures": [_nothing_line(learner, out["best_reached"], len(search_seeds),
                                                                      cands)]}
     else:
-        best = min(feas, key=lambda c: _sort_key(c["score"], objective))
-        chosen = dict(best, score=None)
-        _evaluate([chosen], scenario, learner, held, horizons, protocol, executor, workers, keep_rows=True)
         out["chosen"] = {"index": best["index"], "constants": best["constants"], "search_score": best["score"],
                          "held_out": chosen["score"], "toml": scenario_snippet(best["constants"], learner),
                          "zero_does_as_well": _zero_as_well(chosen["score"])}
