@@ -134,6 +134,9 @@ class GameRun:
         The control actor's gain on the grid ``actor_gain_times`` at the end of each horizon (both
         protocols; in the episodes protocol it is what the next episode starts from).
     actor_gain_times : ndarray
+    actor_snapshots : list of (float, ndarray)
+        The control actor's gain on ``actor_gain_times[::10]``, 20 times a horizon and at its end, with
+        the learning time since the run began (compiled runs).
     status : {"ok", "diverged"}
     failure : str or None
         One line saying what went wrong ("diverged in episode 3 at t = 2.1 s: |x| > 1e+06").
@@ -166,6 +169,7 @@ class GameRun:
     threshold_nonpositive: list = field(default_factory=list)
     actor_gains: list = field(default_factory=list)
     actor_gain_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    actor_snapshots: list = field(default_factory=list)
     buffer_rank: int = 0
     buffer_size: int = 0
     status: str = "ok"
@@ -226,9 +230,41 @@ def _run_python(lrn, plant, x, dist, tt, hs, hist: _History | None, stride: int)
     return x, None
 
 
-def _run_compiled(kind, lrn, plant, x, Dk, tt, probe, hist: _History | None, stride: int):
+class _GainRecorder:
+    """The control actor's gain on a coarse grid, recorded ``per_horizon`` times a horizon (and at its end),
+    with the learning time elapsed since the run began (for the time to converge)."""
+
+    def __init__(self, lrn, grid: np.ndarray, T: float, per_horizon: int = 20):
+        self.lrn, self.grid, self.T = lrn, grid, T
+        self.spacing = T / per_horizon
+        self.offset = 0.0
+        self.next = self.spacing
+        self.rows: list[tuple[float, np.ndarray]] = []
+
+    def start(self, horizon: int) -> None:
+        self.offset = horizon * self.T
+        self.next = self.spacing
+
+    def __call__(self, t: float) -> None:
+        if t >= self.next - 1e-9 or t >= self.T - 1e-9:
+            self.rows.append((self.offset + float(t), _actor_gain_table(self.lrn, self.grid)))
+            self.next = (np.floor(t / self.spacing + 1e-9) + 1.0) * self.spacing
+
+
+def _run_compiled(kind, lrn, plant, x, Dk, tt, probe, hist: _History | None, stride: int,
+                  record: _GainRecorder | None = None):
     """One horizon in the compiled closed loop; returns (final x, divergence time or None)."""
-    snap = hist.snap if hist is not None else None
+
+    def snap(t: float) -> None:
+        if hist is not None:
+            hist.snap(t)
+        if record is not None:
+            record(t)
+
+    if record is None and hist is None:
+        snap = None
+    if hist is None and record is not None:
+        stride = max(1, int(round(record.spacing / lrn.cfg.dt)))
     if kind == "paper":
         from rrtqx.closed_loop import run_paper_episode
 
@@ -299,6 +335,7 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
     tw_grid = np.unique(np.concatenate([tt[::stride], tt[-1:]]))
     x = (scenario.game.x0 - scenario.game.x_r)[None, :].astype(float)
     run: dict[str, Any] = {"costs": [], "events": [], "min_iet": [], "mean_iet": [], "nonpos": [], "actor": []}
+    record = _GainRecorder(lrn, tw_grid[::10], cfg.T) if compiled or learner == "consistent" else None
     status, failure, hist = "ok", None, None
     clock = 0.0
     for ep in range(int(episodes)):
@@ -313,7 +350,8 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
         Dk = np.stack([dist(clock + tk) for tk in tt[:-1]])
         probe = not (protocol == "episodes" and last and episodes > 1)
         if learner == "consistent" or compiled:
-            x_new, div = _run_compiled(learner, lrn, plant, x, Dk, tt, probe, hist, stride)
+            record.start(ep)
+            x_new, div = _run_compiled(learner, lrn, plant, x, Dk, tt, probe, hist, stride, record)
         else:
             lrn.reset(x.copy(), 0.0)
             x_new, div = _run_python(lrn, plant, x, lambda tk: Dk[int(round(tk / cfg.dt))], tt,
@@ -348,6 +386,7 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
                    Wc=arr["Wc"], Wa=arr["Wa"], Wd=arr["Wd"], costs=run["costs"], events=run["events"],
                    min_inter_event_time=run["min_iet"], mean_inter_event_time=run["mean_iet"],
                    threshold_nonpositive=run["nonpos"], actor_gains=run["actor"], actor_gain_times=tw_grid,
+                   actor_snapshots=record.rows if record is not None else [],
                    buffer_rank=rank,
                    buffer_size=size, status=status, failure=failure, wall_time_s=time.perf_counter() - t_start,
                    learner_obj=lrn)

@@ -214,7 +214,7 @@ class GameProblem:
             raise DimensionError(f"Incompatible dimensions of system.A; expected a square matrix but found {A.shape[0]}x{A.shape[1]}")
         B = as_matrix(self.B, "system.B", (n, None))
         F = as_matrix(self.F, "system.F", (n, None))
-        m, q = B.shape[1], F.shape[1]
+        m = B.shape[1]
         M = check_symmetric(as_matrix(self.M, "cost.M", (n, n)), "cost.M")
         R = check_symmetric(as_matrix(self.R, "cost.R", (m, m)), "cost.R")
         P_T = check_symmetric(as_matrix(self.P_T, "cost.P_T", (n, n)), "cost.P_T")

@@ -81,6 +81,9 @@ def _compare(run: GameRun, sol, out: dict[str, Any]) -> None:
     if run.actor_gains:
         Ks = sol.K_at(run.actor_gain_times)
         out["gain_error_per_horizon"] = [gain_errors(G, Ks)[0] for G in run.actor_gains]
+    if run.actor_snapshots:
+        Kc = sol.K_at(run.actor_gain_times[::10])
+        out["gain_error_snapshots"] = [[t, gain_errors(G, Kc)[0]] for t, G in run.actor_snapshots]
 
 
 def _verdict(out: dict[str, Any], th: Thresholds) -> dict[str, Any]:
@@ -105,6 +108,10 @@ def _verdict(out: dict[str, Any], th: Thresholds) -> dict[str, Any]:
     if per is not None:
         hits = [i + 1 for i, v in enumerate(per) if v <= th.max_gain_error]
         res["first_horizon_within_gain_threshold"] = hits[0] if hits else None
+    snaps = out.get("gain_error_snapshots")
+    if snaps is not None:
+        hit = [t for t, v in snaps if v <= th.max_gain_error]
+        res["time_within_gain_threshold"] = hit[0] if hit else None
     return res
 
 

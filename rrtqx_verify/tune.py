@@ -15,7 +15,8 @@ loop; candidates x seeds spread over the executor):
 * the least inter-event time (over seeds and horizons);
 * the last horizon's cost over the saddle value (mean over seeds), beside what the saddle-point
   policy and zero control achieve under the same disturbance;
-* time to converge: the first horizon whose actor gain is within 0.10, times T (the worst seed).
+* time to converge: the learning time (seconds since the run began, horizons included) at which the
+  control actor's gain error first falls within 0.10, checked 20 times a horizon (the worst seed).
 
 A candidate is *feasible* when every condition holds and it converged at every search seed. The
 Pareto front is the set of feasible candidates that no other feasible one beats in events per
@@ -71,7 +72,7 @@ def _score_seed(task: tuple) -> dict[str, Any]:
     out = learn_summary(scenario, learner=learner, episodes=horizons, seed=seed, protocol=protocol)
     ok = out["status"] == "ok"
     sv = out.get("saddle_value")
-    first = out["verdict"].get("first_horizon_within_gain_threshold")
+    first = out["verdict"].get("time_within_gain_threshold")
     iets = [v for v in out.get("min_inter_event_time_per_episode", []) if v is not None]
     base = out.get("baselines") or {}
     return {"seed": seed, "converged": bool(out["verdict"]["converged"]), "failures": out["verdict"]["failures"],
@@ -82,7 +83,7 @@ def _score_seed(task: tuple) -> dict[str, Any]:
             "cost": out["cost"] if ok else None,
             "cost_ratio": out["cost"] / sv if ok and sv else None,
             "saddle_point_cost": base.get("saddle_point_cost"), "zero_control_cost": base.get("zero_control_cost"),
-            "time_to_converge": None if first is None else first * scenario.problem.T}
+            "time_to_converge": first}
 
 
 def _worst(values: list, pick=max):
