@@ -243,7 +243,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     out = tune(sc, learner=args.learner, objective=args.objective, trials=args.trials, seeds=args.seeds,
                held_out=args.held_out, horizons=args.horizons, protocol=args.protocol, seed=args.seed,
                executor=args.executor, workers=args.workers, batch=args.batch, min_share=args.min_share,
-               progress=not args.json)
+               progress=not args.json, scheduler=args.scheduler)
     if args.plot:
         plot_pareto(out, args.plot)
     if args.out_toml and out["chosen"] is not None:
@@ -372,6 +372,7 @@ def build_parser() -> OneLineParser:
     tu.add_argument("--seed", type=int, default=0)
     tu.add_argument("--executor", choices=("serial", "process", "dask"), default="process")
     tu.add_argument("--workers", type=int, default=2)
+    tu.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (with --executor dask)")
     tu.add_argument("--plot", default=None, help="write the Pareto figure to this PNG")
     tu.add_argument("--out-toml", default=None, help="write the scenario with the chosen constants to this TOML")
     tu.add_argument("--json", action="store_true", help="print one JSON object on stdout")

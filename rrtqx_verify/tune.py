@@ -140,14 +140,15 @@ def pareto_front(candidates: list[dict[str, Any]]) -> list[int]:
 
 
 def _evaluate(candidates: list[dict], scenario: Scenario, learner: str, seeds: list[int], horizons: int,
-              protocol: str, executor: str, workers: int, keep_rows: bool = False) -> None:
+              protocol: str, pool: dict[str, Any], keep_rows: bool = False) -> None:
     """Simulate, on every seed and in one map over the executor, every candidate that holds its
     conditions, and the defaults (index -1: the reference, simulated even when they fail one);
+    ``pool`` holds :func:`~rrtqx.experiments.executors.map_tasks`' executor, workers and scheduler;
     ``keep_rows`` keeps each seed's scores under ``score["rows"]``."""
     run = [c for c in candidates if c["conditions_hold"] or c["index"] == -1]
     tasks = [(with_constants(scenario, c["constants"], learner), learner, horizons, protocol, s)
              for c in run for s in seeds]
-    rows = map_tasks(_score_seed, tasks, executor=executor, workers=workers) if tasks else []
+    rows = map_tasks(_score_seed, tasks, **pool) if tasks else []
     k = len(seeds)
     for j, c in enumerate(run):
         c["score"] = score_candidate(rows[j * k:(j + 1) * k])
@@ -183,7 +184,7 @@ def _validate(objective: str, trials: int, seeds: int, held_out: int, horizons: 
 def tune(scenario: Scenario, learner: str = "consistent", objective: str = "events", trials: int = 48,
          seeds: int = 3, held_out: int = 20, horizons: int = 4, protocol: str = "episodes", seed: int = 0,
          executor: str = "process", workers: int = 2, batch: int = 16, min_share: float = 0.95,
-         progress: bool = False) -> dict[str, Any]:
+         progress: bool = False, scheduler: str | None = None) -> dict[str, Any]:
     """Search the learner's constants (see the module docstring); returns the JSON-ready result.
 
     Parameters
@@ -210,10 +211,14 @@ def tune(scenario: Scenario, learner: str = "consistent", objective: str = "even
         Held-out convergence share the verdict asks for.
     progress : bool
         One line per batch on stderr.
+    scheduler : str, optional
+        Address of a running Dask scheduler (with ``executor="dask"``; default a fresh LocalCluster per
+        batch).
     """
     import optuna
 
     _validate(objective, trials, seeds, held_out, horizons, batch, min_share, scenario)
+    pool = {"executor": executor, "workers": workers, "scheduler": scheduler}
     t0 = time.perf_counter()
     truth = condition_truth(scenario)
     space = SearchSpace(scenario, truth, learner)
@@ -229,7 +234,7 @@ def tune(scenario: Scenario, learner: str = "consistent", objective: str = "even
         new = [_candidate(len(cands) + j, space.sample(tr), scenario, learner, truth) for j, tr in enumerate(asked)]
         # the defaults (the reference, simulated even outside the conditions) ride with the first batch
         first = [] if cands else [defaults]
-        _evaluate(first + new, scenario, learner, search_seeds, horizons, protocol, executor, workers)
+        _evaluate(first + new, scenario, learner, search_seeds, horizons, protocol, pool)
         for tr, c in zip(asked, new):
             tr.set_constraint("conditions_failed", float(len(c["conditions_failed"])))
             tr.set_constraint("not_converged", c["score"]["violation"] if c["score"] else 100.0 * seeds)
@@ -240,29 +245,28 @@ def tune(scenario: Scenario, learner: str = "consistent", objective: str = "even
                              f"({time.perf_counter() - t0:.0f} s)\n")
     t_search = time.perf_counter() - t0
     return _conclude(scenario, learner, objective, cands, defaults, search_seeds, held_out, horizons, protocol,
-                     seed, executor, workers, min_share, t0, t_search)
+                     seed, pool, min_share, t0, t_search)
 
 
 def _conclude(scenario, learner, objective, cands, defaults, search_seeds, held_out, horizons, protocol, seed,
-              executor, workers, min_share, t0, t_search) -> dict[str, Any]:
+              pool, min_share, t0, t_search) -> dict[str, Any]:
     """Pareto front, chosen point, held-out re-measurement, verdict."""
     from rrtqx_verify.tune_output import scenario_snippet
 
-    pool = cands + ([defaults] if defaults["feasible"] else [])
-    front = pareto_front(pool)
-    feas = [c for c in pool if c["feasible"]]
+    ranked = cands + ([defaults] if defaults["feasible"] else [])
+    front = pareto_front(ranked)
+    feas = [c for c in ranked if c["feasible"]]
     out: dict[str, Any] = {
         "scenario": scenario.name, "learner": learner, "objective": objective, "protocol": protocol,
         "horizons": horizons, "seed": seed, "search_seeds": search_seeds, "trials": len(cands),
         "conditions_failed": sum(not c["conditions_hold"] for c in cands), "feasible": len(feas),
-        "defaults": defaults, "candidates": cands, "pareto_front": [pool[i]["index"] for i in front]}
+        "defaults": defaults, "candidates": cands, "pareto_front": [ranked[i]["index"] for i in front]}
     held = [seed + HELD_OUT_OFFSET + i for i in range(held_out)]
     out["held_out_seeds"] = held
     dref = dict(defaults, score=None)
     best = min(feas, key=lambda c: _sort_key(c["score"], objective)) if feas else None
     chosen = dict(best, score=None) if best else None
-    _evaluate([dref] + ([chosen] if chosen else []), scenario, learner, held, horizons, protocol, executor, workers,
-              keep_rows=True)
+    _evaluate([dref] + ([chosen] if chosen else []), scenario, learner, held, horizons, protocol, pool, keep_rows=True)
     out["defaults_held_out"] = dref["score"]
     if not feas:
         out["chosen"] = None
