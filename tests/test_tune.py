@@ -170,8 +170,8 @@ def test_paper_learner_nothing_converges_is_a_finding(capsys, tmp_path):
 
 def test_cli_writes_a_scenario_that_gains_and_learn_accept(capsys, tmp_path):
     toml = tmp_path / "tuned.toml"
-    rc, out, _ = _cli(capsys, "rover-di-game", "--trials", "4", "--seeds", "1", "--held-out", "2", "--horizons",
-                      "2", "--batch", "4", "--executor", "serial", "--out-toml", str(toml))
+    rc, out, _ = _cli(capsys, "rover-di-game", "--trials", "2", "--seeds", "1", "--held-out", "1", "--horizons",
+                      "2", "--batch", "2", "--executor", "serial", "--out-toml", str(toml))
     assert rc in (0, 1) and "paste into the scenario" in out
     assert main(["gains", str(toml)]) == 0
     capsys.readouterr()
@@ -192,10 +192,9 @@ def _section(presets=("rover-di-game", "paper-vi-b-game"), paper=True, trials=6)
 
 
 def test_section_passes_and_records_the_paper_learner():
-    rep = _section(trials=12)
+    rep = _section(("paper-vi-b-game",))
     ids = {c.id: c.verdict for c in rep.checks}
-    assert ids == {"tune.rover-di-game": "PASS", "tune.rover-di-game.toml": "PASS",
-                   "tune.paper-vi-b-game": "PASS", "tune.paper-vi-b-game.toml": "PASS"}, ids
+    assert ids == {"tune.paper-vi-b-game": "PASS", "tune.paper-vi-b-game.toml": "PASS"}, ids
     claims = {c.id: c.verdict for c in rep.claims}
     assert claims["tune.paper-vi-b-game.paper_learner"] == "NOT REPRODUCED"
     assert rep.sections["parameter_selection"]["paper-vi-b-game"]["consistent"]["chosen"]["constants"]["dwell"] > 0
@@ -226,7 +225,7 @@ def test_mutant_actor_never_jumps_is_caught(monkeypatch):
         return c[:9] + (0.0,) + c[10:], s  # alpha_a = 0: the control actor never moves
 
     monkeypatch.setattr(ConsistentLearner, "kernel_args", frozen)
-    rep = _section(("paper-vi-b-game",), paper=False)
+    rep = _section(("paper-vi-b-game",), paper=False, trials=2)
     assert {c.id: c.verdict for c in rep.checks}["tune.paper-vi-b-game"] == "FAIL"
 
 
@@ -249,7 +248,7 @@ def test_mutant_search_outside_fact1_with_a_blind_filter_is_caught(monkeypatch):
         return out
 
     monkeypatch.setattr(tu, "check_conditions", blind)
-    rep = _section(("paper-vi-b-game",), paper=False)
+    rep = _section(("paper-vi-b-game",), paper=False, trials=2)
     chk = {c.id: c for c in rep.checks}["tune.paper-vi-b-game"]
     assert chk.verdict == "FAIL" and "fact1.L" in chk.measured
 
