@@ -23,11 +23,11 @@ import time
 
 import numpy as np
 
-from rrtqx.closed_loop import run_paper_episode
-from rrtqx.disturbance import Disturbance
-from rrtqx.game import learner_config, run_game
+from rrtqx.sim.closed_loop import run_paper_episode
+from rrtqx.sim.disturbance import Disturbance
+from rrtqx.sim.game import learner_config, run_game
 from rrtqx.learning.paper import PaperLearner
-from rrtqx.plant import LinearPlant
+from rrtqx.sim.plant import LinearPlant
 from rrtqx.scenario import load_scenario
 
 
@@ -66,7 +66,7 @@ def episode(sc, batch: int, seed: int) -> float:
 
 def consistent_learn(sc, seed: int) -> float:
     """Wall time of ``rrtqx-verify learn SC --learner consistent --episodes 8`` (in process)."""
-    from rrtqx_verify.learn import learn_summary
+    from rrtqx_verify.checks.learn import learn_summary
 
     t0 = time.perf_counter()
     learn_summary(sc, "consistent", 8, seed=seed)
@@ -75,7 +75,7 @@ def consistent_learn(sc, seed: int) -> float:
 
 def consistent_batch(sc, batch: int, seed: int) -> float:
     """Wall time of 8 episodes of ``batch`` games of the consistent learner in its compiled loop."""
-    from rrtqx.closed_loop import run_consistent_horizon
+    from rrtqx.sim.closed_loop import run_consistent_horizon
     from rrtqx.learning.consistent import ConsistentLearner
 
     cfg = learner_config(sc)

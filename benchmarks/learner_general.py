@@ -1,6 +1,6 @@
 """How the consistent learner generalises: random well-posed games, two protocols, with baselines.
 
-Draws ``--games`` games with :func:`rrtqx_verify.randomgames.random_game` (n 2-5, m 1-3, q 1-2,
+Draws ``--games`` games with :func:`rrtqx_verify.checks.randomgames.random_game` (n 2-5, m 1-3, q 1-2,
 stable and open-loop unstable, B scaled over two decades, T not a multiple of dt, gamma 1.5-3 x
 max(gamma_T, gamma*), a disturbance that excites L) and runs the consistent learner with its
 defaults on each:
@@ -11,7 +11,7 @@ defaults on each:
   actor gain error is <= 0.10.
 
 Beside each learned cost: the saddle-point policy and zero control from the same state under the
-same disturbance (:mod:`rrtqx_verify.baselines`). Last line: ``RATIO converged_share=...
+same disturbance (:mod:`rrtqx_verify.truth.baselines`). Last line: ``RATIO converged_share=...
 online_share=...``.
 
 Run: ``python benchmarks/learner_general.py [--games 50] [--episodes 8] [--horizons 10]``.
@@ -25,8 +25,8 @@ import time
 
 import numpy as np
 
-from rrtqx_verify.learn import learn_summary
-from rrtqx_verify.randomgames import random_game
+from rrtqx_verify.checks.learn import learn_summary
+from rrtqx_verify.checks.randomgames import random_game
 
 
 def main() -> None:

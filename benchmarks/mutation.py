@@ -1,6 +1,6 @@
 """Mutation testing with cosmic-ray: how many mutants of the learning, the truth and the geometry the tests kill.
 
-For each target (``rrtqx/learning``, ``rrtqx_verify/riccati.py``, ``rrtqx/planning/geometry.py``)
+For each target (``rrtqx/learning``, ``rrtqx_verify/truth/riccati.py``, ``rrtqx/planning/geometry.py``)
 cosmic-ray enumerates every mutant of its operators (``cosmic-ray init``: about 6,400, 1,600 and
 2,400 of them). Running all of them against a test subset would take days on two cores, so this
 runs a seeded uniform sample of ``--sample`` mutants per target through cosmic-ray's own worker
@@ -35,7 +35,7 @@ TARGETS = {
     "learning": ("rrtqx/learning", "tests/test_learning_units.py tests/test_consistent.py tests/test_learning.py "
                  "tests/test_consistent_mutants.py "
                  "tests/test_proofs_and_gains.py::test_flipped_sign_makes_the_fixed_point_checks_fail"),
-    "riccati": ("rrtqx_verify/riccati.py", "tests/test_riccati.py tests/test_gamma.py"),
+    "riccati": ("rrtqx_verify/truth/riccati.py", "tests/test_riccati.py tests/test_gamma.py"),
     "geometry": ("rrtqx/planning/geometry.py", "tests/planning/test_geometry_queue_neighbors.py "
                  "tests/planning/test_obstacle_set.py tests/planning/test_independent.py tests/planning/test_three_d.py "
                  "tests/planning/test_checker_can_fail.py"),

@@ -20,7 +20,7 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
 
 from rrtqx.scenario import load_scenario  # noqa: E402
-from rrtqx_verify.riccati import BACKENDS, _casadi_integrator, default_grid, solve_riccati  # noqa: E402
+from rrtqx_verify.truth.riccati import BACKENDS, _casadi_integrator, default_grid, solve_riccati  # noqa: E402
 from systems import random_game  # noqa: E402
 
 

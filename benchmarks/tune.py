@@ -1,8 +1,8 @@
 """``rrtqx-verify tune`` with its default settings: wall time, and whether the chosen constants hold.
 
-Runs :func:`rrtqx_verify.tune.tune` (consistent learner, objective events, 48 candidates x 3
+Runs :func:`rrtqx_verify.tune.search.tune` (consistent learner, objective events, 48 candidates x 3
 seeds, 20 held-out seeds, 4 horizons, process pool of 2) on rover-di-game and paper-vi-b-game,
-then on ``--games`` random well-posed games (:func:`rrtqx_verify.randomgames.random_game`: n 2-5,
+then on ``--games`` random well-posed games (:func:`rrtqx_verify.checks.randomgames.random_game`: n 2-5,
 m 1-3, q 1-2, stable and open-loop unstable, B over two decades, random held disturbances that
 change with the seed) with ``--random-trials`` candidates each. A game *succeeds* when the
 chosen constants converge at >= 19/20 held-out seeds with fewer events per horizon than the
@@ -25,8 +25,8 @@ import argparse
 import time
 
 from rrtqx.scenario import load_scenario
-from rrtqx_verify.randomgames import random_game
-from rrtqx_verify.tune import tune
+from rrtqx_verify.checks.randomgames import random_game
+from rrtqx_verify.tune.search import tune
 
 
 def _line(name: str, out: dict, wall: float) -> str:

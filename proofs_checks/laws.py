@@ -151,7 +151,7 @@ def _truth_loaded(sol, t_star: float, cfg: LearnerConfig, seed: int):
     """A paper learner on the constant basis whose weights are the truth at t*."""
     from rrtqx.learning.basis import QuadraticFeatures
     from rrtqx.learning.paper import PaperLearner
-    from rrtqx_verify.compare import true_kernel
+    from rrtqx_verify.checks.compare import true_kernel
 
     lrn = PaperLearner(cfg, batch=1, rng=np.random.default_rng(seed))
     Q = true_kernel(sol, np.array([t_star]))[0]
@@ -209,7 +209,7 @@ def check_critic_fixed_point(scenario_name: str = DEFAULT_GAME, seed: int = 0) -
 
 def check_consistent_buffer(scenario_name: str = "rover-di-game", seed: int = 0) -> CheckResult:
     """The consistent learner's normal equations against windowed sums, and the true map as their fixed point."""
-    from rrtqx.game import run_game
+    from rrtqx.sim.game import run_game
 
     sc, sol = truth_for(scenario_name)
     p = sol.problem

@@ -6,7 +6,7 @@ import numpy as np
 
 from proofs_checks.common import DEFAULT_GAME, CheckResult, truth_for
 from proofs_checks.lemma1 import hamiltonian
-from rrtqx_verify.compare import true_kernel
+from rrtqx_verify.checks.compare import true_kernel
 
 ID = "lemma2"
 REFERENCE = "Lemma 2, (18)-(20)"

@@ -9,10 +9,10 @@ from __future__ import annotations
 import numpy as np
 
 from proofs_checks.common import DEFAULT_GAME, CheckResult
-from rrtqx.disturbance import Disturbance
-from rrtqx.game import learner_config
+from rrtqx.sim.disturbance import Disturbance
+from rrtqx.sim.game import learner_config
 from rrtqx.learning.paper import PaperLearner
-from rrtqx.plant import LinearPlant
+from rrtqx.sim.plant import LinearPlant
 from rrtqx.scenario import load_scenario
 
 ID = "remark2"
@@ -38,7 +38,7 @@ def check(scenario_name: str = DEFAULT_GAME, seed: int = 0, seeds: int = 8) -> C
     dmax = np.zeros(B)
 
     # run in 10-sample chunks and track the kinodynamic distance (7) of the positions
-    from rrtqx.closed_loop import _episode
+    from rrtqx.sim.closed_loop import _episode
     from rrtqx.timegrid import step_lengths
 
     lrn.reset(x0.copy())

@@ -19,7 +19,7 @@ CLAIM = "once rank([omega_1..omega_Nk]) >= n + m + q, Lambda is positive definit
 
 def check(scenario_name: str = DEFAULT_GAME, seed: int = 0) -> CheckResult:
     """Run the check."""
-    from rrtqx.game import run_game
+    from rrtqx.sim.game import run_game
 
     sc = load_scenario(scenario_name)
     run = run_game(sc, "paper", 1, seed=seed)

@@ -12,8 +12,8 @@ import numpy as np
 
 from proofs_checks.common import DEFAULT_GAME, CheckResult, truth_for
 from rrtqx.learning.basis import QuadraticFeatures
-from rrtqx_verify.compare import true_kernel
-from rrtqx_verify.conditions import check_conditions
+from rrtqx_verify.checks.compare import true_kernel
+from rrtqx_verify.truth.conditions import check_conditions
 
 ID = "theorem3"
 REFERENCE = "Theorem 3, (42), (43), (48)"
@@ -22,7 +22,7 @@ CLAIM = "with (41)-(43), the Lyapunov function (48) does not increase along the 
 
 def check(scenario_name: str = DEFAULT_GAME, seed: int = 0) -> CheckResult:
     """Run the check."""
-    from rrtqx.game import run_game
+    from rrtqx.sim.game import run_game
 
     sc, sol = truth_for(scenario_name)
     p = sol.problem

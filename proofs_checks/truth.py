@@ -1,6 +1,6 @@
 """The ground truth against what shares none of its code (toolbox checks).
 
-Every backend of :mod:`rrtqx_verify.riccati` integrates (11) through the same ``S`` of the
+Every backend of :mod:`rrtqx_verify.truth.riccati` integrates (11) through the same ``S`` of the
 problem; a wrong ``S`` would make them agree on a wrong answer. These checks compare the truth
 with results that never touch it:
 
@@ -50,7 +50,7 @@ def scalar_closed_form(a, b, f, m, r, gamma, pT, tau):
 
 def check_closed_form(scenario_name: str = DEFAULT_GAME, seed: int = 0) -> CheckResult:
     """Every backend against the scalar closed forms."""
-    from rrtqx_verify.riccati import BACKENDS, solve_riccati
+    from rrtqx_verify.truth.riccati import BACKENDS, solve_riccati
 
     worst, rows = 0.0, {}
     for case in SCALAR_CASES:
@@ -81,7 +81,7 @@ def _long_game(seed: int) -> GameProblem:
 
 def check_care_limit(scenario_name: str = DEFAULT_GAME, seed: int = 0) -> CheckResult:
     """P(0) over a long horizon against scipy's algebraic Riccati solver (stacked input, indefinite weight)."""
-    from rrtqx_verify.riccati import BACKENDS, solve_riccati
+    from rrtqx_verify.truth.riccati import BACKENDS, solve_riccati
 
     p = _long_game(seed)
     X = sla.solve_continuous_are(p.A, np.hstack([p.B, p.F]), p.M, sla.block_diag(p.R, -p.gamma**2 * np.eye(p.q)))
@@ -119,7 +119,7 @@ def _escapes(p: GameProblem, gamma: float) -> bool:
 
 def check_gamma_T(scenario_name: str = DEFAULT_GAME, seed: int = 0) -> CheckResult:
     """gamma_T against an independent blow-up test of (11) just above and just below it."""
-    from rrtqx_verify.gamma import gamma_horizon
+    from rrtqx_verify.truth.gamma import gamma_horizon
 
     rows, ok = {}, True
     for name in (scenario_name, "rover-di-game", "paper-vi-a"):

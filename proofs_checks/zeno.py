@@ -44,7 +44,7 @@ def tau_lower_bound(sol, beta: float) -> tuple[float, float]:
 
 def check(scenario_name: str = DEFAULT_GAME, seed: int = 0, dt: float = 1e-3) -> CheckResult:
     """Run the check."""
-    from rrtqx.game import run_game
+    from rrtqx.sim.game import run_game
 
     sc, sol = truth_for(scenario_name)
     beta = sc.trigger.beta

@@ -1,7 +1,7 @@
 """rrtqx: the RRT-Q-infinity-X framework (RRT^X planning + robust intermittent Q-learning).
 
 The implementation is model-free where the paper says so: :mod:`rrtqx.learning` never sees
-the plant matrices; only :mod:`rrtqx.plant` (the simulator) holds them.
+the plant matrices; only :mod:`rrtqx.sim.plant` (the simulator) holds them.
 """
 
 from rrtqx.errors import (

@@ -16,7 +16,7 @@ from collections.abc import Callable, Sequence
 from rrtqx.errors import NoSaddlePoint, RrtqxError, SolverFailure
 from rrtqx.io import dumps_json
 
-__all__ = ["OneLineParser", "run_main", "print_json", "EXIT_OK", "EXIT_FINDING", "EXIT_USAGE"]
+__all__ = ["OneLineParser", "run_main", "print_json", "finish", "EXIT_OK", "EXIT_FINDING", "EXIT_USAGE"]
 
 EXIT_OK = 0
 EXIT_FINDING = 1
@@ -38,6 +38,27 @@ def print_json(obj) -> None:
     """Print one JSON object on stdout (and nothing else there)."""
     sys.stdout.write(dumps_json(obj) + "\n")
     sys.stdout.flush()
+
+
+def finish(out, holds: bool, line: str, as_json: bool, printer: Callable[[object], None]) -> int:
+    """The end of a checking command, the same in every one.
+
+    With ``--json`` the JSON object on stdout and, when the check failed, the verdict ``line`` on
+    stderr; without it, ``printer(out)`` and the verdict line on stdout.
+
+    Returns
+    -------
+    int
+        :data:`EXIT_OK` when ``holds``, else :data:`EXIT_FINDING`.
+    """
+    if as_json:
+        print_json(out)
+        if not holds:
+            sys.stderr.write(line + "\n")
+    else:
+        printer(out)
+        sys.stdout.write(line + "\n")
+    return EXIT_OK if holds else EXIT_FINDING
 
 
 def run_main(build_parser: Callable[[], argparse.ArgumentParser], argv: Sequence[str] | None) -> int:

@@ -3,7 +3,7 @@
 Algorithm 1 only asks a controller for an input, shows it what happened, and tells it when a BVP
 starts and ends. Both learners (:class:`LearnerController`) and the zero baseline
 (:class:`ZeroController`) implement it here; the saddle-point oracle, which needs the model, lives
-in the verification wing (:class:`rrtqx_verify.oracle.OracleController`) and plugs into the same
+in the verification wing (:class:`rrtqx_verify.truth.oracle.OracleController`) and plugs into the same
 loop. Every BVP is the same game in error coordinates (the game clock restarts at 0 at every BVP).
 
 Methods
@@ -173,6 +173,6 @@ def make_controller(kind: str, config: LearnerConfig, rng: np.random.Generator, 
     """
     if kind == "zero":
         return ZeroController(config.m if m is None else m, config.n)
-    from rrtqx.game import make_learner
+    from rrtqx.sim.game import make_learner
 
     return LearnerController(make_learner(kind, config, batch=1, rng=rng), fresh_weights=fresh_weights)

@@ -1,4 +1,4 @@
-"""Atomic file output and canonical JSON.
+"""Atomic file output (text, bytes, PNG figures) and canonical JSON.
 
 Reports and exports are written to a temporary file in the destination directory and then
 renamed over the target, so a crash never leaves half a file behind.
@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "to_jsonable", "dumps_json"]
+__all__ = ["atomic_write_bytes", "atomic_write_text", "save_png", "to_jsonable", "dumps_json"]
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
@@ -54,6 +54,35 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically; see :func:`atomic_write_bytes`."""
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def save_png(fig, path: str | os.PathLike, **savefig_options) -> Path:
+    """Render a matplotlib figure to PNG, close it, and write the file atomically.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure (closed afterwards).
+    path : str or path-like
+        Destination file.
+    **savefig_options
+        Further options of ``Figure.savefig`` (``dpi``).
+
+    Returns
+    -------
+    pathlib.Path
+        The destination path.
+    """
+    import io
+
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    try:
+        fig.savefig(buf, format="png", **savefig_options)
+    finally:
+        plt.close(fig)
+    return atomic_write_bytes(path, buf.getvalue())
 
 
 def to_jsonable(obj: Any) -> Any:

@@ -33,14 +33,14 @@ A scenario holds the game of the paper and everything a run needs around it. The
     default; ``"absolute"``: ``x' = A x + B u + F d``), ``perception_period`` (seconds between
     perception updates, default 0.1).
 ``[world]``
-    The random forest of :mod:`rrtqx.world`: ``bounds`` (2x2), ``trees`` (number of convex
+    The random forest of :mod:`rrtqx.sim.world`: ``bounds`` (2x2), ``trees`` (number of convex
     polygons), ``tree_radius`` ``[lo, hi]``, ``tree_vertices`` ``[lo, hi]``, ``min_gap`` (free
     distance between trees), ``clear_radius`` (no tree this close to start or goal),
     ``endpoint_jitter`` (Monte-Carlo trials move start and goal by up to this much),
     ``dynamic`` (``"static"``, ``"vanish"`` or ``"move"``), ``dynamic_fraction``,
     ``mean_present``, ``mean_absent`` (mean holding times of the random schedules, seconds)
     and ``move_distance``.  ``kind = "city"`` draws a 3-D city of box buildings instead
-    (:mod:`rrtqx.world_city`): ``bounds`` (3x2), ``blocks`` (per side), ``street_width``,
+    (:mod:`rrtqx.sim.city`): ``bounds`` (3x2), ``blocks`` (per side), ``street_width``,
     ``building_height`` ``[lo, hi]``, ``footprint_fill`` ``[lo, hi]`` (fractions of a block's free
     side) and ``clear_radius``; the navigation's first three state components are then positions.
 ``[planner]``
@@ -371,7 +371,7 @@ class NavigationSpec:
 
 @dataclass(frozen=True, eq=False)
 class WorldSpec:
-    """The random forest (:mod:`rrtqx.world`); defaults when ``[world]`` is absent."""
+    """The random forest (:mod:`rrtqx.sim.world`); defaults when ``[world]`` is absent."""
 
     bounds: np.ndarray = field(default_factory=lambda: np.array([[-50.0, 50.0], [-50.0, 50.0]]))
     trees: int = 40

@@ -14,8 +14,16 @@ from collections.abc import Sequence
 import numpy as np
 
 from rrtqx import __version__
-from rrtqx._cli import EXIT_FINDING, EXIT_OK, OneLineParser, print_json, run_main
+from rrtqx._cli import (
+    EXIT_FINDING,
+    EXIT_OK,
+    OneLineParser,
+    finish,
+    print_json,
+    run_main,
+)
 from rrtqx.scenario import list_presets, load_scenario
+from rrtqx_verify.report.registry import SECTIONS
 
 __all__ = ["main", "build_parser"]
 
@@ -26,7 +34,7 @@ def _fmt_matrix(M) -> str:
 
 
 def _cmd_riccati(args: argparse.Namespace) -> int:
-    from rrtqx_verify.truth import riccati_summary
+    from rrtqx_verify.truth.summary import riccati_summary
 
     sc = load_scenario(args.scenario)
     out = riccati_summary(sc, backend=args.backend)
@@ -48,7 +56,7 @@ def _cmd_riccati(args: argparse.Namespace) -> int:
 
 
 def _cmd_gamma(args: argparse.Namespace) -> int:
-    from rrtqx_verify.truth import gamma_summary
+    from rrtqx_verify.truth.summary import gamma_summary
 
     sc = load_scenario(args.scenario)
     out = gamma_summary(sc)
@@ -68,7 +76,7 @@ def _cmd_gamma(args: argparse.Namespace) -> int:
 
 def _cmd_learn(args: argparse.Namespace) -> int:
     from rrtqx.errors import ParameterError
-    from rrtqx_verify.learn import Thresholds, learn_summary, verdict_line
+    from rrtqx_verify.checks.learn import Thresholds, learn_summary, verdict_line
 
     if args.episodes < 1:
         raise ParameterError(f"--episodes: expected a positive integer; found {args.episodes}")
@@ -84,15 +92,7 @@ def _cmd_learn(args: argparse.Namespace) -> int:
     opts = {} if args.dwell is None else {"dwell": args.dwell}
     out = learn_summary(sc, learner=args.learner, episodes=args.episodes, seed=args.seed, plot=args.plot,
                         protocol=args.protocol, thresholds=th, **opts)
-    line = verdict_line(out)
-    if args.json:
-        print_json(out)
-        if not out["verdict"]["converged"]:
-            sys.stderr.write(line + "\n")
-    else:
-        _print_learn(out, sc.name)
-        sys.stdout.write(line + "\n")
-    return EXIT_OK if out["verdict"]["converged"] else EXIT_FINDING
+    return finish(out, out["verdict"]["converged"], verdict_line(out), args.json, lambda o: _print_learn(o, sc.name))
 
 
 def _print_learn(out: dict, name: str) -> None:
@@ -133,7 +133,11 @@ def _cmd_gains(args: argparse.Namespace) -> int:
     import dataclasses
     import tomllib
 
-    from rrtqx_verify.conditions import check_conditions, suggest_constants, suggestion_toml
+    from rrtqx_verify.truth.conditions import (
+        check_conditions,
+        suggest_constants,
+        suggestion_toml,
+    )
 
     sc = load_scenario(args.scenario)
     out: dict = {"scenario": sc.name, "eta": args.eta, "alpha_d_reading": args.alpha_d_reading}
@@ -185,7 +189,11 @@ def _cmd_proofs(args: argparse.Namespace) -> int:
 
 def _cmd_navigate(args: argparse.Namespace) -> int:
     from rrtqx.errors import ParameterError
-    from rrtqx_verify.navcheck import CONTROLLERS, plot_navigation_check, run_navigation_check
+    from rrtqx_verify.checks.navigation import (
+        CONTROLLERS,
+        plot_navigation_check,
+        run_navigation_check,
+    )
 
     if args.trials < 1:
         raise ParameterError(f"--trials: expected a positive integer; found {args.trials}")
@@ -207,35 +215,32 @@ def _cmd_navigate(args: argparse.Namespace) -> int:
     v = res["verdict"]
     line = (f"navigate {sc.name} ({args.trials} trial(s)): " +
             ("the learner's navigation holds its targets" if v["holds"] else "; ".join(v["failures"])))
-    if args.json:
-        print_json(res)
-        if not v["holds"]:
-            sys.stderr.write(line + "\n")
-    else:
-        w = sys.stdout.write
-        fmt = lambda x: "-" if x is None else (f"{x:.4g}" if isinstance(x, float) else str(x))  # noqa: E731
-        w(f"{'controller':10s} {'reached':>8s} {'coll.-free':>10s} {'min clear.':>10s} {'time to goal':>12s} "
-          f"{'game cost':>11s} {'|u|^2 dt':>10s} {'feed-fwd':>10s}\n")
-        for c in ctl:
-            t = res[c]["totals"]
-            w(f"{c:10s} {t['reached_goal']:>4d}/{t['trials']:<3d} {t['collision_free']:>6d}/{t['trials']:<3d} "
-              f"{fmt(t['min_clearance']):>10s} {fmt(t['mean_time_to_goal']):>12s} {fmt(t['total_cost']):>11s} "
-              f"{fmt(t['input_energy']):>10s} {fmt(t['feedforward_energy']):>10s}\n")
-        if "learner" in res:
-            g = res["learner"]["gain_error_by_bvp"]
-            w(f"learner gain error: median {fmt(g['median_from_bvp'])} from BVP {g['from_bvp']} on\n")
-        if "cost_ratio_learner_to_oracle" in res:
-            w(f"learner's total cost / oracle's: {res['cost_ratio_learner_to_oracle']:.4g}\n")
-        if res.get("zero_does_as_well"):
-            w("ZERO CONTROL DOES AS WELL AS THE LEARNER on these worlds\n")
-        w(line + "\n")
-    return EXIT_OK if v["holds"] else EXIT_FINDING
+    return finish(res, v["holds"], line, args.json, lambda r: _print_navigate(r, ctl))
+
+
+def _print_navigate(res: dict, ctl) -> None:
+    w = sys.stdout.write
+    fmt = lambda x: "-" if x is None else (f"{x:.4g}" if isinstance(x, float) else str(x))  # noqa: E731
+    w(f"{'controller':10s} {'reached':>8s} {'coll.-free':>10s} {'min clear.':>10s} {'time to goal':>12s} "
+      f"{'game cost':>11s} {'|u|^2 dt':>10s} {'feed-fwd':>10s}\n")
+    for c in ctl:
+        t = res[c]["totals"]
+        w(f"{c:10s} {t['reached_goal']:>4d}/{t['trials']:<3d} {t['collision_free']:>6d}/{t['trials']:<3d} "
+          f"{fmt(t['min_clearance']):>10s} {fmt(t['mean_time_to_goal']):>12s} {fmt(t['total_cost']):>11s} "
+          f"{fmt(t['input_energy']):>10s} {fmt(t['feedforward_energy']):>10s}\n")
+    if "learner" in res:
+        g = res["learner"]["gain_error_by_bvp"]
+        w(f"learner gain error: median {fmt(g['median_from_bvp'])} from BVP {g['from_bvp']} on\n")
+    if "cost_ratio_learner_to_oracle" in res:
+        w(f"learner's total cost / oracle's: {res['cost_ratio_learner_to_oracle']:.4g}\n")
+    if res.get("zero_does_as_well"):
+        w("ZERO CONTROL DOES AS WELL AS THE LEARNER on these worlds\n")
 
 
 def _cmd_tune(args: argparse.Namespace) -> int:
     from rrtqx.errors import ParameterError
-    from rrtqx_verify.tune import summary_line, tune
-    from rrtqx_verify.tune_output import plot_pareto, write_tuned_scenario
+    from rrtqx_verify.tune.output import plot_pareto, write_tuned_scenario
+    from rrtqx_verify.tune.search import summary_line, tune
 
     if args.workers < 1:
         raise ParameterError(f"--workers: expected a positive integer; found {args.workers}")
@@ -248,19 +253,11 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         plot_pareto(out, args.plot)
     if args.out_toml and out["chosen"] is not None:
         write_tuned_scenario(args.out_toml, args.scenario, out["chosen"]["constants"], args.learner)
-    line = summary_line(out)
-    if args.json:
-        print_json(out)
-        if not out["verdict"]["holds"]:
-            sys.stderr.write(line + "\n")
-    else:
-        _print_tune(out)
-        sys.stdout.write(line + "\n")
-    return EXIT_OK if out["verdict"]["holds"] else EXIT_FINDING
+    return finish(out, out["verdict"]["holds"], summary_line(out), args.json, _print_tune)
 
 
 def _print_tune(out: dict) -> None:
-    from rrtqx_verify.tune_output import pareto_table
+    from rrtqx_verify.tune.output import pareto_table
 
     w = sys.stdout.write
     fmt = lambda v: "-" if v is None else f"{v:.4g}"  # noqa: E731
@@ -289,14 +286,15 @@ def _print_tune(out: dict) -> None:
 
 def _cmd_report(args: argparse.Namespace) -> int:
     from rrtqx.errors import ParameterError
-    from rrtqx_verify.report import SECTIONS, run_report
+    from rrtqx_verify.report.registry import names
+    from rrtqx_verify.report.run import run_report
 
     sections = None
     if args.sections:
         sections = tuple(x.strip() for x in args.sections.split(",") if x.strip())
-        bad = [x for x in sections if x not in SECTIONS]
+        bad = [x for x in sections if x not in names()]
         if bad or not sections:
-            raise ParameterError(f"--sections: expected a comma-separated subset of {', '.join(SECTIONS)}; "
+            raise ParameterError(f"--sections: expected a comma-separated subset of {', '.join(names())}; "
                                  f"found {args.sections!r}")
     return run_report(out_dir=args.out, junit=args.junit, seed=args.seed, mode="full" if args.full else "quick",
                       scenarios=args.scenario or None, sections=sections)
@@ -392,9 +390,8 @@ def build_parser() -> OneLineParser:
     rep.add_argument("--junit", default=None, help="JUnit XML file (default: OUT/junit.xml)")
     rep.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
     rep.add_argument("--scenario", action="append", help="limit to these scenarios (repeatable)")
-    rep.add_argument("--sections", default=None, help="run only these sections (comma-separated): ground_truth, "
-                     "conditions, learning, proofs, planner, navigation, montecarlo, rover_di, uam_city, "
-                     "parameter_selection (full mode only)")
+    rep.add_argument("--sections", default=None, help="run only these sections (comma-separated): " + ", ".join(
+        s.name + (f" ({s.note})" if s.note else "") for s in SECTIONS))
     rep.set_defaults(func=_cmd_report)
     return p
 

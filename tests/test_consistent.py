@@ -8,15 +8,15 @@ import json
 import numpy as np
 import pytest
 
-from rrtqx.game import learner_config, run_game
+from rrtqx.sim.game import learner_config, run_game
 from rrtqx.learning.basis import QuadraticFeatures
 from rrtqx.learning.consistent import ConsistentLearner
 from rrtqx.learning.excitation import ExcitationRule
 from rrtqx.learning.hamiltonian import RegressionLayout, solve_critic
 from rrtqx.scenario import load_scenario
-from rrtqx_verify.compare import compare_run
-from rrtqx_verify.randomgames import random_game
-from rrtqx_verify.riccati import solve_riccati
+from rrtqx_verify.checks.compare import compare_run
+from rrtqx_verify.checks.randomgames import random_game
+from rrtqx_verify.truth.riccati import solve_riccati
 
 
 def true_map(problem) -> np.ndarray:
@@ -113,7 +113,7 @@ def test_converges_on_random_games(seed):
 
 @pytest.mark.parametrize("name", ["paper-vi-b-game", "rover-di-game"])
 def test_online_protocol_learns_from_one_trajectory(name):
-    from rrtqx_verify.learn import learn_summary
+    from rrtqx_verify.checks.learn import learn_summary
 
     out = learn_summary(load_scenario(name), "consistent", 3, seed=2, protocol="online")
     assert out["verdict"]["converged"], out["verdict"]
@@ -154,9 +154,9 @@ def test_without_excitation_the_critic_is_not_solved_and_says_why():
 
 def test_compiled_horizon_equals_python_stepping():
     """The compiled closed loop and a Python loop over the learner's own observe() agree sample for sample."""
-    from rrtqx.closed_loop import run_consistent_horizon
-    from rrtqx.disturbance import Disturbance
-    from rrtqx.plant import LinearPlant
+    from rrtqx.sim.closed_loop import run_consistent_horizon
+    from rrtqx.sim.disturbance import Disturbance
+    from rrtqx.sim.plant import LinearPlant
     from rrtqx.timegrid import step_lengths
 
     sc, _ = random_game(5)

@@ -13,8 +13,8 @@ import pytest
 import rrtqx.learning.hamiltonian as ham
 from rrtqx.learning.consistent import ConsistentLearner
 from rrtqx.scenario import load_scenario
-from rrtqx_verify.learn import learn_summary
-from rrtqx_verify.riccati import solve_riccati
+from rrtqx_verify.checks.learn import learn_summary
+from rrtqx_verify.truth.riccati import solve_riccati
 
 ORIG_INTEGRATE = ham._integrate
 ORIG_SOLVE = ConsistentLearner.solve
@@ -67,7 +67,7 @@ MUTANTS = {
 
 
 def _learn():
-    from rrtqx.game import run_game
+    from rrtqx.sim.game import run_game
 
     out = learn_summary(load_scenario("rover-di-game"), "consistent", 2, seed=0)
     out["_learner"] = run_game(load_scenario("rover-di-game"), "consistent", 2, seed=0).learner_obj

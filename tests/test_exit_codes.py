@@ -10,7 +10,7 @@ from rrtqx.errors import SolverFailure
 
 
 def test_a_numerical_failure_is_a_finding_not_bad_input(monkeypatch, capsys):
-    import rrtqx_verify.truth as truth
+    import rrtqx_verify.truth.summary as truth
     from rrtqx_verify.cli import main
 
     def boom(*a, **k):

@@ -1,4 +1,4 @@
-"""Several vehicles in one city (rrtqx.fleet): endpoints, the others as moving spheres, and flights
+"""Several vehicles in one city (rrtqx.navigation.fleet): endpoints, the others as moving spheres, and flights
 that never bring two vehicles or a vehicle and a building into contact."""
 
 from __future__ import annotations
@@ -9,9 +9,9 @@ import sys
 import numpy as np
 import pytest
 
-from rrtqx.fleet import MIN_TRIP, SPHERE_QUANTUM, Fleet, FleetView, fleet_endpoints, navigate_fleet
+from rrtqx.navigation.fleet import MIN_TRIP, SPHERE_QUANTUM, Fleet, FleetView, fleet_endpoints, navigate_fleet
 from rrtqx.scenario import load_scenario
-from rrtqx.world_city import City
+from rrtqx.sim.city import City
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +45,7 @@ def test_the_others_are_spheres_of_their_reach(sc):
 def _parked_on_the_route(sc, monkeypatch):
     """An empty city; vehicle 0 flies corner to corner; vehicle 1 hovers at the point that vehicle 0,
     blind to it, flies through 15 m after its start (found by a first blind run with vehicle 1 far away)."""
-    import rrtqx.fleet as fleet_mod
+    import rrtqx.navigation.fleet as fleet_mod
 
     monkeypatch.setattr(fleet_mod, "random_city", lambda spec, s, g, rng: City(spec.bounds, {}))
     a = (np.array([-30.0, -30.0, 10.0, 0, 0, 0]), np.array([30.0, 30.0, 10.0, 0, 0, 0]))

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from rrtqx.problem import GameProblem
 from rrtqx.scenario import load_scenario
-from rrtqx_verify.gamma import (
+from rrtqx_verify.truth.gamma import (
     gamma_bounds,
     gamma_horizon,
     gamma_star_certificate,
@@ -19,7 +19,7 @@ from rrtqx_verify.gamma import (
     gare_stabilizing,
     hinf_norm,
 )
-from rrtqx_verify.riccati import conjugate_point
+from rrtqx_verify.truth.riccati import conjugate_point
 from systems import controllable_pair, spd
 
 dims = st.tuples(st.integers(2, 6), st.integers(1, 3), st.integers(1, 2))

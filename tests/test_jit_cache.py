@@ -52,7 +52,7 @@ def test_cached_njit_recompiles_after_a_dependency_edit(tmp_path):
 
 
 def test_the_closed_loop_drivers_declare_their_kernels():
-    import rrtqx.closed_loop as cl
+    import rrtqx.sim.closed_loop as cl
     from rrtqx._jit import source_fingerprint
     from rrtqx.learning import _consistent_kernel, _kernels, _trigger_kernel
 
@@ -77,7 +77,7 @@ def test_the_planner_kernels_declare_the_modules_they_call():
 
 SCRIPT = """
 from rrtqx.scenario import load_scenario
-from rrtqx.game import run_game
+from rrtqx.sim.game import run_game
 print(run_game(load_scenario("paper-vi-b-game"), "paper", 1, seed=0).events[0])
 """
 

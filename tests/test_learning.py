@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 
 import rrtqx.learning
-from rrtqx.game import learner_config, run_game
+from rrtqx.sim.game import learner_config, run_game
 from rrtqx.learning.basis import QuadraticFeatures, parse_time_basis
 from rrtqx.learning.config import LearnerConfig
 from rrtqx.learning.paper import PaperLearner
 from rrtqx.scenario import load_scenario
-from rrtqx_verify.compare import fixed_point_residuals, gain_errors, projection_floor, true_kernel
-from rrtqx_verify.riccati import solve_riccati
+from rrtqx_verify.checks.compare import fixed_point_residuals, gain_errors, projection_floor, true_kernel
+from rrtqx_verify.truth.riccati import solve_riccati
 
 
 def test_learner_config_has_no_plant():
@@ -27,7 +27,7 @@ def test_learner_config_has_no_plant():
 
 def test_learning_package_imports_no_model():
     root = pathlib.Path(rrtqx.learning.__file__).parent
-    banned = ("rrtqx.plant", "rrtqx.problem", "rrtqx.scenario", "rrtqx.game", "rrtqx_verify", "casadi", "cvxpy", "control")
+    banned = ("rrtqx.sim.plant", "rrtqx.problem", "rrtqx.scenario", "rrtqx.sim.game", "rrtqx_verify", "casadi", "cvxpy", "control")
     for f in root.glob("*.py"):
         tree = ast.parse(f.read_text())
         for node in ast.walk(tree):

@@ -6,11 +6,11 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rrtqx.game import run_game
+from rrtqx.sim.game import run_game
 from rrtqx.scenario import parse_scenario
-from rrtqx_verify.compare import fixed_point_residuals
-from rrtqx_verify.gamma import gamma_horizon
-from rrtqx_verify.riccati import solve_riccati
+from rrtqx_verify.checks.compare import fixed_point_residuals
+from rrtqx_verify.truth.gamma import gamma_horizon
+from rrtqx_verify.truth.riccati import solve_riccati
 from systems import controllable_pair, spd
 
 

@@ -7,12 +7,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rrtqx.game import run_game
+from rrtqx.sim.game import run_game
 from rrtqx.learning._consistent_kernel import actor_gain, probe_into
 from rrtqx.learning.excitation import initial_amplitude, probe_value
 from rrtqx.learning.paper import PaperLearner
 from rrtqx.scenario import load_scenario
-from rrtqx_verify.riccati import solve_riccati
+from rrtqx_verify.truth.riccati import solve_riccati
 
 from test_learning import tiny_config
 

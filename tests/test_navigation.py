@@ -9,7 +9,7 @@ from shapely.geometry import Point, Polygon
 
 from rrtqx.navigation import absolute_hold_input, augment, augmentation_radius, kinodynamic_distance, navigate
 from rrtqx.scenario import load_scenario
-from rrtqx.world import World, random_forest, random_tree
+from rrtqx.sim.world import World, random_forest, random_tree
 
 from navsmall import small_scenario
 

@@ -13,8 +13,8 @@ from shapely.ops import unary_union
 
 from rrtqx.navigation import GAIN_GRID_POINTS, navigate
 from rrtqx.scenario import load_scenario
-from rrtqx_verify.compare import gain_errors
-from rrtqx_verify.riccati import solve_riccati
+from rrtqx_verify.checks.compare import gain_errors
+from rrtqx_verify.truth.riccati import solve_riccati
 
 
 def rover_di(max_time: float = 120.0):
@@ -68,7 +68,7 @@ def test_zero_control_never_reaches_a_waypoint_on_rover_di():
 
 
 def test_the_oracle_plugs_into_the_same_loop():
-    from rrtqx_verify.oracle import OracleFactory
+    from rrtqx_verify.truth.oracle import OracleFactory
 
     r = navigate(rover_di(), seed=3, record=False, controller=OracleFactory())
     assert r.controller == "oracle" and r.reached_goal and r.collisions == 0

@@ -10,7 +10,7 @@ from proofs_checks import fixedpoint, lemma1, lemma2
 from proofs_checks.registry import REGISTRY
 from rrtqx.scenario import load_scenario
 from rrtqx_verify.cli import main
-from rrtqx_verify.conditions import check_conditions
+from rrtqx_verify.truth.conditions import check_conditions
 
 
 def test_registry_covers_the_claims():

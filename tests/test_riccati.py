@@ -11,7 +11,7 @@ import scipy.linalg as sla
 from rrtqx.errors import NoSaddlePoint, ParameterError
 from rrtqx.problem import GameProblem
 from rrtqx.scenario import load_scenario
-from rrtqx_verify.riccati import (
+from rrtqx_verify.truth.riccati import (
     BACKENDS,
     compare_backends,
     conjugate_point,

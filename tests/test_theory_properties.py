@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from proofs_checks.intermittent import run_intermittent
 from proofs_checks.lemma1 import hamiltonian
 from proofs_checks.zeno import tau_lower_bound
-from rrtqx_verify.riccati import solve_riccati
+from rrtqx_verify.truth.riccati import solve_riccati
 from test_learning_properties import random_scenario
 
 systems = st.tuples(st.integers(0, 2**31 - 1), st.integers(2, 6), st.integers(1, 3), st.integers(1, 2))

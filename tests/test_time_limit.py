@@ -40,10 +40,12 @@ def test_a_process_pool_is_stopped_when_its_caller_times_out():
 
 
 def test_a_hung_report_section_is_a_named_fail(monkeypatch):
-    from rrtqx_verify import report
+    from rrtqx_verify.report import registry
+    from rrtqx_verify.report.build import build_report
+    from rrtqx_verify.report.sections import planner
 
-    monkeypatch.setitem(report.SECTION_TIME_LIMIT, "quick", 0.3)
-    monkeypatch.setattr(report, "_planner_section", lambda rep, seed: time.sleep(5))
-    rep = report.build_report("quick", 0, sections=("planner",))
+    monkeypatch.setitem(registry.SECTION_TIME_LIMIT, "quick", 0.3)
+    monkeypatch.setattr(planner, "run", lambda rep, ctx: time.sleep(5))
+    rep = build_report("quick", 0, sections=("planner",))
     fails = [c for c in rep.checks if c.verdict == "FAIL"]
     assert [c.id for c in fails] == ["report.planner"] and "ran longer than 0.3 s" in fails[0].evidence

@@ -12,11 +12,11 @@ import pytest
 
 from rrtqx.scenario import load_scenario, parse_scenario
 from rrtqx_verify.cli import main
-from rrtqx_verify.conditions import check_conditions, condition_truth
-from rrtqx_verify.randomgames import random_game
-from rrtqx_verify.tune import HELD_OUT_OFFSET, pareto_front, tune
-from rrtqx_verify.tune_output import dump_toml, scenario_snippet, tuned_scenario_text
-from rrtqx_verify.tune_space import SearchSpace, with_constants
+from rrtqx_verify.truth.conditions import check_conditions, condition_truth
+from rrtqx_verify.checks.randomgames import random_game
+from rrtqx_verify.tune.search import HELD_OUT_OFFSET, pareto_front, tune
+from rrtqx_verify.tune.output import dump_toml, scenario_snippet, tuned_scenario_text
+from rrtqx_verify.tune.space import SearchSpace, with_constants
 
 #: a search small enough for the test suite (serial: monkeypatched mutants reach the runs)
 SMALL = {"trials": 4, "seeds": 1, "held_out": 2, "horizons": 2, "batch": 4, "executor": "serial"}
@@ -100,7 +100,7 @@ def test_small_tune_scores_and_reproduces(small_rover):
             assert 0 <= c["score"]["convergence_share"] <= 1
     assert out["chosen"] is not None
     # the printed TOML, run through learn at a held-out seed, gives what the search recorded
-    from rrtqx_verify.learn import learn_summary
+    from rrtqx_verify.checks.learn import learn_summary
 
     row = out["chosen"]["held_out"]["rows"][1]
     sc = parse_scenario(tomllib.loads(tuned_scenario_text("rover-di-game", out["chosen"]["constants"], "consistent")))
@@ -111,7 +111,7 @@ def test_small_tune_scores_and_reproduces(small_rover):
 
 
 def test_chosen_point_is_the_best_feasible_in_the_objective(small_rover):
-    from rrtqx_verify.tune import _sort_key
+    from rrtqx_verify.tune.search import _sort_key
 
     out = small_rover
     pool = [c for c in out["candidates"] + [out["defaults"]] if c["feasible"]]
@@ -182,12 +182,12 @@ def test_cli_writes_a_scenario_that_gains_and_learn_accept(capsys, tmp_path):
 
 
 def _section(presets=("rover-di-game", "paper-vi-b-game"), paper=True, trials=6):
-    from rrtqx_verify.report import Report
-    from rrtqx_verify.tune_report import parameter_selection_section
+    from rrtqx_verify.report.model import Context, Report
+    from rrtqx_verify.report.sections.parameter_selection import run
 
     rep = Report(mode="full", seed=0)
-    parameter_selection_section(rep, None, 0, "full", budget=dict(SMALL, trials=trials, batch=trials),
-                                presets=presets, paper=paper)
+    run(rep, Context(mode="full", seed=0), budget=dict(SMALL, trials=trials, batch=trials),
+        presets=presets, paper=paper)
     return rep
 
 
@@ -201,7 +201,7 @@ def test_section_passes_and_records_the_paper_learner():
 
 
 def test_mutant_toml_drops_the_dwell_is_caught(monkeypatch):
-    import rrtqx_verify.tune_output as to
+    import rrtqx_verify.tune.output as to
 
     real = to._tables
 
@@ -230,8 +230,8 @@ def test_mutant_actor_never_jumps_is_caught(monkeypatch):
 
 
 def test_mutant_search_outside_fact1_with_a_blind_filter_is_caught(monkeypatch):
-    import rrtqx_verify.tune as tu
-    import rrtqx_verify.tune_space as ts
+    import rrtqx_verify.tune.search as tu
+    import rrtqx_verify.tune.space as ts
 
     real = ts.SearchSpace.sample
     def low(self, trial):
@@ -254,7 +254,7 @@ def test_mutant_search_outside_fact1_with_a_blind_filter_is_caught(monkeypatch):
 
 
 def test_probe_scale_and_time_basis_reach_the_learner():
-    from rrtqx.game import learner_config, make_learner
+    from rrtqx.sim.game import learner_config, make_learner
 
     sc = load_scenario("rover-di-game")
     tuned = with_constants(sc, {"probe_scale": 0.2, "time_basis": "hat:50"}, "consistent")

@@ -12,7 +12,7 @@ from rrtqx.errors import ScenarioError
 from rrtqx.navigation import augment, kinodynamic_distance, navigate
 from rrtqx.planning.geometry import Box
 from rrtqx.scenario import load_scenario, parse_scenario
-from rrtqx.world_city import random_city
+from rrtqx.sim.city import random_city
 
 
 def _clip_distance(p, boxes):

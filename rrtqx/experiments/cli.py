@@ -186,7 +186,7 @@ def run_montecarlo_cmd(args) -> int:
 
 def _run_fleet(args, sc) -> int:
     """``rrtqx navigate SCENARIO --robots K``."""
-    from rrtqx.fleet import navigate_fleet
+    from rrtqx.navigation.fleet import navigate_fleet
 
     r = navigate_fleet(sc, args.seed, args.robots, controller=args.controller, record=bool(args.plot))
     out = {"scenario": sc.name, "seed": args.seed}

@@ -137,7 +137,7 @@ FLEET_FIELDS = ("robots", "all_reached", "reached", "building_collisions", "flee
 def run_fleet_trial(task: tuple) -> dict:
     """One fleet trial: ``task = (scenario, index, seed_sequence, robots, controller)``; returns a row with
     the fleet's fields and the per-vehicle rows (``vehicles``)."""
-    from rrtqx.fleet import navigate_fleet
+    from rrtqx.navigation.fleet import navigate_fleet
 
     scenario, index, ss, robots, controller = task
     s = navigate_fleet(scenario, ss, robots, controller=controller).summary()
@@ -151,7 +151,7 @@ def run_fleet_trial(task: tuple) -> dict:
 def run_fleet_montecarlo(scenario: Scenario, trials: int, robots: int, seed: int = 0, *, executor: str = "process",
                          workers: int = 2, scheduler: str | None = None,
                          progress: Callable[[int], None] | None = None, controller="learner") -> dict:
-    """``trials`` fleet runs (:func:`rrtqx.fleet.navigate_fleet`), trial i on the i-th child seed.
+    """``trials`` fleet runs (:func:`rrtqx.navigation.fleet.navigate_fleet`), trial i on the i-th child seed.
 
     Returns
     -------

@@ -9,11 +9,10 @@ Figure 5: D_rob^kin over (theta, beta) as a colormap.
 
 from __future__ import annotations
 
-import io
 
 import numpy as np
 
-from rrtqx.io import atomic_write_bytes
+from rrtqx.io import save_png
 
 __all__ = ["save_figure3", "save_figure3_space", "save_fleet_figure", "save_figure4", "save_figure5"]
 
@@ -25,14 +24,6 @@ def _plt():
     import matplotlib.pyplot as plt
 
     return plt
-
-
-def _save(fig, path) -> None:
-    plt = _plt()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
 
 
 def save_figure3(result, path) -> None:
@@ -79,7 +70,7 @@ def save_figure3(result, path) -> None:
                  f"(augmentation {r_aug:.2f}, {p_kin}-gon), t={s['sim_time']:.1f}s, replans={s['replans']}",
                  fontsize=9)
     ax.legend(loc="lower left", fontsize=8)
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def _box_faces(lo, hi) -> list:
@@ -130,11 +121,11 @@ def save_figure3_space(result, path) -> None:
     ax2.set_xlabel("time [s]")
     ax2.set_ylabel("distance to the nearest building minus the radius")
     ax2.set_ylim(bottom=min(0.0, float(np.min(h["clearance"])) if len(h["clearance"]) else 0.0) - 0.2)
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def save_fleet_figure(fleet, path) -> None:
-    """A fleet run (:class:`rrtqx.fleet.FleetResult`, recorded): the buildings and every vehicle's
+    """A fleet run (:class:`rrtqx.navigation.fleet.FleetResult`, recorded): the buildings and every vehicle's
     flown trajectory in 3-D; beside it each vehicle's clearance to the buildings and the least
     vehicle-vehicle separation over time."""
     plt = _plt()
@@ -161,7 +152,7 @@ def save_fleet_figure(fleet, path) -> None:
     ax2.set_yscale("symlog", linthresh=1.0)
     ax2.legend(fontsize=7)
     ax2.set_title(f"min clearance {s['min_clearance']:.2f}, min separation {s['min_separation']:.2f}", fontsize=9)
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def save_figure4(histories, path, title: str = "") -> None:
@@ -187,7 +178,7 @@ def save_figure4(histories, path, title: str = "") -> None:
     ax.set_ylabel("distance to the nearest obstacle")
     ax.set_title(f"{title}; minimum {lo:.3f}", fontsize=9)
     ax.set_ylim(bottom=min(0.0, lo) - 0.2)
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def save_figure5(sweep, path) -> None:
@@ -206,4 +197,4 @@ def save_figure5(sweep, path) -> None:
     ax.set_ylabel("beta")
     st = sweep.get("settings", {})
     ax.set_title(f"Figure 5: {st.get('runs', D.size)} single-BVP runs, weights {st.get('weights', '?')}", fontsize=9)
-    _save(fig, path)
+    save_png(fig, path)

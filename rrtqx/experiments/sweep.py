@@ -33,9 +33,9 @@ import numpy as np
 
 from rrtqx.errors import ParameterError
 from rrtqx.experiments.executors import map_tasks
-from rrtqx.game import learner_config, make_learner
+from rrtqx.sim.game import learner_config, make_learner
 from rrtqx.navigation import kinodynamic_distance
-from rrtqx.plant import LinearPlant
+from rrtqx.sim.plant import LinearPlant
 from rrtqx.timegrid import step_lengths
 from rrtqx.scenario import Scenario
 

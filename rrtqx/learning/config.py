@@ -3,7 +3,7 @@
 ARCHITECTURE.md, wall 1: :mod:`rrtqx.learning` receives the measured state, the applied input,
 the measured disturbance, time and the user's design constants (M, R, gamma, P(T), T, beta, L,
 L1, the alphas, the Bellman window). :class:`LearnerConfig` holds exactly these; it has no field
-for A, B or F, and no module of :mod:`rrtqx.learning` imports :mod:`rrtqx.plant`,
+for A, B or F, and no module of :mod:`rrtqx.learning` imports :mod:`rrtqx.sim.plant`,
 :mod:`rrtqx.problem` or :mod:`rrtqx.scenario`.
 """
 

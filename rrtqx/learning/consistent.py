@@ -9,7 +9,7 @@ is the saddle point whatever the data.
 **Why the paper's critic cannot converge to the truth.** Its integral Bellman error e_c1 holds at
 the truth only along ``u = u*`` and ``d = d*``, e_c2 forces ``Qhat(t) = 1/2 x'P(T)x`` at every t, and
 the buffer errors use ``dQ/dx`` in place of ``dV/dx`` (see
-:func:`rrtqx_verify.compare.fixed_point_residuals`).
+:func:`rrtqx_verify.checks.compare.fixed_point_residuals`).
 
 **Critic** (:mod:`rrtqx.learning.hamiltonian`). The replay buffer keeps, as normal equations, one
 integral equation per Bellman window (``bellman_window`` seconds, Delta t of (26)): the change of

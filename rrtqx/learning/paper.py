@@ -238,7 +238,7 @@ class PaperLearner:
     def kernel_args(self):
         """(constants, state) tuples in the order of :func:`rrtqx.learning._kernels.paper_observe`.
 
-        Used by :mod:`rrtqx.closed_loop` to run whole episodes in compiled code; the learner state
+        Used by :mod:`rrtqx.sim.closed_loop` to run whole episodes in compiled code; the learner state
         is shared (the arrays are mutated in place).
         """
         cfg = self.cfg

@@ -6,11 +6,10 @@ The PNG is rendered into memory and written atomically.
 
 from __future__ import annotations
 
-import io
 
 import numpy as np
 
-from rrtqx.io import atomic_write_bytes
+from rrtqx.io import save_png
 
 __all__ = ["plot_planner", "plot_planner_3d", "save_plot"]
 
@@ -130,10 +129,5 @@ def plot_planner_3d(planner, *, title: str | None = None, max_edges: int = 20000
 
 def save_plot(planner, path, **kwargs) -> None:
     """Render :func:`plot_planner` to PNG and write it atomically to ``path``."""
-    import matplotlib.pyplot as plt
-
     fig = plot_planner(planner, **kwargs)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    save_png(fig, path)

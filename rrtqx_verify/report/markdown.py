@@ -1,0 +1,69 @@
+"""``report.md``: the head, the claims and the checks, then each section's part in the order of the
+table (:mod:`.registry`)."""
+
+from __future__ import annotations
+
+from rrtqx_verify.report import registry
+from rrtqx_verify.report.model import Check, Report, cell, n_findings
+
+__all__ = ["render_markdown", "render_markdown_guarded"]
+
+
+def render_markdown(rep: Report) -> str:
+    """The person's view of the report."""
+    L: list[str] = []
+    L.append("# RRT-Q∞^X verification report")
+    L.append("")
+    L.append(f"Mode `{rep.mode}`, seed {rep.seed}. Regenerate with "
+             f"`rrtqx-verify report --{rep.mode} --seed {rep.seed} --out DIR`.")
+    L.append("")
+    n_fail = len(rep.failed)
+    n_inc = n_findings(rep)
+    L.append(f"**{len(rep.checks)} checks: {sum(c.verdict == 'PASS' for c in rep.checks)} pass, "
+             f"{n_fail} fail, {sum(c.verdict == 'WARN' for c in rep.checks)} warn. "
+             f"{len(rep.claims)} claims of the paper and the proofs checks: {n_inc} findings (not consistent, not "
+             f"(fully) reproduced, or failing).**")
+    L.append("")
+    L.append("Two kinds of rows: **findings about the paper** (a claim as printed, beside what is reproduced; they never "
+             "change the exit code) and **toolbox checks** (a FAIL means this toolbox is wrong; any FAIL makes the "
+             "command exit 1).")
+    L.append("")
+    L.append("## The paper's claims (findings about the paper; they do not gate)")
+    L.append("")
+    L.append("| claim | reference | paper | reproduced | verdict | kind |")
+    L.append("|---|---|---|---|---|---|")
+    for c in rep.claims:
+        L.append(f"| {cell(c.claim)} | {cell(c.reference)} | {cell(c.paper)} | {cell(c.reproduced)} | **{c.verdict}** | "
+                 f"finding |")
+    L.append("")
+    for c in rep.claims:
+        if c.verdict not in ("CONSISTENT", "REPRODUCED"):
+            L.append(f"- *Finding* (`{c.id}`, {c.verdict}): {c.evidence}.")
+    L.append("")
+    L.append("## Checks of the toolbox (they gate: a FAIL exits 1)")
+    L.append("")
+    L.append("| id | reference | claim | measured | threshold | verdict | kind |")
+    L.append("|---|---|---|---|---|---|---|")
+    for c in rep.checks:
+        L.append(f"| `{c.id}` | {cell(c.reference)} | {cell(c.claim)} | {cell(c.measured)} | {cell(c.threshold)} | "
+                 f"**{c.verdict}** | toolbox |")
+    L.append("")
+    pages = sorted((s for s in registry.SECTIONS if s.page is not None), key=lambda s: s.page)
+    for sec in pages:
+        if sec.name in rep.sections:
+            L.extend(registry.module_of(sec).markdown(rep.sections[sec.name]))
+    return "\n".join(L)
+
+
+def render_markdown_guarded(rep: Report) -> str:
+    """The Markdown view; a crash while rendering is a FAIL check and a minimal view with every check."""
+    try:
+        return render_markdown(rep)
+    except Exception as exc:  # noqa: BLE001
+        rep.checks.append(Check(id="report.render", reference="the report", claim="report.md renders",
+                                measured=f"{type(exc).__name__}: {exc}", threshold="no exception", verdict="FAIL",
+                                evidence=f"crashed while rendering: {type(exc).__name__}: {exc}"))
+        L = ["# RRT-Q∞^X verification report (minimal: the full view failed to render)", "",
+             "| id | verdict | evidence |", "|---|---|---|"]
+        L += [f"| `{c.id}` | **{c.verdict}** | {cell(c.evidence)} |" for c in rep.checks]
+        return "\n".join(L) + "\n"
