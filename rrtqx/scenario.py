@@ -9,8 +9,12 @@ A scenario holds the game of the paper and everything a run needs around it. The
     default 1e-3 s).
 ``[disturbance]``
     ``kind`` in ``"zero"``, ``"sine"`` (``amplitude * sin(frequency * t + phase)`` on every
-    disturbance channel) or ``"uniform"`` (bounded random, piecewise constant over
-    ``hold`` seconds, uniform in ``[-amplitude, amplitude]``).
+    disturbance channel), ``"uniform"`` (bounded random, piecewise constant over ``hold`` seconds,
+    uniform in ``[-amplitude, amplitude]``), ``"bandlimited"`` (random sines up to ``bandwidth``
+    rad/s), ``"bangbang"`` (``+-amplitude`` redrawn every ``hold`` seconds) or ``"replay"`` (the
+    recorded signal of ``file``, a path relative to the scenario file); ``bound``, the admissible set
+    ``|d_i| <= bound`` (default: the amplitude), which the amplitude may not exceed
+    (:mod:`rrtqx.sim.disturbance`).
 ``[learning]``
     Learning-rate constants of (35)-(37): ``alpha_c``, ``alpha_a``, ``alpha_d``, the Bellman
     window ``bellman_window`` (Delta t of (26), seconds), ``learner`` (``"paper"`` or
@@ -231,11 +235,14 @@ _SCHEMA: dict[str, dict[str, tuple[Callable[[Any], Any], Any]]] = {
     },
     "game": {"x0": (_vector, _REQUIRED), "x_r": (_vector, _REQUIRED), "dt": (_POSITIVE, 1e-3)},
     "disturbance": {
-        "kind": (_choice("zero", "sine", "uniform"), "zero"),
+        "kind": (_choice("zero", "sine", "uniform", "bandlimited", "bangbang", "replay"), "zero"),
         "amplitude": (_NONNEG, 0.0),
+        "bound": (_NONNEG, None),
         "frequency": (_NONNEG, 1.0),
         "phase": (_real(), 0.0),
         "hold": (_POSITIVE, 0.1),
+        "bandwidth": (_POSITIVE, 2.0),
+        "file": (_text, ""),
     },
     "learning": {
         "alpha_c": (_POSITIVE, _REQUIRED),
@@ -313,15 +320,30 @@ class GameSpec:
     dt: float = 1e-3
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class DisturbanceSpec:
-    """The disturbance ``d(t)`` applied by the simulated world (and measured by the robot)."""
+    """The disturbance ``d(t)`` applied by the simulated world (and measured by the robot).
+
+    ``bound`` is the admissible set ``|d_i| <= bound`` (None: the amplitude, see :attr:`admissible`);
+    ``replay`` is the signal read from ``file`` (kind ``"replay"``).
+    """
 
     kind: str = "zero"
     amplitude: float = 0.0
     frequency: float = 1.0
     phase: float = 0.0
     hold: float = 0.1
+    bound: float | None = None
+    bandwidth: float = 2.0
+    file: str = ""
+    replay: Any = None
+
+    @property
+    def admissible(self) -> float:
+        """The bound of the admissible set: ``bound``, or the amplitude (the replayed peak) without one."""
+        if self.bound is not None:
+            return self.bound
+        return self.replay.peak if self.replay is not None else self.amplitude
 
 
 @dataclass(frozen=True)
@@ -496,6 +518,29 @@ def _parse_bytes(data: bytes, origin: str, name: str, source: str) -> Scenario:
     return parse_scenario(raw, origin=origin, name=name, source=source)
 
 
+def _disturbance(d: dict, q: int, source: str, fail) -> DisturbanceSpec:
+    """The ``[disturbance]`` table: the family inside its bound, and the replayed signal read."""
+    if d["bound"] is not None and d["kind"] not in ("zero", "replay") and d["amplitude"] > d["bound"]:
+        raise fail("disturbance.amplitude", f"expected an amplitude within the bound {d['bound']:g}; "
+                                            f"found {d['amplitude']:g}")
+    if d["kind"] != "replay":
+        if d["file"]:
+            raise fail("disturbance.file", f"a recorded signal goes with kind = \"replay\"; found kind = \"{d['kind']}\"")
+        return DisturbanceSpec(**d)
+    if not d["file"]:
+        raise fail("disturbance.file", "missing required key (kind = \"replay\" replays a recorded signal)")
+    from rrtqx.sim.replay import load_replay
+
+    path = Path(d["file"])
+    if not path.is_absolute() and source:
+        path = Path(source).parent / path
+    try:
+        sig = load_replay(path, q=q, bound=d["bound"], where="disturbance.file")
+    except ScenarioError as exc:
+        raise fail("disturbance.file", str(exc).removeprefix("disturbance.file: ")) from None
+    return DisturbanceSpec(**d, replay=sig)
+
+
 def parse_scenario(raw: Mapping[str, Any], origin: str = "scenario", name: str = "scenario",
                    source: str = "") -> Scenario:
     """Validate a parsed TOML document (a mapping) into a :class:`Scenario`.
@@ -609,7 +654,8 @@ def parse_scenario(raw: Mapping[str, Any], origin: str = "scenario", name: str =
         w["bounds"] = b
         world = WorldSpec(**w)
     planner = PlannerSpec(**parsed["planner"]) if "planner" in parsed else PlannerSpec()
-    disturbance = DisturbanceSpec(**parsed["disturbance"]) if "disturbance" in parsed else DisturbanceSpec()
+    disturbance = _disturbance(parsed["disturbance"], problem.q, source, fail) if "disturbance" in parsed \
+        else DisturbanceSpec()
     learning = LearningSpec(**parsed["learning"]) if "learning" in parsed else None
     trigger = TriggerSpec(**parsed["trigger"]) if "trigger" in parsed else None
     if learning is not None and learning.bellman_window > problem.T:

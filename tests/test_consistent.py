@@ -275,3 +275,57 @@ def test_quadratic_features_layout_matches_the_critic():
     assert lay.p == 6 + 6 + 3 and list(lay.group("L")) == [12, 13, 14]
     f = QuadraticFeatures(3)
     assert f.p == lay.nP
+
+
+def _at_rest_far_from_the_waypoint():
+    """rover-di-game from rest at a waypoint 5.4 away, under a bounded random disturbance (|d| <= 0.3,
+    held 0.2 s): the drift of the state from its last sample never reaches the threshold of (41)."""
+    sc = load_scenario("rover-di-game")
+    game = dataclasses.replace(sc.game, x0=np.zeros(4))
+    dist = dataclasses.replace(sc.disturbance, kind="uniform", amplitude=0.3, hold=0.2)
+    return dataclasses.replace(sc, game=game, disturbance=dist)
+
+
+def test_a_solved_critic_reaches_the_plant_without_drift():
+    # before the event after a solve, no event ever fired here: the actor stayed at zero and the
+    # learner cost exactly what zero control costs (1408 against the saddle point's 160)
+    from rrtqx_verify.checks.learn import learn_summary
+
+    out = learn_summary(_at_rest_far_from_the_waypoint(), "consistent", 2, seed=0)
+    b = out["baselines"]
+    assert out["critic"]["solved"] and out["events"] > 0
+    assert out["cost"] < 0.5 * b["zero_control_cost"], (out["cost"], b)
+    assert out["verdict"]["converged"], out["verdict"]["failures"]
+
+
+def test_a_solve_fires_one_event_at_the_next_sample_the_dwell_allows():
+    sc = load_scenario("rover-di-game")
+    cfg = dataclasses.replace(learner_config(sc), dwell=0.005)
+    lrn = ConsistentLearner(cfg, batch=2, rng=np.random.default_rng(0))
+    x0 = np.array([[-5.0, 2.0, 0.0, 0.0]] * 2)
+    lrn.reset(x0.copy(), 0.0, probe=False)
+    lrn.WaT[:] = 1.0  # a target away from the zero start, as a solve leaves it
+    lrn.target_moved[:] = [True, False]
+    fired = []
+    for k in range(1, 12):  # the state never moves: the gap (2) stays 0
+        fired.append(lrn.observe(x0.copy(), lrn.control(), np.zeros((2, 1)), t=k * cfg.dt).copy())
+    fired = np.array(fired)
+    assert fired[:, 0].tolist() == [False] * 4 + [True] + [False] * 6  # at t = dwell, once
+    assert not fired[:, 1].any() and lrn.events.tolist() == [1, 0]
+    assert np.all(lrn.u_hold[0] != 0.0) and np.all(lrn.u_hold[1] == 0.0) and not lrn.target_moved.any()
+
+
+def test_mutant_without_the_event_after_a_solve_stalls(monkeypatch):
+    # the stall this event removes: a solved critic, no event, the control actor at its zero start
+    from rrtqx_verify.checks.learn import learn_summary
+
+    real = ConsistentLearner.solve
+
+    def solve_without_event(self):
+        real(self)
+        self.target_moved[:] = False
+
+    monkeypatch.setattr(ConsistentLearner, "solve", solve_without_event)
+    out = learn_summary(_at_rest_far_from_the_waypoint(), "consistent", 2, seed=0)
+    assert out["critic"]["solved"] and out["events"] == 0
+    assert out["cost"] == pytest.approx(out["baselines"]["zero_control_cost"], rel=1e-9)

@@ -3,9 +3,10 @@
 ::
 
     rrtqx navigate SCENARIO [--seed S] [--dynamics error|absolute] [--controller learner|zero]
-                   [--plot FIG3.png] [--json]
+                   [--disturbance KIND|FILE.json] [--bound D] [--plot FIG3.png] [--json]
     rrtqx montecarlo SCENARIO --trials N [--workers K] [--executor serial|process|dask] [--scheduler ADDRESS]
-                     [--dynamic static|vanish|move] [--controller learner|zero] [--seed S] [--plot FIG4.png] [--json]
+                     [--dynamic static|vanish|move] [--controller learner|zero] [--disturbance KIND[,KIND...]]
+                     [--bound D] [--seed S] [--plot FIG4.png] [--json]
     rrtqx sweep fig5 [--scenario paper-vi-b] [--theta-steps 72] [--beta-steps 40] [--chunks 8]
                 [--weights per-run|common] [--workers K] [--executor ...] [--seed S] [--plot FIG5.png] [--json]
 
@@ -21,6 +22,7 @@ from rrtqx._cli import EXIT_FINDING, EXIT_OK, print_json
 from rrtqx.errors import ParameterError
 from rrtqx.experiments.executors import EXECUTORS
 from rrtqx.scenario import load_scenario
+from rrtqx.sim.disturbance import KINDS, with_disturbance
 
 __all__ = ["register"]
 
@@ -54,6 +56,11 @@ def register(subparsers) -> None:
                    help="override [world] dynamic")
     p.add_argument("--controller", choices=("learner", "zero"), default="learner",
                    help="the scenario's learner (default) or zero control (the oracle: rrtqx-verify navigate)")
+    p.add_argument("--disturbance", default=None, metavar="KIND|FILE.json",
+                   help="override [disturbance] kind (sine, uniform, bandlimited, bangbang, zero) or replay a "
+                        "recorded signal")
+    p.add_argument("--bound", type=float, default=None, metavar="D",
+                   help="the admissible set |d_i| <= D, and the family's amplitude")
     p.add_argument("--plot", metavar="FIG3.png", help="write the Figure 3 plot")
     p.add_argument("--robots", type=int, default=None, metavar="K",
                    help="fly K vehicles (2-8) through one city, each with its own planner and learner (uam-city)")
@@ -70,6 +77,10 @@ def register(subparsers) -> None:
     m.add_argument("--dynamic", choices=("static", "vanish", "move"), default=None, help="override [world] dynamic")
     m.add_argument("--seed", type=int, default=0)
     m.add_argument("--controller", choices=("learner", "zero"), default="learner")
+    m.add_argument("--disturbance", default=None, metavar="KIND[,KIND...]",
+                   help="disturbance families drawn in turn, trial i under the (i mod k)-th")
+    m.add_argument("--bound", type=float, default=None, metavar="D",
+                   help="the admissible set |d_i| <= D, and the families' amplitude")
     m.add_argument("--plot", metavar="FIG4.png", help="write the Figure 4 plot")
     m.add_argument("--robots", type=int, default=None, metavar="K", help="fleet trials of K vehicles (uam-city)")
     m.add_argument("--json", action="store_true")
@@ -94,6 +105,18 @@ def register(subparsers) -> None:
     s.set_defaults(func=run_sweep_cmd)
 
 
+def _families(spec: str | None) -> tuple[str, ...] | None:
+    """``--disturbance K1,K2,...`` as a tuple of families (None: the scenario's)."""
+    if spec is None:
+        return None
+    fam = tuple(x.strip() for x in spec.split(",") if x.strip())
+    bad = [f for f in fam if f not in KINDS or f == "replay"]
+    if not fam or bad:
+        raise ParameterError(f"--disturbance: expected families among {', '.join(k for k in KINDS if k != 'replay')}, "
+                             f"comma-separated; found {spec!r}")
+    return fam
+
+
 def _check_seed(seed):
     if seed < 0:
         raise ParameterError(f"--seed: expected a non-negative integer; found {seed}")
@@ -105,7 +128,7 @@ def run_navigate(args) -> int:
     from rrtqx.navigation import navigate
 
     _check_seed(args.seed)
-    sc = with_dynamic(load_scenario(args.scenario), args.dynamic)
+    sc = with_disturbance(with_dynamic(load_scenario(args.scenario), args.dynamic), args.disturbance, args.bound)
     if args.robots is not None:
         return _run_fleet(args, sc)
     bar = _bar(None, "sim s", "navigate")
@@ -156,13 +179,17 @@ def run_montecarlo_cmd(args) -> int:
     _pos_int("--trials", args.trials)
     _pos_int("--workers", args.workers)
     sc = with_dynamic(load_scenario(args.scenario), args.dynamic)
+    families = _families(args.disturbance)
+    sc = with_disturbance(sc, families[0] if families and len(families) == 1 else None, args.bound)
     if args.robots is not None:
+        if families and len(families) > 1:
+            raise ParameterError(f"--disturbance: fleet trials take one family; found {args.disturbance!r}")
         return _run_fleet_montecarlo(args, sc)
     bar = _bar(args.trials, "trial", "montecarlo")
     try:
         out = run_montecarlo(sc, args.trials, args.seed, executor=args.executor, workers=args.workers,
                              scheduler=args.scheduler, keep_history=bool(args.plot), progress=bar.update,
-                             controller=args.controller)
+                             controller=args.controller, families=families if families and len(families) > 1 else None)
     finally:
         bar.close()
     hist = out.pop("histories", None)

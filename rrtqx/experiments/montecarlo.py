@@ -19,6 +19,7 @@ from rrtqx.errors import ParameterError
 from rrtqx.experiments.executors import map_tasks
 from rrtqx.navigation import navigate
 from rrtqx.scenario import Scenario
+from rrtqx.sim.disturbance import with_disturbance
 
 __all__ = ["run_trial", "run_montecarlo", "run_fleet_trial", "run_fleet_montecarlo", "with_dynamic"]
 
@@ -60,6 +61,7 @@ def run_trial(task: tuple) -> dict:
     s = r.summary()
     row: dict[str, Any] = {"trial": index}
     row.update({k: s[k] for k in ROW_FIELDS})
+    row["disturbance"] = scenario.disturbance.kind
     row["timing"] = s["timing"]
     if keep:
         h = r.history
@@ -70,7 +72,8 @@ def run_trial(task: tuple) -> dict:
 
 def run_montecarlo(scenario: Scenario, trials: int, seed: int = 0, *, executor: str = "process", workers: int = 2,
                    scheduler: str | None = None, keep_history: bool = False,
-                   progress: Callable[[int], None] | None = None, controller="learner") -> dict:
+                   progress: Callable[[int], None] | None = None, controller="learner",
+                   families: tuple[str, ...] | None = None) -> dict:
     """Run ``trials`` navigations and gather per-trial rows and totals.
 
     Parameters
@@ -88,23 +91,48 @@ def run_montecarlo(scenario: Scenario, trials: int, seed: int = 0, *, executor: 
         Called with 1 per finished trial.
     controller : {"learner", "zero"} or picklable factory
         See :func:`rrtqx.navigation.navigate`.
+    families : tuple of str, optional
+        Disturbance families (:data:`rrtqx.sim.disturbance.KINDS`) drawn in turn: trial i flies
+        under ``families[i % len(families)]`` inside the scenario's bound (default: the scenario's).
 
     Returns
     -------
     dict
-        ``trials`` (rows), ``totals`` (``trials``, ``collision_free``, ``reached_goal``,
-        ``min_clearance``, ...), ``timing``; ``histories`` when kept.
+        ``trials`` (rows, each with its ``disturbance``), ``totals`` (``trials``, ``collision_free``,
+        ``reached_goal``, ``min_clearance``, ...), with ``families`` also ``totals_by_family``,
+        ``timing``; ``histories`` when kept.
     """
     children = _trial_seeds(trials, seed)
     wall0 = time.perf_counter()
-    tasks = [(scenario, i, children[i], keep_history, controller) for i in range(trials)]
+    fam = tuple(families) if families else (None,)
+    scs = {f: with_disturbance(scenario, f) for f in fam}
+    tasks = [(scs[fam[i % len(fam)]], i, children[i], keep_history, controller) for i in range(trials)]
     rows = map_tasks(run_trial, tasks, executor=executor, workers=workers, scheduler=scheduler, progress=progress)
     trial_timing = [r.pop("timing") for r in rows]
     histories = [r.pop("history") for r in rows] if keep_history else None
+    totals = _totals(rows)
+    wall = time.perf_counter() - wall0
+    sim = sum(r["time_to_goal"] or 0.0 for r in rows)
+    out = {"scenario": scenario.name, "seed": seed, "dynamic": scenario.world.dynamic, "totals": totals,
+           "trials": rows,
+           "timing": {"wall_time_s": wall, "executor": executor, "workers": workers,
+                      "trial_wall_time_s": [t["wall_time_s"] for t in trial_timing],
+                      "trial_real_time_factor": [t["real_time_factor"] for t in trial_timing],
+                      "simulated_s_per_wall_s": sim / wall if wall > 0 else None}}
+    if families:
+        out["totals_by_family"] = {f: _totals([r for r in rows if r["disturbance"] == f]) for f in fam
+                                   if any(r["disturbance"] == f for r in rows)}
+    if histories is not None:
+        out["histories"] = histories
+    return out
+
+
+def _totals(rows: list[dict]) -> dict:
+    """Counts and extremes over trial rows."""
     clear = [r["min_clearance"] for r in rows]
     ttg = [r["time_to_goal"] for r in rows if r["time_to_goal"] is not None]
-    totals = {
-        "trials": trials,
+    return {
+        "trials": len(rows),
         "collision_free": sum(1 for r in rows if r["collisions"] == 0),
         "reached_goal": sum(1 for r in rows if r["reached_goal"]),
         "min_clearance": float(min(clear)),
@@ -116,17 +144,6 @@ def run_montecarlo(scenario: Scenario, trials: int, seed: int = 0, *, executor: 
         "world_changes": int(sum(r["world_changes"] for r in rows)),
         "total_cost": float(sum(r["total_cost"] for r in rows)),
     }
-    wall = time.perf_counter() - wall0
-    sim = sum(r["time_to_goal"] or 0.0 for r in rows)
-    out = {"scenario": scenario.name, "seed": seed, "dynamic": scenario.world.dynamic, "totals": totals,
-           "trials": rows,
-           "timing": {"wall_time_s": wall, "executor": executor, "workers": workers,
-                      "trial_wall_time_s": [t["wall_time_s"] for t in trial_timing],
-                      "trial_real_time_factor": [t["real_time_factor"] for t in trial_timing],
-                      "simulated_s_per_wall_s": sim / wall if wall > 0 else None}}
-    if histories is not None:
-        out["histories"] = histories
-    return out
 
 
 #: Fields of a fleet summary kept in a fleet trial row.

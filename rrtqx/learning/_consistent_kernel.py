@@ -101,11 +101,13 @@ def consistent_observe(t, h, close, x, u, d, x_prev,
                        # replay buffer (one open window and the normal equations)
                        wtheta, wxx, wxa, wcount, G, Hs, Y, rows,
                        # running cost and outputs
-                       C, gap_out, thr_out, ev_out, active):
+                       C, gap_out, thr_out, ev_out, active, target_moved):
     """One sample of every game in the batch: record, trigger, control actor jump, disturbance actor flow.
 
     ``x`` is the state reached at time ``t`` after holding ``u`` and ``d`` over the step of length
     ``h`` from ``x_prev``. ``close`` ends the open window of the replay buffer after this sample.
+    ``target_moved[bi]`` is set by a successful critic solve: an event then fires at the first sample
+    the dwell allows, whatever the gap, so that a changed actor target reaches the plant.
     """
     B, n = x.shape
     m = u.shape[1]
@@ -153,7 +155,11 @@ def consistent_observe(t, h, close, x, u, d, x_prev,
         # trigger (41) on the gap (2), with the previous sample's d_hat (Algorithm 3, line 5)
         ev = trigger_fires(bi, t, x, xhat, u_hold, d_hat, lminM, lminR, gamma2, one_minus_beta2, denom, upper_bar,
                            dwell, last_event_t, thr_nonpos, gap_out, thr_out, ev_out)
+        if not ev and target_moved[bi] and (t - last_event_t[bi]) >= dwell * (1.0 - 1e-9):
+            ev = True
+            ev_out[bi] = True
         if ev:
+            target_moved[bi] = False
             # control actor jump toward the critic's gain over the whole horizon (cf. (36))
             ca[bi] *= 1.0 - alpha_a
             actor_gain(Wa0[bi], WaT[bi], ca[bi], t, T, Ga)

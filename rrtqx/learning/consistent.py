@@ -42,7 +42,12 @@ lazily as ``W = W* + c (W0 - W*)`` with one scalar c per actor, so a sample cost
 
 **Trigger** (41) as printed with the upper bar, on the previous sample's ``d_hat`` (Algorithm 3's
 order), and an optional dwell (``LearnerConfig.dwell``, :mod:`rrtqx.learning.trigger`). Samples
-where the threshold is not positive are counted (``threshold_nonpositive_samples``).
+where the threshold is not positive are counted (``threshold_nonpositive_samples``). One event
+beyond (41): after every successful critic solve, an event fires at the first sample the dwell
+allows, whatever the gap. (41) watches only the state's drift from the last sampled state; a rover
+at rest far from its waypoint under a small disturbance never drifts far enough, so without this
+event a solved critic would never reach the plant and the control actor would stay at its zero
+start (measured: rover-di with a bounded random disturbance of amplitude 0.3, 0 events in 60 BVPs).
 """
 
 from __future__ import annotations
@@ -125,6 +130,7 @@ class ConsistentLearner:
         self.solutions: list[CriticSolution | None] = [None] * B
         self.solves = np.zeros(B, dtype=np.int64)
         self.active = np.ones(B, dtype=bool)
+        self.target_moved = np.zeros(B, dtype=bool)  # a solve moved the actors' targets: an event is due
         self.thr_nonpos_total = np.zeros(B, dtype=np.int64)
         self.horizons = 0
         self.probe_on = True
@@ -284,7 +290,7 @@ class ConsistentLearner:
         state = (self.Wa0, self.WaT, self.ca, self.Wd0, self.WdT, self.cd,
                  self.xhat, self.u_hold, self.d_hat, self.last_event_t, self.events, self.min_iet, self.sum_iet,
                  self.thr_nonpos, self.wtheta, self.wxx, self.wxa, self.wcount, self.G, self.Hs, self.Y, self.rows,
-                 self.C, self.gap, self.threshold, self.event_mask, self.active)
+                 self.C, self.gap, self.threshold, self.event_mask, self.active, self.target_moved)
         return consts, state
 
     def observe(self, x: np.ndarray, u: np.ndarray, d: np.ndarray, h: float | None = None,
@@ -361,6 +367,7 @@ class ConsistentLearner:
             if sol.ok or prev is None or not prev.ok:
                 self.solutions[bi] = sol
             if sol.ok:
+                self.target_moved[bi] = True
                 self.Wa0[bi] = self.WaT[bi] + self.ca[bi] * (self.Wa0[bi] - self.WaT[bi])
                 self.WaT[bi] = -np.swapaxes(sol.K, 1, 2)
                 self.ca[bi] = 1.0

@@ -236,7 +236,8 @@ def _consistent_chunk(Ad, Bd, Fd, AdL, BdL, FdL, dt, x, D, ts, hs, close_last, b
                            c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12], c[13],
                            c[14], c[15],
                            s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12], s[13],
-                           s[14], s[15], s[16], s[17], s[18], s[19], s[20], s[21], s[22], s[23], s[24], s[25], s[26])
+                           s[14], s[15], s[16], s[17], s[18], s[19], s[20], s[21], s[22], s[23], s[24], s[25], s[26],
+                           s[27])
         if keep:
             _keep(kk, xn, u, s[23], s[24], s[25], X_hist, U_hist, gap_hist, thr_hist, ev_hist)
         x_prev[:, :] = xn
