@@ -284,6 +284,35 @@ def _print_tune(out: dict) -> None:
     w("\n# paste into the scenario (accepted by rrtqx-verify gains and learn):\n" + out["chosen"]["toml"])
 
 
+def _cmd_certify(args: argparse.Namespace) -> int:
+    from rrtqx.errors import ParameterError
+    from rrtqx_verify.certify.learned import certify_learned
+
+    if args.episodes < 1:
+        raise ParameterError(f"--episodes: expected a positive integer; found {args.episodes}")
+    if args.seed < 0:
+        raise ParameterError(f"--seed: expected a non-negative integer; found {args.seed}")
+    out = certify_learned(load_scenario(args.scenario), learner=args.learner, episodes=args.episodes, seed=args.seed,
+                          samples=args.samples)
+    v = out["verdict"]
+    line = (f"certify {out['scenario']}: " + (f"the learned gain certifies gamma = {out['gamma']:g}, and its worst case "
+                                              "holds in simulation" if v["holds"] else "; ".join(v["failures"])))
+    return finish(out, v["holds"], line, args.json, _print_certify)
+
+
+def _print_certify(out: dict) -> None:
+    w = sys.stdout.write
+    fmt = lambda v: "-" if v is None else (f"{v:.6g}" if isinstance(v, float) else str(v))  # noqa: E731
+    w(f"attenuation certificates on {out['scenario']} at gamma = {out['gamma']:g} (saddle value "
+      f"{fmt(out['saddle_value'])}; {out['learner']} learner, {out['episodes']} horizon(s))\n")
+    w(f"  {'policy':13s} {'certified':>9s} {'least gamma':>11s} {'worst cost':>11s} {'simulated':>11s} "
+      f"{'max sampled':>11s}\n")
+    for name, r in out["policies"].items():
+        cert = "yes" if r["certified"] else f"no (t={r['escape_time']:.3g})"
+        w(f"  {name:13s} {cert:>9s} {fmt(r['smallest_certified_gamma']):>11s} {fmt(r.get('worst_case_cost')):>11s} "
+          f"{fmt(r.get('worst_case_simulated')):>11s} {fmt(r.get('sampled_max_cost')):>11s}\n")
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from rrtqx.errors import ParameterError
     from rrtqx_verify.report.registry import names
@@ -375,6 +404,15 @@ def build_parser() -> OneLineParser:
     tu.add_argument("--out-toml", default=None, help="write the scenario with the chosen constants to this TOML")
     tu.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     tu.set_defaults(func=_cmd_tune)
+
+    ce = sub.add_parser("certify", help="the attenuation a learned gain certifies, beside K* and zero control")
+    ce.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
+    ce.add_argument("--learner", choices=("consistent", "paper"), default="consistent")
+    ce.add_argument("--episodes", type=int, default=4, help="horizons learned before the gain is certified (default 4)")
+    ce.add_argument("--samples", type=int, default=24, help="admissible disturbances simulated against it (default 24)")
+    ce.add_argument("--seed", type=int, default=0)
+    ce.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    ce.set_defaults(func=_cmd_certify)
 
     pr = sub.add_parser("proofs", help="run every registered numerical check of the paper's lemmas and theorems")
     pr.add_argument("--scenario", default=None, help="the game to check on (default paper-vi-b-game)")

@@ -1,0 +1,134 @@
+"""The attenuation certificate of a gain: against the game's own Riccati solution, a Lyapunov limit
+computed another way, the game's threshold gamma_T, and simulations that could break it; with mutants."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from rrtqx.scenario import load_scenario
+from rrtqx_verify.certify import attenuation as att
+from rrtqx_verify.certify.learned import certify_policies, signal_family
+from rrtqx_verify.truth.riccati import solve_riccati
+
+
+@pytest.fixture(scope="module")
+def rover():
+    sc = load_scenario("rover-di-game")
+    p = sc.problem
+    grid = np.linspace(0.0, p.T, 401)
+    sol = solve_riccati(p, grid)
+    Kstar = att.GainSchedule(grid, np.array([p.R_inv @ p.B.T @ P for P in sol.P]))
+    return sc, sol, Kstar
+
+
+def test_with_the_saddle_point_gain_it_is_the_games_riccati_equation(rover):
+    sc, sol, Kstar = rover
+    c = att.certify(sc.problem, Kstar)
+    assert c.certified
+    err = max(np.max(np.abs(c.P_at(sol.t[k]) - sol.P[k])) / np.max(np.abs(sol.P[k])) for k in range(0, sol.t.size, 40))
+    assert err < 1e-6, err
+
+
+def test_without_a_disturbance_it_is_the_lyapunov_equation_solved_by_a_matrix_exponential():
+    rng = np.random.default_rng(3)
+    n, m = 3, 1
+    sc = load_scenario("rover-di-game")
+    p = sc.problem.with_(A=rng.normal(size=(n, n)) - 2 * np.eye(n), B=rng.normal(size=(n, m)),
+                         F=rng.normal(size=(n, 1)), M=np.eye(n), R=np.eye(m), P_T=0.3 * np.eye(n), T=2.0)
+    K = rng.normal(size=(m, n))
+    c = att.closed_loop_riccati(p, att.GainSchedule.constant(K, p.T), 1e7)
+    AK, Q = p.A - p.B @ K, p.M + K.T @ p.R @ K
+    # dP/dtau = AK' P + P AK + Q, linear: vec form with an augmented constant
+    L = np.kron(np.eye(n), AK.T) + np.kron(AK.T, np.eye(n))
+    Z = np.zeros((n * n + 1, n * n + 1))
+    Z[:n * n, :n * n], Z[:n * n, -1] = L, Q.ravel(order="F")
+    v = sla.expm(Z * p.T) @ np.concatenate([p.P_T.ravel(order="F"), [1.0]])
+    P0 = v[:n * n].reshape(n, n, order="F")
+    np.testing.assert_allclose(c.P_at(0.0), P0, rtol=1e-6)
+
+
+def test_no_gain_certifies_below_the_games_threshold(rover):
+    from rrtqx_verify.truth.gamma import gamma_horizon
+
+    sc, sol, Kstar = rover
+    gT = gamma_horizon(sc.problem)
+    zero = att.GainSchedule.constant(np.zeros((sc.problem.m, sc.problem.n)), sc.problem.T)
+    for K in (Kstar, zero):
+        g = att.smallest_certified_gamma(sc.problem, K)
+        assert g is not None and g >= gT * (1 - 1e-3)
+        assert att.closed_loop_riccati(sc.problem, K, g).certified
+        assert not att.closed_loop_riccati(sc.problem, K, g * (1 - 5e-3)).certified
+
+
+def test_the_worst_case_is_reproduced_and_nothing_sampled_does_worse(rover):
+    sc, sol, Kstar = rover
+    zero = att.GainSchedule.constant(np.zeros((sc.problem.m, sc.problem.n)), sc.problem.T)
+    out = certify_policies(sc, {"saddle_point": Kstar, "zero": zero}, samples=8)
+    k = out["saddle_point"]
+    assert k["certified"] and k["worst_case_reproduced"] and k["nothing_sampled_does_worse"], k
+    assert k["sampled"] == 8 and k["sampled_max_cost"] < k["worst_case_cost"]
+    x0 = sc.game.x0 - sc.game.x_r
+    assert k["worst_case_cost"] == pytest.approx(0.5 * x0 @ sol.P[0] @ x0, rel=1e-6)
+    assert not out["zero"]["certified"] and out["zero"]["escape_time"] > 0
+
+
+def test_the_sampled_families_are_admissible_and_varied():
+    sc = load_scenario("rover-di-game")
+    sig = signal_family(sc, 12, 0)
+    v = np.array([[s(t) for t in np.arange(0.0, 10.0, 0.01)] for s in sig])
+    assert v.shape[0] == 12 and np.max(np.abs(v)) <= 10 * sc.disturbance.admissible * (1 + 1e-12)
+    assert len({round(float(np.max(np.abs(x))), 6) for x in v}) > 6
+
+
+def _mutant(old: str, new: str):
+    """A copy of the attenuation module with one edit (the checkout is never touched)."""
+    src = open(att.__file__).read()
+    assert src.count(old) == 1, old
+    spec = importlib.util.spec_from_loader("attenuation_mutant", loader=None)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["attenuation_mutant"] = mod  # dataclasses look their module up while the class is made
+    try:
+        exec(compile(src.replace(old, new), "attenuation_mutant", "exec"), mod.__dict__)
+    finally:
+        sys.modules.pop("attenuation_mutant", None)
+    return mod
+
+
+MUTANTS = {
+    "disturbance_term_sign": ("+ P @ S @ P).ravel()", "- P @ S @ P).ravel()"),
+    "input_cost_dropped": ("+ M + Kt.T @ R @ Kt +", "+ M + 0.0 * Kt.T @ R @ Kt +"),
+    "closed_loop_without_B_K": ("AK = A - B @ Kt", "AK = A + 0.0 * B @ Kt"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(MUTANTS))
+def test_a_mutant_certificate_is_caught_by_the_simulations(rover, name):
+    sc, sol, Kstar = rover
+    mod = _mutant(*MUTANTS[name])
+    p = sc.problem
+    x0 = sc.game.x0 - sc.game.x_r
+    c = mod.certify(p, Kstar)
+    if not c.certified:  # a certificate that fails where the true one holds is caught too
+        return
+    v = c.value(x0)
+    sim = att.worst_case_cost(p, Kstar, att.Certificate(c.gamma, True, None, c.t, c.P), x0)
+    worst_sampled = max(att.sampled_costs(p, Kstar, p.gamma, x0, signal_family(sc, 8, 0)))
+    reproduced = abs(sim - v) <= 1e-4 * max(1.0, abs(v))
+    assert not reproduced or worst_sampled > v, (name, v, sim, worst_sampled)
+
+
+def test_the_command_certifies_the_learned_gain(capsys):
+    from rrtqx_verify.cli import main
+
+    rc = main(["certify", "rover-di-game", "--episodes", "2", "--samples", "8", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and out["verdict"]["holds"], out["verdict"]
+    assert set(out["policies"]) == {"learner", "saddle_point", "zero"} and out["policies"]["learner"]["certified"]
+    assert main(["certify", "rover-di-game", "--samples", "0"]) == 2
+    assert "--samples" in capsys.readouterr().err
