@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="utf-8"?>
-<testsuite name="rrtqx-verify" tests="29" failures="0" errors="0" skipped="0">
+<testsuite name="rrtqx-verify" tests="31" failures="0" errors="0" skipped="0">
   <testcase classname="gamma_star" name="gamma_star.sdp_vs_hamiltonian.paper-vi-a" />
   <testcase classname="gamma_star" name="gamma_star.certificate.paper-vi-a" />
   <testcase classname="gamma_T" name="gamma_T.below_gamma_star.paper-vi-a" />
@@ -29,4 +29,6 @@
   <testcase classname="navigation" name="navigation.uam-city" />
   <testcase classname="navigation" name="navigation.uam-city.clearance_geometry" />
   <testcase classname="navigation" name="navigation.uam-city.fleet" />
+  <testcase classname="robustness" name="robustness.certificate.worst_case" />
+  <testcase classname="robustness" name="robustness.certificate.sampled" />
 </testsuite>

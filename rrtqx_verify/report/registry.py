@@ -40,16 +40,17 @@ class Section:
 
 #: The sections in the order they run (``--sections`` picks a subset, in this order).
 SECTIONS: tuple[Section, ...] = (
-    Section("ground_truth", per_scenario=True, page=8),
+    Section("ground_truth", per_scenario=True, page=9),
     Section("conditions", per_scenario=True, page=2),
     Section("learning", page=3),
     Section("proofs", page=1),
     Section("planner"),
-    Section("navigation", page=7),
+    Section("navigation", page=8),
     Section("montecarlo"),  # its rows go in the navigation part
     Section("rover_di", page=4),
     Section("uam_city", page=5),
-    Section("parameter_selection", page=6, note="full mode only"),
+    Section("robustness", page=6),
+    Section("parameter_selection", page=7, note="full mode only"),
 )
 
 #: The presets the per-scenario sections audit, in order.
