@@ -190,6 +190,14 @@ def smallest_certified_gamma(problem: GameProblem, K: GainSchedule, rtol: float 
     return hi
 
 
+def _stage_times(T: float, dt: float) -> np.ndarray:
+    """The four stage times of every Runge-Kutta step of ``dt`` on [0, T] (the last step shortened)."""
+    steps = int(math.ceil(T / dt - 1e-9))
+    t0 = np.arange(steps) * dt
+    h = np.minimum(dt, T - t0)
+    return np.stack([t0, t0 + 0.5 * h, t0 + 0.5 * h, t0 + h], axis=1).ravel()
+
+
 def _simulate(problem: GameProblem, K: GainSchedule, gamma: float, x0, signals, dt: float,
               feedback: np.ndarray | None = None) -> np.ndarray:
     """The costs (3) of ``u = -K x`` from x0, one per disturbance.
@@ -201,10 +209,10 @@ def _simulate(problem: GameProblem, K: GainSchedule, gamma: float, x0, signals, 
     """
     A, B, F, M, R, T = problem.A, problem.B, problem.F, problem.M, problem.R, problem.T
     g2 = gamma**2
-    steps = int(math.ceil(T / dt - 1e-9))
-    t0 = np.arange(steps) * dt
+    stage_t = _stage_times(T, dt)
+    steps = stage_t.size // 4
+    t0 = stage_t[0::4]
     h = np.minimum(dt, T - t0)
-    stage_t = np.stack([t0, t0 + 0.5 * h, t0 + 0.5 * h, t0 + h], axis=1).ravel()
     Ks = K.sample(stage_t).reshape(steps, 4, *K.K.shape[1:])
     batch = 1 if feedback is not None else len(signals)
     held = None if feedback is not None else np.array([[np.asarray(s(tk), float).reshape(-1) for s in signals]
@@ -229,13 +237,6 @@ def _simulate(problem: GameProblem, K: GainSchedule, gamma: float, x0, signals, 
         X = X + hk / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
         c = c + hk / 6.0 * (c1 + 2 * c2 + 2 * c3 + c4)
     return c + 0.5 * np.einsum("bi,ij,bj->b", X, problem.P_T, X)
-
-
-def _stage_times(T: float, dt: float) -> np.ndarray:
-    steps = int(math.ceil(T / dt - 1e-9))
-    t0 = np.arange(steps) * dt
-    h = np.minimum(dt, T - t0)
-    return np.stack([t0, t0 + 0.5 * h, t0 + 0.5 * h, t0 + h], axis=1).ravel()
 
 
 def worst_case_cost(problem: GameProblem, K: GainSchedule, cert: Certificate, x0, dt: float = 2e-3) -> float:
