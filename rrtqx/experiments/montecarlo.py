@@ -21,7 +21,8 @@ from rrtqx.navigation import navigate
 from rrtqx.scenario import Scenario
 from rrtqx.sim.disturbance import with_disturbance
 
-__all__ = ["run_trial", "run_montecarlo", "run_fleet_trial", "run_fleet_montecarlo", "with_dynamic"]
+__all__ = ["run_trial", "run_montecarlo", "run_fleet_trial", "run_fleet_montecarlo", "with_dynamic",
+           "family_name"]
 
 #: Fields of a navigation summary kept in a trial row.
 ROW_FIELDS = ("reached_goal", "collisions", "collision_steps", "min_clearance", "time_to_goal", "replans",
@@ -49,19 +50,27 @@ def _trial_seeds(trials, seed) -> list:
     return np.random.SeedSequence(seed).spawn(trials)
 
 
+def family_name(family) -> str:
+    """The name of a disturbance family: a kind of :data:`rrtqx.sim.disturbance.KINDS`, or a factory's ``name``."""
+    return family if isinstance(family, str) else str(getattr(family, "name", type(family).__name__))
+
+
 def run_trial(task: tuple) -> dict:
-    """One trial: ``task = (scenario, index, seed_sequence, keep_history[, controller])``; returns a row.
+    """One trial: ``task = (scenario, index, seed_sequence, keep_history[, controller[, disturbance]])``.
+
+    ``disturbance`` is None (the scenario's) or a factory (see :func:`rrtqx.navigation.navigate`).
 
     The row holds the navigation summary fields, the trial's wall time under ``timing`` and,
     with ``keep_history``, the clearance history (``t``, ``clearance``, every 0.5 s) for Figure 4.
     """
     scenario, index, ss, keep = task[:4]
     controller = task[4] if len(task) > 4 else "learner"
-    r = navigate(scenario, ss, vary_endpoints=True, record=keep, controller=controller)
+    dist = task[5] if len(task) > 5 else None
+    r = navigate(scenario, ss, vary_endpoints=True, record=keep, controller=controller, disturbance=dist)
     s = r.summary()
     row: dict[str, Any] = {"trial": index}
     row.update({k: s[k] for k in ROW_FIELDS})
-    row["disturbance"] = scenario.disturbance.kind
+    row["disturbance"] = scenario.disturbance.kind if dist is None else family_name(dist)
     row["timing"] = s["timing"]
     if keep:
         h = r.history
@@ -91,9 +100,11 @@ def run_montecarlo(scenario: Scenario, trials: int, seed: int = 0, *, executor: 
         Called with 1 per finished trial.
     controller : {"learner", "zero"} or picklable factory
         See :func:`rrtqx.navigation.navigate`.
-    families : tuple of str, optional
-        Disturbance families (:data:`rrtqx.sim.disturbance.KINDS`) drawn in turn: trial i flies
-        under ``families[i % len(families)]`` inside the scenario's bound (default: the scenario's).
+    families : tuple, optional
+        Disturbance families drawn in turn: trial i flies under ``families[i % len(families)]``
+        inside the scenario's bound (default: the scenario's). Each is a kind of
+        :data:`rrtqx.sim.disturbance.KINDS` or a picklable disturbance factory with a ``name`` (the
+        verification wing's maximiser, :mod:`rrtqx_verify.truth.adversary`).
 
     Returns
     -------
@@ -105,8 +116,8 @@ def run_montecarlo(scenario: Scenario, trials: int, seed: int = 0, *, executor: 
     children = _trial_seeds(trials, seed)
     wall0 = time.perf_counter()
     fam = tuple(families) if families else (None,)
-    scs = {f: with_disturbance(scenario, f) for f in fam}
-    tasks = [(scs[fam[i % len(fam)]], i, children[i], keep_history, controller) for i in range(trials)]
+    tasks = [_family_task(scenario, fam[i % len(fam)], i, children[i], keep_history, controller)
+             for i in range(trials)]
     rows = map_tasks(run_trial, tasks, executor=executor, workers=workers, scheduler=scheduler, progress=progress)
     trial_timing = [r.pop("timing") for r in rows]
     histories = [r.pop("history") for r in rows] if keep_history else None
@@ -120,11 +131,19 @@ def run_montecarlo(scenario: Scenario, trials: int, seed: int = 0, *, executor: 
                       "trial_real_time_factor": [t["real_time_factor"] for t in trial_timing],
                       "simulated_s_per_wall_s": sim / wall if wall > 0 else None}}
     if families:
-        out["totals_by_family"] = {f: _totals([r for r in rows if r["disturbance"] == f]) for f in fam
+        names = dict.fromkeys(family_name(f) for f in fam)
+        out["totals_by_family"] = {f: _totals([r for r in rows if r["disturbance"] == f]) for f in names
                                    if any(r["disturbance"] == f for r in rows)}
     if histories is not None:
         out["histories"] = histories
     return out
+
+
+def _family_task(scenario: Scenario, family, index: int, ss, keep: bool, controller) -> tuple:
+    """The task of trial ``index`` under ``family`` (a kind, a factory, or None for the scenario's)."""
+    if family is None or isinstance(family, str):
+        return (with_disturbance(scenario, family), index, ss, keep, controller, None)
+    return (scenario, index, ss, keep, controller, family)
 
 
 def _totals(rows: list[dict]) -> dict:

@@ -19,7 +19,7 @@ __all__ = ["navigate"]
 def navigate(scenario: Scenario, seed=0, *, vary_endpoints: bool = False, start=None, goal=None,
              world=None, dynamics: str | None = None, record: bool = True,
              progress: Callable[[float], None] | None = None, controller="learner",
-             record_gains: bool = False) -> NavigationResult:
+             record_gains: bool = False, disturbance=None) -> NavigationResult:
     """Run Algorithm 1 once: plan, drive BVP after BVP, augment, replan, until the goal or ``max_time``.
 
     Parameters
@@ -47,6 +47,10 @@ def navigate(scenario: Scenario, seed=0, *, vary_endpoints: bool = False, start=
         :class:`~rrtqx.controllers.Controller` (the verification wing's oracle).
     record_gains : bool
         Keep the controller's gain table at the end of every BVP (``bvp_records[k]["gain_table"]``).
+    disturbance : callable, optional
+        A factory ``f(scenario, rng)`` of the disturbance, an object whose ``sample(t, t_bvp, xbar)``
+        gives each step's d, shape (1, q) (the verification wing's feedback adversary); default the
+        scenario's ``[disturbance]`` (:class:`rrtqx.sim.disturbance.Disturbance`).
 
     Returns
     -------
@@ -69,7 +73,7 @@ def navigate(scenario: Scenario, seed=0, *, vary_endpoints: bool = False, start=
     if dyn not in ("error", "absolute"):
         raise ParameterError(f"dynamics: expected 'error' or 'absolute'; found {dyn!r}")
     parts = build_parts(scenario, as_seedseq(seed), vary_endpoints=vary_endpoints, start=start, goal=goal,
-                        world=world, controller=controller)
+                        world=world, controller=controller, disturbance=disturbance)
     nv = Navigator(parts, dynamics=dyn, record=record, record_gains=record_gains)
     nv.plan_wall += time.perf_counter() - wall0
     reached, time_to_goal, prog = False, None, 0.0

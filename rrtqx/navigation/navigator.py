@@ -221,7 +221,7 @@ class Navigator:
     def act_and_learn(self) -> None:
         """One step: the controller's input, the plant (1), the learner's observation, the BVP's cost."""
         u = self.ctl.control()
-        d = self.dist(self.t)[0]
+        d = self.dist.sample(self.t, self.t_bvp, self.xbar)[0]
         h = self.dt
         if self.dyn == "error":
             xbar = self.plant.step(self.xbar[None], u[None], d[None])[0]

@@ -110,7 +110,7 @@ def _world(scenario: Scenario, world, x_start: np.ndarray, x_goal: np.ndarray, r
 
 
 def build_parts(scenario: Scenario, ss: np.random.SeedSequence, *, vary_endpoints: bool = False, start=None,
-                goal=None, world=None, controller="learner") -> NavigationParts:
+                goal=None, world=None, controller="learner", disturbance=None) -> NavigationParts:
     """Build the parts of one navigation (see the module docstring).
 
     Parameters
@@ -127,6 +127,8 @@ def build_parts(scenario: Scenario, ss: np.random.SeedSequence, *, vary_endpoint
         A given world (default: drawn from the world generator).
     controller : {"learner", "zero"} or callable
         See :func:`rrtqx.navigation.navigate`.
+    disturbance : callable, optional
+        See :func:`rrtqx.navigation.navigate` (default: the scenario's ``[disturbance]``).
 
     Returns
     -------
@@ -141,4 +143,13 @@ def build_parts(scenario: Scenario, ss: np.random.SeedSequence, *, vary_endpoint
     return NavigationParts(
         problem=p, nav=nav, planner=scenario.planner, x_start=x_start, x_goal=x_goal, world=the_world,
         plant=LinearPlant(p.A, p.B, p.F, nav.dt), controller=_controller(controller, scenario, cfg, rng_learn),
-        disturbance=Disturbance.from_spec(scenario.disturbance, p.q, 1, rng_dist), rng_plan=rng_plan)
+        disturbance=_disturbance(disturbance, scenario, rng_dist), rng_plan=rng_plan)
+
+
+def _disturbance(spec, scenario: Scenario, rng):
+    """The scenario's disturbance, or the one a factory ``f(scenario, rng)`` builds."""
+    if spec is None:
+        return Disturbance.from_spec(scenario.disturbance, scenario.problem.q, 1, rng)
+    if not callable(spec):
+        raise ParameterError(f"disturbance: expected a factory f(scenario, rng) (or None); found {spec!r}")
+    return spec(scenario, rng)

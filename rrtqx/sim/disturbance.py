@@ -22,6 +22,11 @@ the amplitude). Every family below stays inside it by construction:
     saved counterexample is reproduced sample for sample.
 
 The random families draw from the run's generator, in the order the samples are asked for.
+
+A navigation asks for each step's disturbance through :meth:`Disturbance.sample`, which also hands
+over the BVP's clock and error state; a feedback adversary built elsewhere (the game's maximiser of
+the verification wing, :mod:`rrtqx_verify.truth.adversary`) implements the same method and is
+passed to :func:`rrtqx.navigation.navigate` as ``disturbance=``.
 """
 
 from __future__ import annotations
@@ -85,6 +90,11 @@ class Disturbance:
         """Build from a :class:`rrtqx.scenario.DisturbanceSpec`."""
         return cls(spec.kind, q, batch, spec.amplitude, spec.frequency, spec.phase, spec.hold, rng,
                    bandwidth=spec.bandwidth, replay=spec.replay)
+
+    def sample(self, t: float, t_bvp: float, xbar: np.ndarray) -> np.ndarray:
+        """The disturbance of the step from ``t`` (shape (B, q)); the open-loop families ignore the
+        BVP's clock ``t_bvp`` and error state ``xbar``, which a feedback adversary reads."""
+        return self(t)
 
     def __call__(self, t: float) -> np.ndarray:
         """d(t), shape (B, q)."""
