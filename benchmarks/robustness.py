@@ -1,13 +1,21 @@
-"""Time the attenuation certificate of a gain (``rrtqx_verify.certify.attenuation``).
+"""Time the attenuation certificate of a gain and the reach tube of a BVP; check the tubes' soundness.
 
 Cases: the saddle-point gain K*(t) of rover-di-game (n = 4, a 401-point gain table) and of the
 6-state game of uam-city (n = 6), and zero control. Reported: the median over ``--repeats`` calls of one
 certificate at the scenario's gamma (the closed-loop game Riccati equation over [0, T]), of the least
 certified gamma (bisection), and of the two simulations that check a certificate (its worst case, and
-24 sampled disturbances simulated together). The last line is ``RATIO certificate_ms=... gamma_min_ms=...``
-for rover-di-game's K*.
+24 sampled disturbances simulated together).
 
-Run: ``python benchmarks/robustness.py [--repeats 7]``.
+Reach tubes (``rrtqx_verify.certify.tube``): one navigation each of rover-di (n = 4) and uam-city
+(n = 6) under a bang-bang disturbance at the paper's bound 0.3; every BVP's tube is timed, and
+``--per-family`` sequences of every family (sine, uniform, band-limited, bang-bang), the flown one and the
+worst one are simulated through every BVP and must stay inside (hundreds of trajectories per preset).
+
+The last line is ``RATIO certificate_ms=... gamma_min_ms=... tube_ms_n4=... tube_ms_n6=... tube_outside=...
+tube_tightness=...`` (rover-di-game's K*; the tubes' median time per BVP, the trajectories outside, the
+median of bound over largest sampled).
+
+Run: ``python benchmarks/robustness.py [--repeats 7] [--per-family 8]``.
 """
 
 from __future__ import annotations
@@ -47,6 +55,7 @@ def _game(name: str):
 
 def main() -> None:
     ap = argparse.ArgumentParser()
+    ap.add_argument("--per-family", type=int, default=8, help="sampled sequences per family and BVP")
     ap.add_argument("--repeats", type=int, default=7)
     args = ap.parse_args()
     rows = []
@@ -73,8 +82,43 @@ def main() -> None:
         f = lambda k: f"{r[k]:.1f}" if k in r else "-"  # noqa: E731
         print(f"{r['case']:28s} {str(r['certified']):>9s} {f('certificate_ms'):>14s} {f('gamma_min_ms'):>12s} "
               f"{f('worst_case_ms'):>13s} {f('sampled_24_ms'):>13s}")
+    tubes = [_tubes(name, args.per_family) for name in ("rover-di", "uam-city")]
+    print(f"\n{'reach tubes':28s} {'BVPs':>5s} {'steps':>6s} {'median ms':>9s} {'max ms':>7s} {'trajectories':>12s} "
+          f"{'outside':>7s} {'tightness':>9s} {'yes/no/unknown':>15s}")
+    for t in tubes:
+        c = t["counts"]
+        print(f"{t['case']:28s} {t['bvps']:>5d} {t['steps']:>6d} {t['median_ms']:>9.2f} {t['max_ms']:>7.2f} "
+              f"{t['trajectories']:>12d} {t['outside']:>7d} {t['tightness']:>9.3f} "
+              f"{c['yes']:>7d}/{c['no']}/{c['unknown']}")
     r = rows[0]
-    print(f"RATIO certificate_ms={r['certificate_ms']:.2f} gamma_min_ms={r['gamma_min_ms']:.1f}")
+    print(f"RATIO certificate_ms={r['certificate_ms']:.2f} gamma_min_ms={r['gamma_min_ms']:.1f} "
+          f"tube_ms_n4={tubes[0]['median_ms']:.2f} tube_ms_n6={tubes[1]['median_ms']:.2f} "
+          f"tube_outside={sum(t['outside'] for t in tubes)} tube_tightness={tubes[0]['tightness']:.3f}")
+
+
+def _tubes(name: str, per_family: int) -> dict:
+    """One navigation of ``name`` under a bang-bang disturbance at 0.3: every BVP's tube timed and checked."""
+    from rrtqx.navigation import navigate
+    from rrtqx.sim.disturbance import with_disturbance
+    from rrtqx.sim.plant import LinearPlant
+    from rrtqx_verify.certify.tube import reach_tube, tube_soundness, tube_verdict
+
+    sc = with_disturbance(load_scenario(name), "bangbang", 0.3)
+    p = sc.problem
+    plant = LinearPlant(p.A, p.B, p.F, sc.navigation.dt)
+    flights = [f for f in navigate(sc, 11, record=False, record_flight=True).flights if f is not None]
+    reach_tube(plant, flights[0], 0.3)  # load the compiled kernel
+    ms, checks, verdicts = [], [], []
+    rng = np.random.default_rng(0)
+    for fl in flights:
+        ms.append(median_ms(lambda: reach_tube(plant, fl, 0.3), 3))
+        checks.append(tube_soundness(plant, fl, 0.3, rng, per_family))
+        verdicts.append(tube_verdict(plant, fl, 0.3)["verdict"])
+    tight = [c["tightness"] for c in checks if c["tightness"] is not None]
+    return {"case": f"{name} (n={p.n})", "bvps": len(flights), "steps": max(f["u"].shape[0] for f in flights),
+            "median_ms": statistics.median(ms), "max_ms": max(ms),
+            "trajectories": sum(c["trajectories"] for c in checks), "outside": sum(c["outside"] for c in checks),
+            "tightness": statistics.median(tight), "counts": {k: verdicts.count(k) for k in ("yes", "no", "unknown")}}
 
 
 if __name__ == "__main__":

@@ -65,6 +65,13 @@ class Controller:
         """``K(t)`` (u = -K x) at game times ``t``, or None."""
         return None
 
+    def held(self) -> tuple[np.ndarray, np.ndarray | None] | None:
+        """``(v, K)``: the held part ``v`` of the input :meth:`control` returns (the rest is a probe),
+        and the gain ``K`` of the last update (``v = -K x`` at the state of the last
+        :meth:`begin_bvp`, or of the last :meth:`observe` that returned True); None when the
+        controller cannot say (the verification wing's reach tubes then have no verdict)."""
+        return None
+
     def diagnostics(self) -> dict:
         """JSON-ready state."""
         return {}
@@ -88,6 +95,10 @@ class ZeroController(Controller):
         """Zero gains."""
         return np.zeros((len(t), self.m, self.n))
 
+    def held(self) -> tuple[np.ndarray, np.ndarray]:
+        """Nothing held, a zero gain."""
+        return np.zeros(self.m), np.zeros((self.m, self.n))
+
 
 class LearnerController(Controller):
     """A learner of :mod:`rrtqx.learning` (batch of 1) behind the controller interface.
@@ -108,6 +119,7 @@ class LearnerController(Controller):
         self.m = learner.m
         self.fresh = bool(fresh_weights) and hasattr(learner, "init_weights")
         self.t = 0.0
+        self._K = None
 
     @property
     def config(self) -> LearnerConfig:
@@ -120,6 +132,7 @@ class LearnerController(Controller):
             self.lrn.init_weights()
         self.lrn.reset(np.asarray(xbar0, float)[None, :], 0.0)
         self.t = 0.0
+        self._K = -self.lrn.gains(self.lrn.t)[0][0]
 
     def control(self) -> np.ndarray:
         """The learner's held control (plus its probe)."""
@@ -130,6 +143,8 @@ class LearnerController(Controller):
         self.t = min(self.t + h, self.lrn.cfg.T)
         ev = self.lrn.observe(np.asarray(xbar, float)[None, :], np.asarray(u, float)[None, :],
                               np.asarray(d, float)[None, :], h)
+        if ev[0]:  # the gain of the jump, before a critic solve moves the actor's target
+            self._K = -self.lrn.gains(self.lrn.t)[0][0]
         if hasattr(self.lrn, "checkpoint"):
             self.lrn.checkpoint()
         return bool(ev[0])
@@ -148,6 +163,10 @@ class LearnerController(Controller):
     def gain_table(self, t: np.ndarray) -> np.ndarray:
         """The control actor's gain ``-W_a' mu(t)`` on the game-time grid ``t``."""
         return np.stack([-self.lrn.gains(float(tk))[0][0] for tk in t])
+
+    def held(self) -> tuple[np.ndarray, np.ndarray | None]:
+        """The learner's held control and the actor gain of its last jump (the probe is the rest)."""
+        return np.array(self.lrn.u_hold[0], float), self._K
 
     def diagnostics(self) -> dict:
         """The learner's diagnostics (consistent learner), else {}."""

@@ -313,6 +313,55 @@ def _print_certify(out: dict) -> None:
           f"{fmt(r.get('worst_case_simulated')):>11s} {fmt(r.get('sampled_max_cost')):>11s}\n")
 
 
+def _cmd_tube(args: argparse.Namespace) -> int:
+    from rrtqx.errors import ParameterError
+    from rrtqx.navigation.parts import as_seedseq
+    from rrtqx.sim.disturbance import with_disturbance
+    from rrtqx_verify.certify.flown import navigation_tubes, save_tube_figure
+    from rrtqx_verify.checks.navigation import _spec
+    from rrtqx_verify.truth.adversary import NAME, MaximiserFactory
+
+    if args.samples < 1:
+        raise ParameterError(f"--samples: expected a positive integer; found {args.samples}")
+    as_seedseq(args.seed)
+    sc = load_scenario(args.scenario)
+    adversary = args.disturbance == NAME
+    sc = with_disturbance(sc, None if adversary else args.disturbance, args.bound)
+    out = navigation_tubes(sc, args.seed, per_family=args.samples, controller=_spec(args.controller),
+                           disturbance=MaximiserFactory() if adversary else None, keep=bool(args.plot))
+    if args.plot:
+        save_tube_figure(out, args.plot)
+        out.pop("result"), out.pop("plant")
+    out["disturbance"] = NAME if adversary else sc.disturbance.kind
+    c, s = out["counts"], out["soundness"]
+    holds = s["outside"] == 0 and c["no"] == 0 and c["unknown"] == 0
+    if s["outside"]:
+        line = (f"tube {sc.name}: TOOLBOX FAILURE: {s['outside']} of {s['trajectories']} simulated trajectories "
+                "leave their reach tube")
+    else:
+        line = (f"tube {sc.name}: {c['yes']} of {sum(c.values())} BVPs certified inside the augmentation "
+                f"(no {c['no']}, unknown {c['unknown']}) under |d| <= {out['bound']:g}; every simulated trajectory "
+                "stays in its tube")
+    return finish(out, holds, line, args.json, _print_tube)
+
+
+def _print_tube(out: dict) -> None:
+    w = sys.stdout.write
+    fmt = lambda v: "-" if v is None else f"{v:.4g}"  # noqa: E731
+    n = out["navigation"]
+    w(f"reach tubes of {out['scenario']} seed {out['seed']} ({n['controller']}, {out['disturbance']}, "
+      f"|d| <= {out['bound']:g}): reached {n['reached_goal']}, collisions {n['collisions']}, "
+      f"largest D_rob^kin flown {n['max_kinodynamic_distance']:.4g}\n")
+    w(f"  {'BVP':>4s} {'steps':>6s} {'tube bound':>10s} {'flown':>8s} {'allowed':>8s} verdict\n")
+    for v in out["bvps"]:
+        w(f"  {v.get('index', -1) + 1:>4d} {v.get('steps', 0):>6d} {fmt(v.get('kinodynamic_bound')):>10s} "
+          f"{fmt(v.get('flown')):>8s} {fmt(v.get('allowed')):>8s} {v['verdict']}\n")
+    s = out["soundness"]
+    w(f"  soundness: {s['trajectories']} simulated trajectories, {s['outside']} outside; tightness (bound / largest "
+      f"sampled) median {fmt(s['tightness_median'])}, max {fmt(s['tightness_max'])}; the worst disturbance attains "
+      f"{fmt(s['worst_attains_min'])} of the bound or more; tube {fmt(out['tube_ms']['median'])} ms per BVP (median)\n")
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from rrtqx.errors import ParameterError
     from rrtqx_verify.report.registry import names
@@ -413,6 +462,19 @@ def build_parser() -> OneLineParser:
     ce.add_argument("--seed", type=int, default=0)
     ce.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     ce.set_defaults(func=_cmd_certify)
+
+    tb = sub.add_parser("tube", help="the reach tube of every BVP flown: inside the augmentation or not")
+    tb.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
+    tb.add_argument("--seed", type=int, default=0)
+    tb.add_argument("--bound", type=float, default=None, help="the admissible set |d_i| <= D (default the scenario's)")
+    tb.add_argument("--disturbance", default=None, metavar="KIND|maximiser|FILE.json",
+                    help="fly under this family (sine, uniform, bandlimited, bangbang, zero, the game's maximiser) "
+                         "or replay a file (default the scenario's)")
+    tb.add_argument("--controller", choices=("learner", "zero", "oracle"), default="learner")
+    tb.add_argument("--samples", type=int, default=4, help="sampled disturbances per family and BVP (default 4)")
+    tb.add_argument("--plot", default=None, help="write the tube figure to this PNG")
+    tb.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    tb.set_defaults(func=_cmd_tube)
 
     pr = sub.add_parser("proofs", help="run every registered numerical check of the paper's lemmas and theorems")
     pr.add_argument("--scenario", default=None, help="the game to check on (default paper-vi-b-game)")

@@ -94,16 +94,19 @@ def _mutant(old: str, new: str):
     mod = importlib.util.module_from_spec(spec)
     sys.modules["attenuation_mutant"] = mod  # dataclasses look their module up while the class is made
     try:
-        exec(compile(src.replace(old, new), "attenuation_mutant", "exec"), mod.__dict__)
+        code = src.replace(old, new).replace("@njit(cache=True)", "@njit")  # a copy without a file: no cache
+        exec(compile(code, "attenuation_mutant", "exec"), mod.__dict__)
     finally:
         sys.modules.pop("attenuation_mutant", None)
     return mod
 
 
-MUTANTS = {
-    "disturbance_term_sign": ("+ P @ S @ P).ravel()", "- P @ S @ P).ravel()"),
-    "input_cost_dropped": ("+ M + Kt.T @ R @ Kt +", "+ M + 0.0 * Kt.T @ R @ Kt +"),
-    "closed_loop_without_B_K": ("AK = A - B @ Kt", "AK = A + 0.0 * B @ Kt"),
+MUTANTS = {  # edits of the compiled Runge-Kutta stage that every certificate runs through
+    "disturbance_term_sign": ("out[i, j] = PA[i, j] + PA[j, i] + M[i, j] + q + xs",
+                              "out[i, j] = PA[i, j] + PA[j, i] + M[i, j] + q - xs"),
+    "input_cost_dropped": ("out[i, j] = PA[i, j] + PA[j, i] + M[i, j] + q + xs",
+                           "out[i, j] = PA[i, j] + PA[j, i] + M[i, j] + 0.0 * q + xs"),
+    "closed_loop_without_B_K": ("                s -= B[i, k] * Kt[k, j]\n", "                s -= 0.0 * B[i, k] * Kt[k, j]\n"),
 }
 
 

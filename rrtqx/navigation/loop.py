@@ -19,7 +19,7 @@ __all__ = ["navigate"]
 def navigate(scenario: Scenario, seed=0, *, vary_endpoints: bool = False, start=None, goal=None,
              world=None, dynamics: str | None = None, record: bool = True,
              progress: Callable[[float], None] | None = None, controller="learner",
-             record_gains: bool = False, disturbance=None) -> NavigationResult:
+             record_gains: bool = False, disturbance=None, record_flight: bool = False) -> NavigationResult:
     """Run Algorithm 1 once: plan, drive BVP after BVP, augment, replan, until the goal or ``max_time``.
 
     Parameters
@@ -51,6 +51,10 @@ def navigate(scenario: Scenario, seed=0, *, vary_endpoints: bool = False, start=
         A factory ``f(scenario, rng)`` of the disturbance, an object whose ``sample(t, t_bvp, xbar)``
         gives each step's d, shape (1, q) (the verification wing's feedback adversary); default the
         scenario's ``[disturbance]`` (:class:`rrtqx.sim.disturbance.Disturbance`).
+    record_flight : bool
+        Keep every BVP's flight as flown in ``NavigationResult.flights``: its error states, inputs,
+        the held part of each input, the disturbance, and the steps and gains of the control updates
+        (what the verification wing's reach tubes need; None for a controller that cannot say).
 
     Returns
     -------
@@ -74,7 +78,7 @@ def navigate(scenario: Scenario, seed=0, *, vary_endpoints: bool = False, start=
         raise ParameterError(f"dynamics: expected 'error' or 'absolute'; found {dyn!r}")
     parts = build_parts(scenario, as_seedseq(seed), vary_endpoints=vary_endpoints, start=start, goal=goal,
                         world=world, controller=controller, disturbance=disturbance)
-    nv = Navigator(parts, dynamics=dyn, record=record, record_gains=record_gains)
+    nv = Navigator(parts, dynamics=dyn, record=record, record_gains=record_gains, record_flight=record_flight)
     nv.plan_wall += time.perf_counter() - wall0
     reached, time_to_goal, prog = False, None, 0.0
     for _ in range(int(math.ceil(scenario.navigation.max_time / nv.dt))):

@@ -106,7 +106,8 @@ GAIN_GRID_POINTS = 101
 class Navigator:
     """The state of one navigation and the stages of Algorithm 1 (see :func:`rrtqx.navigation.navigate`)."""
 
-    def __init__(self, parts: NavigationParts, *, dynamics: str, record: bool, record_gains: bool):
+    def __init__(self, parts: NavigationParts, *, dynamics: str, record: bool, record_gains: bool,
+                 record_flight: bool = False):
         nav = self.nav = parts.nav
         self.p, self.ps, self.dyn, self.record, self.record_gains = parts.problem, parts.planner, dynamics, record, \
             record_gains
@@ -127,6 +128,7 @@ class Navigator:
                           nopath=0, collisions=0, collision_steps=0)
         self.bvp = None
         self.bvp_records: list[dict] = []
+        self.record_flight, self.flight, self.flights = record_flight, None, []
         self.failure: str | None = None
         self.bound = DIVERGENCE_FACTOR * max(1.0, float(np.max(np.abs(self.bounds))))
         self.extent = float(np.linalg.norm(self.bounds[:, 1] - self.bounds[:, 0]))
@@ -222,6 +224,11 @@ class Navigator:
         """One step: the controller's input, the plant (1), the learner's observation, the BVP's cost."""
         u = self.ctl.control()
         d = self.dist.sample(self.t, self.t_bvp, self.xbar)[0]
+        fl = self.flight
+        if fl is not None:
+            fl["u"].append(u.copy())
+            fl["v"].append(self.ctl.held()[0])
+            fl["d"].append(np.array(d, float))
         h = self.dt
         if self.dyn == "error":
             xbar = self.plant.step(self.xbar[None], u[None], d[None])[0]
@@ -239,7 +246,11 @@ class Navigator:
         b["u_energy"] += h * float(u @ u)
         b["ff_energy"] += h * self.ff_sq
         self.xbar = xbar
-        self.ctl.observe(xbar, u, d, h)
+        ev = self.ctl.observe(xbar, u, d, h)
+        if fl is not None:
+            fl["x"].append(xbar.copy())
+            if ev:
+                fl["events"].append((len(fl["u"]), self.ctl.held()[1]))
         self.t += h
         self.t_bvp += h
 
@@ -326,7 +337,31 @@ class Navigator:
             g = self.ctl.gain_table(np.linspace(0.0, self.p.T, GAIN_GRID_POINTS))
             b["gain_table"] = None if g is None else g.tolist()
         self.bvp_records.append(b)
+        if self.record_flight:
+            self.flights.append(self._finish_flight(b))
         self.bvp = None
+
+    def _start_flight(self) -> None:
+        """With ``record_flight``: the BVP's flight as flown starts (None when the controller cannot say)."""
+        held = self.ctl.held() if self.record_flight else None
+        if held is None or held[1] is None:
+            self.flight = None
+            return
+        zero_m, zero_q = np.zeros((1, self.p.m)), np.zeros((1, self.p.q))
+        offset = (self.plant.step(self.x_r[None], zero_m, zero_q)[0] - self.x_r) if self.dyn == "absolute" \
+            else np.zeros(self.p.n)  # the absolute plant's drift of the error coordinates: (Ad - I) x_r
+        self.flight = {"xbar0": self.xbar0.copy(), "augmentation_radius": float(self.aug_r), "offset": offset,
+                       "x": [self.xbar0.copy()], "u": [], "v": [], "d": [], "events": [(0, held[1])]}
+
+    def _finish_flight(self, b: dict) -> dict | None:
+        """The flight of BVP ``b`` as arrays: error states (N+1, n), inputs, held parts, d (N, .), updates."""
+        fl, self.flight = self.flight, None
+        if fl is None:
+            return None
+        m, q = self.p.m, self.p.q
+        return {"index": b["index"], "xbar0": fl["xbar0"], "augmentation_radius": fl["augmentation_radius"],
+                "offset": fl["offset"], "dim": self.pd, "robot_radius": float(self.nav.robot_radius), "x": np.array(fl["x"]), "u": np.array(fl["u"]).reshape(-1, m), "v": np.array(fl["v"]).reshape(-1, m),
+                "d": np.array(fl["d"]).reshape(-1, q), "events": [(int(k), np.array(K, float)) for k, K in fl["events"]]}
 
     def switch_bvp(self, target_xy, reason: str, keep_d0: bool = False) -> None:
         """Close the running BVP and start the next one toward ``target_xy`` (zero velocity)."""
@@ -341,6 +376,7 @@ class Navigator:
         self.target_goal = bool(np.allclose(target_xy, self.goal_xy, atol=1e-12))
         self.t_bvp = 0.0
         self.ctl.begin_bvp(self.xbar)
+        self._start_flight()
         uff = absolute_hold_input(self.p.A, self.p.B, self.x_r) if self.dyn == "error" else np.zeros(self.p.m)
         self.ff_sq = float(uff @ uff)
         self.bvp = {"index": self.stats["bvps"], "t_start": self.t, "target": [float(v) for v in target_xy],

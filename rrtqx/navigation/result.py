@@ -6,6 +6,8 @@ Per-BVP records (``NavigationResult.bvp_records``): start, end and why it ended 
 ``1/2 xbar' P(T) xbar`` at its end), the energy ``int |u|^2 dt`` of the applied input, and with the
 error plant the energy of the feed-forward input ``-B^+ A x_r`` that the error coordinates supply
 without counting it; with ``record_gains`` the controller's gain over the game clock at the end.
+With ``record_flight``, ``NavigationResult.flights[k]`` is BVP k as flown (see
+:meth:`~rrtqx.navigation.navigator.Navigator._finish_flight`).
 """
 
 from __future__ import annotations
@@ -61,6 +63,7 @@ class NavigationResult:
     planner: Any = field(default=None, repr=False)
     world: Any = field(default=None, repr=False)
     known: dict = field(default_factory=dict, repr=False)
+    flights: list = field(default_factory=list, repr=False)
 
     def summary(self) -> dict:
         """The JSON-ready fields (no histories); wall-clock fields under ``timing``."""
@@ -102,7 +105,7 @@ def collect_result(nv, reached: bool, time_to_goal, wall: float) -> NavigationRe
         history={k_: (np.asarray(v) if k_ in ("t", "x", "y", "z", "clearance", "d_rob", "trajectory") else v)
                  for k_, v in nv.hist.items()} if nv.record else {},
         planner=nv.planner if nv.record else None, world=nv.world if nv.record else None,
-        known=dict(nv.known) if nv.record else {})
+        known=dict(nv.known) if nv.record else {}, flights=nv.flights)
     res.history["aug_radius"] = nv.aug_r
     res.history["p_kin"] = nv.ps.p_kin
     res.history["perception_radius"] = nv.nav.perception_radius

@@ -23,6 +23,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy.integrate import solve_ivp
 
 from rrtqx.errors import ParameterError
@@ -105,9 +106,98 @@ class Certificate:
         return float(0.5 * x0 @ self.P_at(0.0) @ x0)
 
 
+@njit(cache=True)
+def _riccati_stage(X, A, B, M, R, S, Kt, AK, PA, out):
+    """``out = X A_K + A_K' X + M + K'RK + X S X`` with ``A_K = A - B K`` (work arrays AK, PA)."""
+    n, m = B.shape
+    for i in range(n):
+        for j in range(n):
+            s = A[i, j]
+            for k in range(m):
+                s -= B[i, k] * Kt[k, j]
+            AK[i, j] = s
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s += X[i, k] * AK[k, j]
+            PA[i, j] = s
+    for i in range(n):
+        for j in range(n):
+            q = 0.0
+            for a in range(m):
+                ra = 0.0
+                for b in range(m):
+                    ra += R[a, b] * Kt[b, j]
+                q += Kt[a, i] * ra
+            xs = 0.0
+            for k in range(n):
+                sk = 0.0
+                for l in range(n):
+                    sk += S[k, l] * X[l, j]
+                xs += X[i, k] * sk
+            out[i, j] = PA[i, j] + PA[j, i] + M[i, j] + q + xs
+
+
+@njit(cache=True)
+def _riccati_rk4(A, B, M, R, S, PT, Ks, h, every, limit):
+    """Classical Runge-Kutta on ``dP/dtau`` (tau = T - t) with the stage gains ``Ks`` (steps, 3, m, n).
+
+    Returns P every ``every`` steps (from tau = 0) and the number of steps taken before
+    ``max|P| > limit`` (an escape; ``steps`` when none).
+    """
+    steps = Ks.shape[0]
+    n = A.shape[0]
+    out = np.zeros((steps // every + 1, n, n))
+    P = PT.copy()
+    out[0] = P
+    ks = np.zeros((4, n, n))
+    X = np.zeros((n, n))
+    AK = np.zeros((n, n))
+    PA = np.zeros((n, n))
+    for k in range(steps):
+        for st in range(4):
+            c = 0.0 if st == 0 else (1.0 if st == 3 else 0.5)
+            for i in range(n):
+                for j in range(n):
+                    X[i, j] = P[i, j] + (c * h * ks[st - 1, i, j] if st > 0 else 0.0)
+            _riccati_stage(X, A, B, M, R, S, Ks[k, 0 if st == 0 else (2 if st == 3 else 1)], AK, PA, ks[st])
+        for i in range(n):
+            for j in range(n):
+                P[i, j] += h / 6.0 * (ks[0, i, j] + 2.0 * ks[1, i, j] + 2.0 * ks[2, i, j] + ks[3, i, j])
+        for i in range(n):
+            for j in range(i + 1, n):
+                v = 0.5 * (P[i, j] + P[j, i])
+                P[i, j] = v
+                P[j, i] = v
+        for i in range(n):
+            for j in range(n):
+                a = abs(P[i, j])
+                if not (a <= limit):  # also catches nan
+                    return out, k + 1
+        if (k + 1) % every == 0:
+            out[(k + 1) // every] = P
+    return out, steps
+
+
+def _rk4_pass(problem: GameProblem, K: GainSchedule, S: np.ndarray, steps: int, every: int, limit: float):
+    """One fixed-step pass: P on the output grid, and the steps done before an escape."""
+    T = problem.T
+    h = T / steps
+    tau = np.arange(steps) * h
+    stage_t = T - np.stack([tau, tau + 0.5 * h, tau + h], axis=1).ravel()
+    Ks = np.ascontiguousarray(K.sample(stage_t).reshape(steps, 3, *K.K.shape[1:]))
+    return _riccati_rk4(problem.A, problem.B, problem.M, problem.R, S, problem.P_T, Ks, h, every, limit)
+
+
 def closed_loop_riccati(problem: GameProblem, K: GainSchedule, gamma: float, points: int = 401,
-                        rtol: float = 1e-9) -> Certificate:
+                        rtol: float = 1e-8) -> Certificate:
     """Integrate the closed-loop game Riccati equation of ``K`` backward from ``P(T) = P_T``.
+
+    Classical Runge-Kutta on a fixed grid (compiled), the step halved until two successive grids agree
+    on whether and when P escapes and, at every output point, on P: the finer grid's error is about
+    1/15 of their difference (fourth order), which must be within ``rtol`` of P's scale. The gains
+    are sampled at the stage times. Beyond 2^18 steps scipy's adaptive DOP853 takes over.
 
     Parameters
     ----------
@@ -120,7 +210,7 @@ def closed_loop_riccati(problem: GameProblem, K: GainSchedule, gamma: float, poi
     points : int
         Grid points of the output on [0, T].
     rtol : float
-        Relative tolerance of the integrator (DOP853).
+        Relative error asked of P (estimated from two successive step sizes).
 
     Returns
     -------
@@ -128,6 +218,49 @@ def closed_loop_riccati(problem: GameProblem, K: GainSchedule, gamma: float, poi
     """
     if not (math.isfinite(gamma) and gamma > 0):
         raise ParameterError(f"gamma: expected a positive number; found {gamma}")
+    T = problem.T
+    S = problem.F @ problem.F.T / gamma**2
+    scale = max(1.0, float(np.linalg.norm(problem.P_T)), float(np.linalg.norm(problem.M)) * T)
+    limit = ESCAPE_FACTOR * scale
+    rate = np.linalg.norm(problem.A, 2) + np.linalg.norm(problem.B, 2) * float(np.max(np.linalg.norm(K.K, axis=(1, 2))))
+    every = max(1, int(math.ceil(max(20.0, 2.0 * rate * T) / (points - 1))))
+    prev = _rk4_pass(problem, K, S, (points - 1) * every, every, limit)
+    while every <= 2**18 // (points - 1):
+        every *= 2
+        cur = _rk4_pass(problem, K, S, (points - 1) * every, every, limit)
+        if _agree(prev, cur, every, rtol):
+            return _certificate(problem, gamma, cur, every, points)
+        prev = cur
+    return _closed_loop_riccati_dop853(problem, K, gamma, points, rtol)
+
+
+def _agree(coarse, fine, every: int, rtol: float) -> bool:
+    """Two passes (the fine one with twice the steps) agree on the escape step and on P."""
+    (Pc, kc), (Pf, kf) = coarse, fine
+    steps_f = (Pf.shape[0] - 1) * every
+    esc_c, esc_f = kc < steps_f // 2, kf < steps_f
+    if esc_c != esc_f:
+        return False
+    if esc_f:
+        return abs(2 * kc - kf) <= max(2, 0.01 * kf)
+    return float(np.max(np.abs(Pc - Pf))) / 15.0 <= rtol * max(1.0, float(np.max(np.abs(Pf))))
+
+
+def _certificate(problem: GameProblem, gamma: float, run, every: int, points: int) -> Certificate:
+    """The certificate of one accepted pass (forward times; cut at the escape)."""
+    P, done = run
+    T = problem.T
+    steps = (points - 1) * every
+    tau = np.linspace(0.0, T, points)
+    if done < steps:
+        keep = done // every + 1
+        return Certificate(gamma, False, T - done * T / steps, T - tau[:keep], P[:keep])
+    return Certificate(gamma, True, None, T - tau, P)
+
+
+def _closed_loop_riccati_dop853(problem: GameProblem, K: GainSchedule, gamma: float, points: int,
+                                rtol: float) -> Certificate:
+    """The same equation by scipy's adaptive DOP853 (stiff or very fast cases)."""
     A, B, F, M, R, T = problem.A, problem.B, problem.F, problem.M, problem.R, problem.T
     n = problem.n
     S = F @ F.T / gamma**2
@@ -164,7 +297,7 @@ def certify(problem: GameProblem, K: GainSchedule, gamma: float | None = None, *
 
 
 def smallest_certified_gamma(problem: GameProblem, K: GainSchedule, rtol: float = 1e-3,
-                             gamma_max: float = 1e6, points: int = 51) -> float | None:
+                             gamma_max: float = 1e6, points: int = 401) -> float | None:
     """The least gamma the gain certifies on [0, T], by bisection on log(gamma) to ``rtol``.
 
     Certification is monotone in gamma (a larger gamma shrinks the ``gamma^-2 P F F' P`` term), so the
@@ -172,18 +305,18 @@ def smallest_certified_gamma(problem: GameProblem, K: GainSchedule, rtol: float 
     gamma), or None when not even ``gamma_max`` is certified.
     """
     hi = max(problem.gamma, 1e-6)
-    while not closed_loop_riccati(problem, K, hi, points=points, rtol=1e-7).certified:
+    while not closed_loop_riccati(problem, K, hi, points=points).certified:
         hi *= 4.0
         if hi > gamma_max:
             return None
     lo = hi / 4.0
-    while closed_loop_riccati(problem, K, lo, points=points, rtol=1e-7).certified:
+    while closed_loop_riccati(problem, K, lo, points=points).certified:
         hi, lo = lo, lo / 4.0
         if lo < 1e-9:
             return hi
     while hi / lo > 1.0 + rtol:
         mid = math.sqrt(lo * hi)
-        if closed_loop_riccati(problem, K, mid, points=points, rtol=1e-7).certified:
+        if closed_loop_riccati(problem, K, mid, points=points).certified:
             hi = mid
         else:
             lo = mid

@@ -61,6 +61,11 @@ class OracleController(Controller):
         """Time-triggered: no events to count."""
         return {"events": 0, "sum_iet": 0.0, "min_iet": float("inf")}
 
+    def held(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every sample is an update: ``v = -K*(t) xbar`` at the current sample."""
+        k = min(int(round(self.t / self.dt)), len(self.grid) - 1)
+        return -self.K[k] @ self.xbar, self.K[k]
+
     def gain_table(self, t: np.ndarray) -> np.ndarray:
         """``K*(t)``."""
         return self.sol.K_at(np.clip(np.asarray(t, float), 0.0, self.T))

@@ -1,0 +1,145 @@
+"""Reach tubes of BVPs as flown (rrtqx_verify.certify.tube): exact against brute force over the
+vertices of the admissible set, sound against sampled disturbances of every family simulated on the
+plant, attained by their worst disturbance, and broken tubes caught."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+
+import numpy as np
+import pytest
+
+from rrtqx.navigation import navigate
+from rrtqx.scenario import load_scenario
+from rrtqx.sim.disturbance import with_disturbance
+from rrtqx.sim.plant import LinearPlant
+from rrtqx_verify.certify import tube as T
+from rrtqx_verify.certify.flown import navigation_tubes, save_tube_figure
+
+BOUND = 0.3
+
+
+def _short(name, max_time):
+    sc = with_disturbance(load_scenario(name), "bangbang", BOUND)
+    return dataclasses.replace(sc, navigation=dataclasses.replace(sc.navigation, max_time=max_time))
+
+
+@pytest.fixture(scope="module")
+def rover():
+    sc = _short("rover-di", 8.0)
+    r = navigate(sc, 4, record=False, record_flight=True)
+    p = sc.problem
+    return LinearPlant(p.A, p.B, p.F, sc.navigation.dt), [f for f in r.flights if f is not None]
+
+
+@pytest.fixture(scope="module")
+def city():
+    sc = _short("uam-city", 8.0)
+    r = navigate(sc, 1, record=False, record_flight=True)
+    p = sc.problem
+    return LinearPlant(p.A, p.B, p.F, sc.navigation.dt), [f for f in r.flights if f is not None]
+
+
+def _synthetic(rng, n=3, m=1, q=1, N=7, dim=2):
+    """A random plant and a random flight: updates at random steps with random gains, a probe."""
+    A = rng.normal(size=(n, n))
+    plant = LinearPlant(A, rng.normal(size=(n, m)), rng.normal(size=(n, q)), 0.1)
+    steps = sorted({0, *rng.choice(np.arange(1, N + 1), size=3, replace=False).tolist()})
+    x0 = rng.normal(size=n) * 3
+    K0 = rng.normal(size=(m, n))
+    return plant, {"index": 0, "xbar0": x0, "augmentation_radius": 1.0, "robot_radius": 0.5, "dim": dim,
+                   "offset": rng.normal(size=n) * 0.1, "x": np.zeros((N + 1, n)),
+                   "u": -K0 @ x0 + rng.normal(size=(N, m)) * 0.2, "v": np.repeat((-K0 @ x0)[None], N, axis=0),
+                   "d": np.zeros((N, q)), "events": [(k, K0 if k == 0 else rng.normal(size=(m, n))) for k in steps]}
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_tube_is_the_exact_hull_of_every_vertex_disturbance(seed):
+    rng = np.random.default_rng(seed)
+    plant, fl = _synthetic(rng)
+    N = fl["u"].shape[0]
+    V = np.array(list(itertools.product((-BOUND, BOUND), repeat=N)))[:, :, None]  # every vertex sequence
+    X = T.simulate_flight(plant, fl, V)
+    tube = T.reach_tube(plant, fl, BOUND)
+    kin = T.kinodynamic_of(fl, X)
+    assert np.allclose(np.max(kin, axis=0), tube.kinodynamic_bound, rtol=1e-9, atol=1e-12)
+    proj = np.einsum("bkn,an->bka", X, tube.directions)
+    assert np.allclose(np.max(proj, axis=0), tube.support, rtol=1e-9, atol=1e-12)
+    assert np.allclose(T.simulate_flight(plant, fl, np.zeros((1, N, 1)))[0], tube.centre)
+
+
+def test_the_flight_as_recorded_is_reproduced_by_its_schedule(rover, city):
+    for plant, flights in (rover, city):
+        assert len(flights) >= 2
+        for fl in flights:
+            X = T.simulate_flight(plant, fl, fl["d"][None])[0]
+            assert np.max(np.abs(X - fl["x"])) <= 1e-9 * (1 + np.max(np.abs(fl["x"])))
+
+
+def test_sampled_disturbances_stay_inside_and_the_worst_attains_the_bound(rover, city):
+    for (plant, flights), attain in ((rover, 1.0 - 1e-9), (city, np.cos(np.pi / T.SPACE_DIRECTIONS))):
+        rng = np.random.default_rng(0)
+        for fl in flights[:4]:
+            c = T.tube_soundness(plant, fl, BOUND, rng, per_family=3)
+            assert c["trajectories"] == 2 + 3 * len(T.SAMPLED_FAMILIES) and c["outside"] == 0
+            assert c["worst_attains"] >= attain and c["tightness"] >= 1.0
+
+
+def test_verdicts_yes_no_and_unknown(rover):
+    plant, flights = rover
+    fl = dict(flights[1])
+    assert T.tube_verdict(plant, None, BOUND)["verdict"] == "unknown"
+    assert T.tube_verdict(plant, {**fl, "augmentation_radius": 10.0}, BOUND)["verdict"] == "yes"
+    v = T.tube_verdict(plant, {**fl, "augmentation_radius": fl["robot_radius"]}, BOUND)
+    assert v["verdict"] == "no" and v["attained"] > v["allowed"] == 0.0
+
+
+# -- mutants: each broken tube is caught by the soundness check -------------------------------------
+def _caught(plant, flights):
+    rng = np.random.default_rng(1)
+    return any(T.tube_soundness(plant, fl, BOUND, rng, per_family=2)["outside"] > 0 for fl in flights[:3])
+
+
+def test_mutant_tube_that_ignores_the_control_updates_is_caught(rover, monkeypatch):
+    real = T._schedule
+
+    def first_only(flight, n, m):
+        upd, K = real(flight, n, m)
+        upd[1:] = False
+        return upd, K
+    monkeypatch.setattr(T, "_schedule", first_only)
+    assert _caught(*rover)
+
+
+def test_mutant_tube_with_half_the_bound_is_caught(rover, monkeypatch):
+    real = T._run
+    monkeypatch.setattr(T, "_run", lambda plant, flight, bound, dirs, stop=-1: real(plant, flight, bound / 2, dirs, stop))
+    assert _caught(*rover)
+
+
+def test_mutant_tube_without_the_probe_is_caught(rover, monkeypatch):
+    real = T._run
+    monkeypatch.setattr(T, "_run", lambda plant, flight, bound, dirs, stop=-1: real(
+        plant, {**flight, "u": flight["v"]}, bound, dirs, stop))
+    assert _caught(*rover)
+
+
+def test_navigation_tubes_summary_and_figure(tmp_path):
+    out = navigation_tubes(_short("rover-di", 6.0), 2, per_family=1, keep=True)
+    c, s = out["counts"], out["soundness"]
+    assert sum(c.values()) == out["navigation"]["bvps"] >= 2 and s["outside"] == 0
+    assert s["trajectories"] == s["bvps"] * (2 + len(T.SAMPLED_FAMILIES))
+    assert out["bvps"][0]["verdict"] == "no" and out["bvps"][0]["allowed"] == 0.0  # the first plan had no margin
+    save_tube_figure(out, tmp_path / "tube.png")
+    assert (tmp_path / "tube.png").stat().st_size > 10_000
+
+
+def test_zero_control_and_the_oracle_keep_their_schedules():
+    from rrtqx_verify.truth.oracle import OracleFactory
+
+    sc = _short("rover-di", 1.0)
+    z = navigate(sc, 0, record=False, record_flight=True, controller="zero").flights
+    assert z and all(len(f["events"]) == 1 and not np.any(f["u"]) for f in z)
+    o = navigate(sc, 0, record=False, record_flight=True, controller=OracleFactory()).flights
+    assert o and all(len(f["events"]) == f["u"].shape[0] + 1 for f in o)
