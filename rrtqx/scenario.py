@@ -52,7 +52,10 @@ A scenario holds the game of the paper and everything a run needs around it. The
     rover moves), ``samples_per_second`` (samples drawn per simulated second while moving),
     ``p_kin`` (vertices of the polygon that replaces the disc of (8)), ``augmentation_step``
     (the augmentation radius is D_rob^kin rounded up to a multiple of this) and
-    ``augmentation_margin`` (added to the radius; 0 is the paper's (8)).
+    ``augmentation_margin`` (added to the radius; 0 is the paper's (8)) and ``augmentation``
+    (true, the default: the trees are inflated by the robot radius plus D_rob^kin as in (8); false:
+    by the robot radius only, D_rob^kin still measured and reported but not added; the switch the
+    falsifier uses to show what the augmentation buys).
 
 Every unknown key is an error naming it, every missing required key is an error naming it,
 and every value is checked for type, shape and range (:class:`rrtqx.errors.ScenarioError`,
@@ -300,6 +303,7 @@ _SCHEMA: dict[str, dict[str, tuple[Callable[[Any], Any], Any]]] = {
         "p_kin": (_integer(3), 8),
         "augmentation_step": (_POSITIVE, 0.25),
         "augmentation_margin": (_NONNEG, 0.0),
+        "augmentation": (_boolean, True),
     },
 }
 _TOP_LEVEL = {"name": _text, "description": _text, "reference": _text}
@@ -425,6 +429,7 @@ class PlannerSpec:
     p_kin: int = 8
     augmentation_step: float = 0.25
     augmentation_margin: float = 0.0
+    augmentation: bool = True
 
 
 @dataclass(frozen=True, eq=False)

@@ -313,6 +313,49 @@ def _print_certify(out: dict) -> None:
           f"{fmt(r.get('worst_case_simulated')):>11s} {fmt(r.get('sampled_max_cost')):>11s}\n")
 
 
+def _cmd_falsify(args: argparse.Namespace) -> int:
+    import math
+    from pathlib import Path
+
+    from rrtqx.errors import ParameterError
+    from rrtqx_verify.falsify import falsify_navigation
+    from rrtqx_verify.falsify.output import plot_robustness, print_falsify, verdict_line
+
+    for flag, v in (("--bound", args.bound), ("--hold", args.hold), ("--deadline", args.deadline)):
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise ParameterError(f"{flag}: expected a positive number; found {v}")
+    if args.budget < 1:
+        raise ParameterError(f"--budget: expected a positive integer; found {args.budget}")
+    if args.seed < 0:
+        raise ParameterError(f"--seed: expected a non-negative integer; found {args.seed}")
+    for flag, path in (("--out", args.out), ("--plot", args.plot)):
+        if path is not None and not Path(path).resolve().parent.is_dir():
+            raise ParameterError(f"{flag}: no such directory for {path!r}")
+    sc = load_scenario(args.scenario)
+    bound = args.bound
+    if bound is None:
+        bound = sc.disturbance.admissible
+        if not bound > 0:
+            raise ParameterError(f"--bound: the scenario's admissible set is |d| <= {bound:g}; give a positive bound")
+    out_file = args.out or f"falsify-{sc.name}-seed{args.seed}.json"
+    bar = None
+    if not args.json:
+        from tqdm import tqdm
+
+        bar = tqdm(total=args.budget, unit="sim", desc="falsify", file=sys.stderr, leave=False, disable=None)
+    try:
+        out = falsify_navigation(sc, bound, args.budget, args.seed, augmentation=False if args.no_augmentation else None,
+                                 hold=args.hold, deadline=args.deadline, out=out_file,
+                                 progress=None if bar is None else (lambda k, f: (bar.update(1),
+                                                                                  bar.set_postfix(best=f"{f:.3g}"))))
+    finally:
+        if bar is not None:
+            bar.close()
+    if args.plot:
+        plot_robustness(out, args.plot)
+    return finish(out, not out["counterexample"], verdict_line(out), args.json, print_falsify)
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from rrtqx.errors import ParameterError
     from rrtqx_verify.report.registry import names
@@ -413,6 +456,19 @@ def build_parser() -> OneLineParser:
     ce.add_argument("--seed", type=int, default=0)
     ce.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     ce.set_defaults(func=_cmd_certify)
+
+    fa = sub.add_parser("falsify", help="search admissible disturbances for a collision or a missed goal (STL, rtamt)")
+    fa.add_argument("scenario", help=f"a preset ({presets}) or a TOML file with [navigation]")
+    fa.add_argument("--bound", type=float, default=None, help="the admissible set |d_i| <= D (default: the scenario's)")
+    fa.add_argument("--budget", type=int, default=200, help="closed-loop simulations at most (default 200)")
+    fa.add_argument("--seed", type=int, default=0, help="the navigation's seed (world, planner, learner) and the search's")
+    fa.add_argument("--hold", type=float, default=2.0, help="seconds each disturbance value holds (default 2)")
+    fa.add_argument("--deadline", type=float, default=None, help="T of 'reach the goal within T' (default: max_time)")
+    fa.add_argument("--no-augmentation", action="store_true", help="inflate the trees by the robot radius only")
+    fa.add_argument("--out", default=None, help="the counterexample's replay file (default falsify-SCENARIO-seedS.json)")
+    fa.add_argument("--plot", default=None, help="write the robustness over the simulations to this PNG")
+    fa.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    fa.set_defaults(func=_cmd_falsify)
 
     pr = sub.add_parser("proofs", help="run every registered numerical check of the paper's lemmas and theorems")
     pr.add_argument("--scenario", default=None, help="the game to check on (default paper-vi-b-game)")

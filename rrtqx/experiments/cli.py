@@ -3,7 +3,8 @@
 ::
 
     rrtqx navigate SCENARIO [--seed S] [--dynamics error|absolute] [--controller learner|zero]
-                   [--disturbance KIND|FILE.json] [--bound D] [--plot FIG3.png] [--json]
+                   [--disturbance KIND|FILE.json] [--bound D] [--max-time T] [--no-augmentation]
+                   [--plot FIG3.png] [--json]
     rrtqx montecarlo SCENARIO --trials N [--workers K] [--executor serial|process|dask] [--scheduler ADDRESS]
                      [--dynamic static|vanish|move] [--controller learner|zero] [--disturbance KIND[,KIND...]]
                      [--bound D] [--seed S] [--plot FIG4.png] [--json]
@@ -61,6 +62,10 @@ def register(subparsers) -> None:
                         "recorded signal")
     p.add_argument("--bound", type=float, default=None, metavar="D",
                    help="the admissible set |d_i| <= D, and the family's amplitude")
+    p.add_argument("--max-time", type=float, default=None, metavar="T",
+                   help="override [navigation] max_time (simulated seconds; a falsifier's deadline)")
+    p.add_argument("--no-augmentation", action="store_true",
+                   help="[planner] augmentation = false: inflate the trees by the robot radius only")
     p.add_argument("--plot", metavar="FIG3.png", help="write the Figure 3 plot")
     p.add_argument("--robots", type=int, default=None, metavar="K",
                    help="fly K vehicles (2-8) through one city, each with its own planner and learner (uam-city)")
@@ -124,11 +129,12 @@ def _check_seed(seed):
 
 def run_navigate(args) -> int:
     """``rrtqx navigate``."""
-    from rrtqx.experiments.montecarlo import with_dynamic
+    from rrtqx.experiments.montecarlo import with_dynamic, with_navigation_overrides
     from rrtqx.navigation import navigate
 
     _check_seed(args.seed)
     sc = with_disturbance(with_dynamic(load_scenario(args.scenario), args.dynamic), args.disturbance, args.bound)
+    sc = with_navigation_overrides(sc, max_time=args.max_time, augmentation=False if args.no_augmentation else None)
     if args.robots is not None:
         return _run_fleet(args, sc)
     bar = _bar(None, "sim s", "navigate")

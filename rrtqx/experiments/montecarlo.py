@@ -10,6 +10,7 @@ learner weights and disturbance draws. Results are gathered in trial order, so e
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from typing import Any, Callable
 
@@ -21,7 +22,8 @@ from rrtqx.navigation import navigate
 from rrtqx.scenario import Scenario
 from rrtqx.sim.disturbance import with_disturbance
 
-__all__ = ["run_trial", "run_montecarlo", "run_fleet_trial", "run_fleet_montecarlo", "with_dynamic"]
+__all__ = ["run_trial", "run_montecarlo", "run_fleet_trial", "run_fleet_montecarlo", "with_dynamic",
+           "with_navigation_overrides"]
 
 #: Fields of a navigation summary kept in a trial row.
 ROW_FIELDS = ("reached_goal", "collisions", "collision_steps", "min_clearance", "time_to_goal", "replans",
@@ -38,6 +40,27 @@ def with_dynamic(scenario: Scenario, dynamic: str | None) -> Scenario:
     if dynamic not in ("static", "vanish", "move"):
         raise ParameterError(f"--dynamic: expected static, vanish or move; found {dynamic!r}")
     return dataclasses.replace(scenario, world=dataclasses.replace(scenario.world, dynamic=dynamic))
+
+
+def with_navigation_overrides(scenario, *, max_time=None, augmentation=None):
+    """The scenario with another ``[navigation] max_time`` and ``[planner] augmentation`` (None keeps each).
+
+    Raises
+    ------
+    ParameterError
+        A max_time that is not a positive finite number, a scenario without ``[navigation]``.
+    """
+    if max_time is not None:
+        if not (math.isfinite(max_time) and max_time > 0):
+            raise ParameterError(f"--max-time: expected a positive number of seconds; found {max_time}")
+        if scenario.navigation is None:
+            raise ParameterError(f"--max-time: scenario {scenario.name} has no [navigation] table")
+        scenario = dataclasses.replace(scenario, navigation=dataclasses.replace(scenario.navigation,
+                                                                                max_time=float(max_time)))
+    if augmentation is not None:
+        scenario = dataclasses.replace(scenario, planner=dataclasses.replace(scenario.planner,
+                                                                             augmentation=bool(augmentation)))
+    return scenario
 
 
 def _trial_seeds(trials, seed) -> list:

@@ -30,8 +30,9 @@ moves over the goal (the augmentation never shrinks, so no path can reach the go
 diverged state.
 
 Robot radius (``[navigation] robot_radius``): the planner inflates the trees by the radius plus
-D_rob^kin (one augmentation), the reported clearance is the distance minus the radius, and a step
-with clearance <= 0 is a collision.
+D_rob^kin (one augmentation; with ``[planner] augmentation = false`` by the radius only, D_rob^kin
+still measured), the reported clearance is the distance minus the radius, and a step with
+clearance <= 0 is a collision.
 
 Design choices (the paper leaves them open or states them loosely)
 -------------------------------------------------------------------
@@ -79,6 +80,12 @@ True clearance.
     Every step, the signed distance of the actual position to the true present trees
     (:meth:`rrtqx.sim.world.World.clearance`); a step with clearance <= 0 is a collision, counted
     (``collision_steps``, and ``collisions`` the number of entries), never hidden.
+Signals of the specification.
+    With ``record``, every step appends to ``history["signals"]`` the time, the true clearance, the
+    goal distance and the reach radius of :meth:`Navigator.goal_signal`: the navigation is reached
+    at the first step with ``goal_distance <= reach_radius`` and collides at every step with
+    ``clearance <= 0``, so a monitor of these signals sees exactly what the navigation decided
+    (:mod:`rrtqx_verify.falsify`).
 """
 
 from __future__ import annotations
@@ -130,8 +137,9 @@ class Navigator:
         self.failure: str | None = None
         self.bound = DIVERGENCE_FACTOR * max(1.0, float(np.max(np.abs(self.bounds))))
         self.extent = float(np.linalg.norm(self.bounds[:, 1] - self.bounds[:, 0]))
-        self.hist: dict[str, list] = {"t": [], "x": [], "y": [], "clearance": [], "d_rob": [], "paths": [],
-                                      "bvp_starts": [], "trajectory": [self.x_start[:pd].copy()]}
+        self.hist: dict[str, list] = {"t": [], "x": [], "y": [], "clearance": [], "d_rob": [], "goal_distance": [],
+                                      "paths": [], "bvp_starts": [], "trajectory": [self.x_start[:pd].copy()],
+                                      "signals": {"t": [], "clearance": [], "goal_distance": [], "reach_radius": []}}
         if pd == 3:
             self.hist["z"] = []
         self.plan_wall = 0.0
@@ -139,9 +147,14 @@ class Navigator:
 
     # -- line 20: RRT^X plans on the augmented obstacles -------------------------------------------
     def _inflation(self) -> float:
-        """Augmentation (8) radius: robot radius + D_rob^kin (+ margin), rounded up to the step."""
+        """Augmentation (8) radius: robot radius + D_rob^kin (+ margin), rounded up to the step.
+
+        With ``[planner] augmentation = false`` D_rob^kin is left out (it is still measured): the
+        robot radius (+ margin), rounded up to the step.
+        """
         ps = self.ps
-        return augmentation_radius(self.d_kin + self.nav.robot_radius, ps.augmentation_step, ps.augmentation_margin)
+        d_kin = self.d_kin if ps.augmentation else 0.0
+        return augmentation_radius(d_kin + self.nav.robot_radius, ps.augmentation_step, ps.augmentation_margin)
 
     def plan(self, rng_plan) -> None:
         """Lines 1-4: the first RRT^X tree on the perceived, augmented trees, and the first BVP."""
@@ -284,11 +297,28 @@ class Navigator:
         return drob
 
     # -- lines 14-18: terminal evaluation D <= rho D_0 ----------------------------------------------
+    def terminal_test(self) -> tuple[float, float]:
+        """``(D, window)`` of the terminal evaluation: ``D = ||xbar||`` and ``rho D_0`` (the goal's: ``rho max(D_0, delta)``)."""
+        D = float(np.linalg.norm(self.xbar))
+        window = self.nav.rho * (max(self.D0, self.ps.delta) if self.target_goal else self.D0)
+        return D, window
+
+    def goal_signal(self) -> tuple[float, float]:
+        """The goal distance and the reach radius of this step, consistent with :meth:`evaluate_rho`.
+
+        In the goal's BVP, ``(D, window)`` of :meth:`terminal_test` (``D <= window`` is exactly the
+        test that ends the navigation as reached); before it, the full-state distance to the goal at
+        rest and 0 (the goal cannot be declared reached from another BVP).
+        """
+        if self.bvp is not None and self.target_goal:
+            return self.terminal_test()
+        g = self.x.copy()
+        g[:self.pd] -= self.goal_xy
+        return float(np.linalg.norm(g)), 0.0
+
     def evaluate_rho(self) -> bool:
         """The waypoint is reached (next BVP) or the horizon elapsed; True when the goal is reached."""
-        nav = self.nav
-        D = float(np.linalg.norm(self.xbar))
-        window = nav.rho * (max(self.D0, self.ps.delta) if self.target_goal else self.D0)
+        D, window = self.terminal_test()
         if D <= window:
             if self.target_goal:
                 self.close_bvp("reached")
@@ -365,8 +395,12 @@ class Navigator:
         self.perceive_and_replan()
         if self.record:
             self.hist["trajectory"].append(self.x[:self.pd].copy())
+            g, r = self.goal_signal()
+            for k_, v in (("t", self.t), ("clearance", c), ("goal_distance", g), ("reach_radius", r)):
+                self.hist["signals"][k_].append(v)
         if self.record and int(round(self.t / self.dt)) % self.rec_stride == 0:
-            for k_, v in (("t", self.t), ("x", self.x[0]), ("y", self.x[1]), ("clearance", c), ("d_rob", drob)):
+            for k_, v in (("t", self.t), ("x", self.x[0]), ("y", self.x[1]), ("clearance", c), ("d_rob", drob),
+                          ("goal_distance", g)):
                 self.hist[k_].append(v)
             if self.pd == 3:
                 self.hist["z"].append(self.x[2])

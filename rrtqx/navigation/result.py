@@ -6,6 +6,11 @@ Per-BVP records (``NavigationResult.bvp_records``): start, end and why it ended 
 ``1/2 xbar' P(T) xbar`` at its end), the energy ``int |u|^2 dt`` of the applied input, and with the
 error plant the energy of the feed-forward input ``-B^+ A x_r`` that the error coordinates supply
 without counting it; with ``record_gains`` the controller's gain over the game clock at the end.
+
+Histories (``NavigationResult.history``, with ``record``): every 0.05 s ``t``, ``x``, ``y`` (``z``),
+``clearance``, ``d_rob`` and ``goal_distance``; every step ``trajectory`` and ``signals`` (arrays
+``t``, ``clearance``, ``goal_distance``, ``reach_radius``: what the collision and the reach tests of
+:class:`~rrtqx.navigation.navigator.Navigator` saw, the signals of the falsifier's specification).
 """
 
 from __future__ import annotations
@@ -99,7 +104,8 @@ def collect_result(nv, reached: bool, time_to_goal, wall: float) -> NavigationRe
         bvp_records=recs, learner=nv.ctl.diagnostics(),
         timing={"wall_time_s": wall, "planning_wall_time_s": nv.plan_wall,
                 "real_time_factor": (nv.t / wall if wall > 0 else None)},
-        history={k_: (np.asarray(v) if k_ in ("t", "x", "y", "z", "clearance", "d_rob", "trajectory") else v)
+        history={k_: (np.asarray(v) if k_ in ("t", "x", "y", "z", "clearance", "d_rob", "goal_distance", "trajectory")
+                      else {s_: np.asarray(a) for s_, a in v.items()} if k_ == "signals" else v)
                  for k_, v in nv.hist.items()} if nv.record else {},
         planner=nv.planner if nv.record else None, world=nv.world if nv.record else None,
         known=dict(nv.known) if nv.record else {})
