@@ -54,7 +54,7 @@ class SearchSettings:
 
     budget: int
     starts: int = 4
-    sigma0: float = 0.5
+    sigma0: float = 1.0
     population: int | None = None
 
     def __post_init__(self):
