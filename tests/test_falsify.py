@@ -268,11 +268,14 @@ def test_exit_0_when_none_is_found_says_it_is_not_a_proof(small, tmp_path):
     (["--deadline", "-5"], "--deadline"), (["--seed", "-1"], "--seed"), (["--budget", "x"], "--budget"),
     (["--out", "/no/such/dir/ce.json"], "--out"),
 ])
-def test_bad_flags_exit_2_with_one_line_naming_the_flag(argv, flag, tmp_path):
-    p = _verify("rover-di", *argv, cwd=tmp_path)
-    assert p.returncode == 2
-    lines = p.stderr.strip().splitlines()
-    assert len(lines) == 1 and flag in lines[0] and "Traceback" not in p.stderr
+def test_bad_flags_exit_2_with_one_line_naming_the_flag(argv, flag, tmp_path, capsys, monkeypatch):
+    from rrtqx_verify.cli import main  # in process: the same entry point, without an interpreter per case
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["falsify", "rover-di", *argv]) == 2
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and flag in lines[0] and "Traceback" not in err
     assert not list(tmp_path.iterdir())
 
 

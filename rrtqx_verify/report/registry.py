@@ -50,6 +50,8 @@ SECTIONS: tuple[Section, ...] = (
     Section("rover_di", page=4),
     Section("uam_city", page=5),
     Section("robustness", page=6),
+    Section("reach_tubes", note="its rows go in the robustness part"),
+    Section("falsification", note="its rows go in the robustness part"),
     Section("parameter_selection", page=7, note="full mode only"),
 )
 

@@ -1,14 +1,16 @@
-"""Report section ``robustness``: what a learned gain guarantees against every disturbance, and the
-navigation under families of admissible disturbances beside the paper's sine.
+"""Report section ``robustness``: what a learned gain guarantees against every disturbance, what any
+admissible disturbance could have done to each BVP flown, what a search for a counterexample finds, and
+the navigation under families of admissible disturbances beside the paper's sine.
 
-Checks (they gate the report): for the consistent learner's gain on rover-di-game and for the
-saddle-point gain K*, the certificate's worst-case disturbance reproduces the certified cost in
-simulation (``robustness.certificate.worst_case``), and no sampled admissible disturbance costs more
-(``robustness.certificate.sampled``); :mod:`rrtqx_verify.certify.learned`.
+Checks (they gate the report): ``robustness.certificate.worst_case`` / ``.sampled``: for the
+consistent learner's gain on rover-di-game and for K*, the certificate's worst-case disturbance
+reproduces the certified cost in simulation, and no sampled admissible disturbance costs more
+(:mod:`rrtqx_verify.certify.learned`). The reach tubes and the falsifier are sections of their own
+(:mod:`.reach_tubes`, :mod:`.falsification`, so each runs alone), and this page shows their rows.
 
 Findings (they do not gate): the learned gain certifies the scenario's gamma (the paper's "robust"),
-beside K* and zero control; rover-di flown under every family at the paper's amplitude 0.3 is
-collision-free and reaches the goal (the paper's "safe ... under bounded disturbances").
+beside K* and zero control; rover-di flown under every family (the game's maximiser
+included) at the paper's amplitude 0.3 is collision-free and reaches the goal.
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ from rrtqx_verify.report.model import Check, Claim, Context, Report, fmt
 
 __all__ = ["run", "markdown", "FAMILIES", "FAMILY_TRIALS", "BOUND"]
 
-#: The disturbance families the navigation is flown under, and the admissible bound (the paper's 0.3).
+#: The disturbance families the navigation is flown under (and the game's maximiser), and the
+#: admissible bound (the paper's 0.3).
 FAMILIES = ("sine", "uniform", "bandlimited", "bangbang")
 BOUND = 0.3
 #: Trials per family, per mode.
@@ -38,10 +41,11 @@ def run(rep: Report, ctx: Context) -> None:
     cert = certify_learned(load_scenario(name), "consistent", horizons, seed=ctx.seed, samples=samples)
     rep.timing["robustness.certificate"] = time.perf_counter() - t0
     _certificate_rows(rep, cert)
+    sec = rep.sections.setdefault("robustness", {})
+    sec["certificate"] = cert
     t0 = time.perf_counter()
-    fam = _families(ctx)
+    fam = sec["families"] = _families(ctx)
     rep.timing["robustness.families"] = time.perf_counter() - t0
-    rep.sections["robustness"] = {"certificate": cert, "families": fam}
     T = fam["totals"]
     rep.claims.append(Claim(
         id="robustness.families", reference="Section VI-B; Table I (bounded disturbances)",
@@ -49,9 +53,10 @@ def run(rep: Report, ctx: Context) -> None:
         paper="collision-free", reproduced="; ".join(f"{k}: {t['collision_free']}/{t['trials']} collision-free, "
                                                      f"{t['reached_goal']} reached" for k, t in T.items()),
         verdict="REPRODUCED" if fam["all_safe_and_reached"] else "NOT REPRODUCED",
-        evidence=(f"{fam['trials_per_family']} trials per family (sampled, not certified: no reach tube yet); "
-                  f"rrtqx montecarlo rover-di --disturbance {','.join(T)} --bound {BOUND:g} "
-                  f"--trials {fam['trials_per_family'] * len(T)}")))
+        evidence=(f"{fam['trials_per_family']} trials per family, sampled (the maximiser is the game's (13) on the "
+                  f"flown error state, clipped to the bound); rrtqx montecarlo rover-di --disturbance "
+                  f"{','.join(FAMILIES)} --bound {BOUND:g} --trials {fam['trials_per_family'] * len(FAMILIES)}; "
+                  "python benchmarks/families.py for all five")))
 
 
 def _certificate_rows(rep: Report, cert: dict) -> None:
@@ -91,9 +96,12 @@ def _families(ctx: Context) -> dict:
     from rrtqx.experiments.montecarlo import run_montecarlo
     from rrtqx.sim.disturbance import with_disturbance
 
-    trials = FAMILY_TRIALS[ctx.mode] * len(FAMILIES)
+    from rrtqx_verify.truth.adversary import MaximiserFactory
+
+    families = FAMILIES + (MaximiserFactory(),)
+    trials = FAMILY_TRIALS[ctx.mode] * len(families)
     sc = with_disturbance(load_scenario("rover-di"), None, BOUND)
-    mc = run_montecarlo(sc, trials, seed=ctx.seed, executor="process", workers=2, families=FAMILIES)
+    mc = run_montecarlo(sc, trials, seed=ctx.seed, executor="process", workers=2, families=families)
     fam = mc["totals_by_family"]
     ok = all(t["collision_free"] == t["trials"] == t["reached_goal"] for t in fam.values())
     return {"bound": BOUND, "trials_per_family": FAMILY_TRIALS[ctx.mode], "totals": fam, "all_safe_and_reached": ok}
@@ -101,8 +109,23 @@ def _families(ctx: Context) -> dict:
 
 def markdown(sec: dict) -> list[str]:
     """The certificates side by side, and the families' Monte-Carlo table."""
-    c = sec["certificate"]
-    L = ["## Robustness: certified for every disturbance, sampled over families", ""]
+    from rrtqx_verify.report.sections.falsification import falsification_markdown
+    from rrtqx_verify.report.sections.reach_tubes import tube_markdown
+
+    L = ["## Robustness: certified for every disturbance, bounded in every BVP, falsified, sampled over families", ""]
+    if "certificate" in sec:
+        L += _certificate_markdown(sec["certificate"])
+    if "tubes" in sec:
+        L += tube_markdown(sec["tubes"])
+    if "falsification" in sec:
+        L += falsification_markdown(sec["falsification"])
+    if "families" in sec:
+        L += _families_markdown(sec["families"])
+    return L
+
+
+def _certificate_markdown(c: dict) -> list[str]:
+    L = []
     L.append(f"Attenuation certificates on `{c['scenario']}` at gamma = {c['gamma']:g} (saddle value "
              f"{fmt(c['saddle_value'])}; the consistent learner after {c['episodes']} horizons):")
     L.append("")
@@ -113,7 +136,11 @@ def markdown(sec: dict) -> list[str]:
                  f"{fmt(r['smallest_certified_gamma'])} | {fmt(r.get('worst_case_cost'))} | "
                  f"{fmt(r.get('worst_case_simulated'))} | {fmt(r.get('sampled_max_cost'))} |")
     L.append("")
-    f = sec["families"]
+    return L
+
+
+def _families_markdown(f: dict) -> list[str]:
+    L = []
     L.append(f"`rover-di` under each disturbance family, |d_i| <= {f['bound']:g}, {f['trials_per_family']} trials each "
              f"(`rrtqx montecarlo rover-di --disturbance {','.join(f['totals'])} --bound {f['bound']:g}`):")
     L.append("")
