@@ -315,7 +315,6 @@ def _print_certify(out: dict) -> None:
 
 def _cmd_tube(args: argparse.Namespace) -> int:
     from rrtqx.errors import ParameterError
-    from rrtqx.navigation.parts import as_seedseq
     from rrtqx.sim.disturbance import with_disturbance
     from rrtqx_verify.certify.flown import navigation_tubes, save_tube_figure
     from rrtqx_verify.checks.navigation import _spec
@@ -323,7 +322,8 @@ def _cmd_tube(args: argparse.Namespace) -> int:
 
     if args.samples < 1:
         raise ParameterError(f"--samples: expected a positive integer; found {args.samples}")
-    as_seedseq(args.seed)
+    if args.seed < 0:
+        raise ParameterError(f"--seed: expected a non-negative integer; found {args.seed}")
     sc = load_scenario(args.scenario)
     adversary = args.disturbance == NAME
     sc = with_disturbance(sc, None if adversary else args.disturbance, args.bound)
@@ -339,9 +339,12 @@ def _cmd_tube(args: argparse.Namespace) -> int:
         line = (f"tube {sc.name}: TOOLBOX FAILURE: {s['outside']} of {s['trajectories']} simulated trajectories "
                 "leave their reach tube")
     else:
+        bad = next((v for v in out["bvps"] if v["verdict"] != "yes"), None)
+        why = "" if bad is None else (f"; BVP {bad.get('index', -1) + 1} is {bad['verdict']}: " + (
+            bad["why"] if "why" in bad else f"tube bound {bad['kinodynamic_bound']:.4g} > allowed {bad['allowed']:.4g}"))
         line = (f"tube {sc.name}: {c['yes']} of {sum(c.values())} BVPs certified inside the augmentation "
-                f"(no {c['no']}, unknown {c['unknown']}) under |d| <= {out['bound']:g}; every simulated trajectory "
-                "stays in its tube")
+                f"(no {c['no']}, unknown {c['unknown']}) under |d| <= {out['bound']:g}{why}; every simulated "
+                "trajectory stays in its tube")
     return finish(out, holds, line, args.json, _print_tube)
 
 

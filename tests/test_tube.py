@@ -143,3 +143,23 @@ def test_zero_control_and_the_oracle_keep_their_schedules():
     assert z and all(len(f["events"]) == 1 and not np.any(f["u"]) for f in z)
     o = navigate(sc, 0, record=False, record_flight=True, controller=OracleFactory()).flights
     assert o and all(len(f["events"]) == f["u"].shape[0] + 1 for f in o)
+
+
+def test_the_command_exits_1_on_an_uncertified_bvp_and_2_on_bad_flags(tmp_path, capsys):
+    import json
+
+    from rrtqx_verify.cli import main
+
+    from importlib.resources import files
+
+    toml = tmp_path / "short.toml"
+    src = files("rrtqx.presets").joinpath("rover-di.toml").read_text()
+    assert "max_time = 600.0" in src
+    toml.write_text(src.replace("max_time = 600.0", "max_time = 6.0"))
+    rc = main(["tube", str(toml), "--samples", "1", "--seed", "2", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 1 and out["counts"]["no"] >= 1 and out["soundness"]["outside"] == 0  # BVP 1 has no margin
+    for bad in (["--samples", "0"], ["--bound", "-1"], ["--seed", "-1"], ["--controller", "nobody"]):
+        assert main(["tube", "rover-di", *bad]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and bad[0] in err[0]
