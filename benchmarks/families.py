@@ -46,6 +46,10 @@ def family_rows(preset: str, trials: int, bound: float, seed: int, label: str, f
                      "bvp_timeouts": sum(r["bvp_timeouts"] for r in tr),
                      "min_clearance": mc["totals"]["min_clearance"],
                      "max_kinodynamic_distance": max(r["max_kinodynamic_distance"] for r in tr),
+                     "failed_trials": [{"trial": r["trial"], "collisions": r["collisions"],
+                                        "min_clearance": r["min_clearance"], "reached_goal": r["reached_goal"],
+                                        "status": r["status"]}
+                                       for r in tr if r["collisions"] or not r["reached_goal"]],
                      "wall_s": time.perf_counter() - t0})
     return rows
 
@@ -57,12 +61,16 @@ def main() -> None:
     ap.add_argument("--bound", type=float, default=0.3)
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--presets", default=",".join(PRESETS))
+    ap.add_argument("--families", default=",".join(OPEN_LOOP + ("maximiser",)),
+                    help="families of the learner's rows (the baselines fly sine and maximiser)")
+    ap.add_argument("--baselines", default="oracle,zero", help="baseline controllers ('' for none)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
     rows = []
     for preset in args.presets.split(","):
-        rows += family_rows(preset, args.trials, args.bound, args.seed, "learner", OPEN_LOOP + (MaximiserFactory(),))
-        for base in ("oracle", "zero"):
+        fams = tuple(MaximiserFactory() if f == "maximiser" else f for f in args.families.split(","))
+        rows += family_rows(preset, args.trials, args.bound, args.seed, "learner", fams)
+        for base in filter(None, args.baselines.split(",")):
             rows += family_rows(preset, args.baseline_trials, args.bound, args.seed, base, ("sine", MaximiserFactory()))
     head = (f"{'preset':11s} {'controller':10s} {'family':11s} {'collision-free':>14s} {'reached':>8s} {'stalled':>7s} "
             f"{'BVP timeouts':>12s} {'min clear':>9s} {'max D_kin':>9s} {'wall s':>7s}")
@@ -73,6 +81,10 @@ def main() -> None:
         print(f"{r['preset']:11s} {r['controller']:10s} {r['family']:11s} {r['collision_free']:>10d}/{n:<3d} "
               f"{r['reached']:>4d}/{n:<3d} {r['stalled']:>7d} {r['bvp_timeouts']:>12d} {r['min_clearance']:>9.3f} "
               f"{r['max_kinodynamic_distance']:>9.3f} {r['wall_s']:>7.0f}")
+    for r in rows:
+        for f in r["failed_trials"]:
+            print(f"  {r['preset']} {r['controller']} {r['family']}: trial {f['trial']} collisions {f['collisions']} "
+                  f"min clearance {f['min_clearance']:.3f} reached {f['reached_goal']} status {f['status']}")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(rows, fh, indent=1)
