@@ -82,7 +82,8 @@ def test_sampled_disturbances_stay_inside_and_the_worst_attains_the_bound(rover,
         rng = np.random.default_rng(0)
         for fl in flights[:4]:
             c = T.tube_soundness(plant, fl, BOUND, rng, per_family=3)
-            assert c["trajectories"] == 2 + 3 * len(T.SAMPLED_FAMILIES) and c["outside"] == 0
+            assert c["trajectories"] == 3 + 3 * len(T.SAMPLED_FAMILIES) and c["outside"] == 0
+            assert c["recording_error"] <= 1e-12
             assert c["worst_attains"] >= attain and c["tightness"] >= 1.0
 
 
@@ -125,11 +126,26 @@ def test_mutant_tube_without_the_probe_is_caught(rover, monkeypatch):
     assert _caught(*rover)
 
 
+@pytest.mark.parametrize("damage", ["updates_late_by_one", "gain_of_the_previous_update", "probe_dropped"])
+def test_a_flight_recorded_wrongly_is_caught(rover, damage):
+    plant, flights = rover
+    rng = np.random.default_rng(2)
+    caught = []
+    for fl in flights[:3]:
+        ev = fl["events"]
+        bad = {"updates_late_by_one": {**fl, "events": [ev[0]] + [(k + 1, K) for k, K in ev[1:]]},
+               "gain_of_the_previous_update": {**fl, "events": [ev[0]] + [(k, ev[i][1]) for i, (k, _) in
+                                                                         enumerate(ev[1:])]},
+               "probe_dropped": {**fl, "u": fl["v"]}}[damage]
+        caught.append(T.tube_soundness(plant, bad, BOUND, rng, per_family=1)["outside"] > 0)
+    assert any(caught)
+
+
 def test_navigation_tubes_summary_and_figure(tmp_path):
     out = navigation_tubes(_short("rover-di", 6.0), 2, per_family=1, keep=True)
     c, s = out["counts"], out["soundness"]
     assert sum(c.values()) == out["navigation"]["bvps"] >= 2 and s["outside"] == 0
-    assert s["trajectories"] == s["bvps"] * (2 + len(T.SAMPLED_FAMILIES))
+    assert s["trajectories"] == s["bvps"] * (3 + len(T.SAMPLED_FAMILIES))
     assert out["bvps"][0]["verdict"] == "no" and out["bvps"][0]["allowed"] == 0.0  # the first plan had no margin
     save_tube_figure(out, tmp_path / "tube.png")
     assert (tmp_path / "tube.png").stat().st_size > 10_000

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="utf-8"?>
-<testsuite name="rrtqx-verify" tests="31" failures="0" errors="0" skipped="0">
+<testsuite name="rrtqx-verify" tests="33" failures="0" errors="0" skipped="0">
   <testcase classname="gamma_star" name="gamma_star.sdp_vs_hamiltonian.paper-vi-a" />
   <testcase classname="gamma_star" name="gamma_star.certificate.paper-vi-a" />
   <testcase classname="gamma_T" name="gamma_T.below_gamma_star.paper-vi-a" />
@@ -31,4 +31,6 @@
   <testcase classname="navigation" name="navigation.uam-city.fleet" />
   <testcase classname="robustness" name="robustness.certificate.worst_case" />
   <testcase classname="robustness" name="robustness.certificate.sampled" />
+  <testcase classname="robustness" name="robustness.tube.soundness" />
+  <testcase classname="robustness" name="robustness.falsifier.finds_collision" />
 </testsuite>

@@ -339,7 +339,9 @@ def disturbance_batch(kind: str, q: int, N: int, dt: float, bound: float, count:
 def tube_soundness(plant, flight: dict, bound: float, rng: np.random.Generator, per_family: int = 8) -> dict:
     """Fly sampled admissible disturbances through the BVP as flown and check they stay in its tube.
 
-    The flown disturbance, ``per_family`` sequences of every family of :data:`SAMPLED_FAMILIES` and
+    First the record itself: the flown disturbance simulated with the recorded schedule must give the
+    recorded states (to 1e-9 relative, ``recording_error``), and those must lie in the tube; a flight
+    recorded wrongly counts as one trajectory outside. Then the flown disturbance, ``per_family`` sequences of every family of :data:`SAMPLED_FAMILIES` and
     the worst disturbance (:func:`worst_disturbance`) are simulated on the plant
     (:func:`simulate_flight`); every state must satisfy every support inequality of the tube and
     the kinodynamic bound, to 1e-9 relative. ``tightness`` is the tube's bound over the largest
@@ -348,6 +350,8 @@ def tube_soundness(plant, flight: dict, bound: float, rng: np.random.Generator, 
     """
     tube = reach_tube(plant, flight, bound)
     N, q = flight["u"].shape[0], plant.q
+    flown = simulate_flight(plant, flight, flight["d"][None])[0]
+    recording_error = float(np.max(np.abs(flown - flight["x"])) / (1.0 + np.max(np.abs(flight["x"]))))
     fams = [disturbance_batch(k, q, N, plant.dt, bound, per_family, rng) for k in SAMPLED_FAMILIES]
     worst = worst_disturbance(plant, flight, tube)
     D = np.concatenate([flight["d"][None]] + fams + [worst[None]])
@@ -359,7 +363,10 @@ def tube_soundness(plant, flight: dict, bound: float, rng: np.random.Generator, 
     outside_kin = np.any(kin > tube.kinodynamic_bound[None] + scale, axis=1)
     sampled = float(np.max(kin[:-1]))
     bnd = tube.max_kinodynamic
-    return {"index": int(flight["index"]), "trajectories": int(D.shape[0]),
-            "outside": int(np.sum(outside_support | outside_kin)), "kinodynamic_bound": bnd,
+    recorded_outside = bool(recording_error > 1e-9 or np.any(np.einsum("kn,an->ka", flight["x"], tube.directions)
+                                                             > tube.support + scale))
+    return {"index": int(flight["index"]), "trajectories": int(D.shape[0]) + 1,
+            "outside": int(np.sum(outside_support | outside_kin)) + int(recorded_outside),
+            "recording_error": recording_error, "kinodynamic_bound": bnd,
             "largest_sampled": sampled, "tightness": (bnd / sampled) if sampled > 0 else None,
             "worst_attains": (float(np.max(kin[-1])) / bnd) if bnd > 0 else None}

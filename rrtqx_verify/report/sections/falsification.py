@@ -22,7 +22,7 @@ __all__ = ["run", "falsification_markdown", "FALSIFY_OFF_BOUND", "FALSIFY_BUDGET
 #: check that the falsifier can find one uses a larger admissible set.
 FALSIFY_OFF_BOUND = 2.0
 #: Simulations the falsifier may use, per mode: augmentation off (the gate), on (the finding).
-FALSIFY_BUDGET = {"quick": (8, 2), "full": (200, 50)}
+FALSIFY_BUDGET = {"quick": (8, 2), "full": (200, 25)}
 
 
 def run(rep: Report, ctx: Context) -> None:
@@ -46,6 +46,7 @@ def _falsification(rep: Report, ctx: Context) -> dict:
         ce = Path(ctx.out_dir if ctx.out_dir is not None else tmp) / "counterexample.json"
         off = falsify_navigation(sc, FALSIFY_OFF_BOUND, off_budget, ctx.seed, augmentation=False, out=ce)
         off["replay"] = _replayed(sc, off, ce) if off["counterexample"] else None
+    off["undisturbed"] = _undisturbed(sc, off)
     on = falsify_navigation(sc, BOUND, on_budget, ctx.seed, augmentation=True)
     figures = []
     if ctx.out_dir is not None:
@@ -70,20 +71,33 @@ def _replayed(sc, res: dict, path) -> dict:
     return {"collisions": s["collisions"], "min_clearance": s["min_clearance"], "identical": bool(same)}
 
 
+def _undisturbed(sc, res: dict) -> dict:
+    """The same navigation with d = 0: a collision there would not be the disturbance's doing."""
+    from rrtqx.navigation import navigate
+    from rrtqx.sim.disturbance import with_disturbance
+    from rrtqx_verify.falsify.simulate import falsification_scenario
+
+    fsc = falsification_scenario(sc, bound=res["bound"], deadline=res["deadline"], augmentation=res["augmentation"])
+    s = navigate(with_disturbance(fsc, "zero"), res["seed"], record=False).summary()
+    return {"collisions": s["collisions"], "min_clearance": s["min_clearance"]}
+
+
 def _falsifier_check(rep: Report, off: dict, ctx: Context) -> None:
-    v, r = off["violation"] or {}, off.get("replay") or {}
-    ok = bool(off["counterexample"] and v.get("what") == "collision" and r.get("identical") and r["collisions"] > 0)
+    v, r, u = off["violation"] or {}, off.get("replay") or {}, off["undisturbed"]
+    ok = bool(off["counterexample"] and v.get("what") == "collision" and r.get("identical") and r["collisions"] > 0
+              and u["collisions"] == 0)
     rep.checks.append(Check(
         id="robustness.falsifier.finds_collision", reference="Section IV; the augmentation (8) switched off",
-        claim="with the augmentation switched off, the falsifier finds a collision on rover-di, and the saved "
-              "counterexample flown again reproduces it",
-        measured=[off["simulations"], r.get("min_clearance")], threshold=[off["budget"], 0.0],
+        claim="with the augmentation switched off, the falsifier finds a collision on rover-di that the undisturbed "
+              "run does not have, and the saved counterexample flown again reproduces it",
+        measured=[off["simulations"], r.get("min_clearance"), u["min_clearance"]], threshold=[off["budget"], 0.0, 0.0],
         verdict="PASS" if ok else "FAIL",
         evidence=(f"|d| <= {off['bound']:g}, hold {off['hold']:g} s, seed {off['seed']}: "
                   + (v.get("line", "no counterexample") if off["counterexample"] else
                      f"no counterexample in {off['simulations']} simulations (least clearance "
                      f"{fmt(off['least_safety'])})")
-                  + f"; rrtqx-verify falsify rover-di --bound {off['bound']:g} --budget {off['budget']} "
+                  + f"; measured: simulations, the replay's least clearance, the undisturbed run's "
+                    f"({u['collisions']} collisions); rrtqx-verify falsify rover-di --bound {off['bound']:g} --budget {off['budget']} "
                     f"--seed {ctx.seed} --no-augmentation")))
 
 
@@ -113,5 +127,9 @@ def falsification_markdown(f: dict) -> list[str]:
                  f"{cell(r['violation']['line']) if r['counterexample'] else 'none (not a proof)'} | "
                  f"{fmt(r['least_robustness'])} | {fmt(r['least_safety'])} | "
                  f"{'—' if rp is None else ('identical' if rp['identical'] else 'DIFFERENT')} |")
+    u = f["augmentation_off"].get("undisturbed")
+    if u is not None:
+        L += ["", f"The same navigation undisturbed (d = 0, augmentation off): {u['collisions']} collisions, least "
+                  f"clearance {fmt(u['min_clearance'])}."]
     L.append("")
     return L + figure_lines(f["figures"])

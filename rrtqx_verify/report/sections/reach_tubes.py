@@ -45,8 +45,8 @@ def _tubes(rep: Report, ctx: Context) -> dict:
     cmd = f"rrtqx-verify tube {name} --seed {ctx.seed} --disturbance {family} --bound {BOUND:g} --samples {per}"
     rep.checks.append(Check(
         id="robustness.tube.soundness", reference="(7)-(8); the reach tube of each BVP as flown",
-        claim="every simulated trajectory (flown, sampled families, the worst) stays inside its BVP's reach tube, "
-              "and the worst disturbance attains the tube's bound",
+        claim="the recorded flight is reproduced by its schedule, and every simulated trajectory (flown, sampled "
+              "families, the worst) stays inside its BVP's reach tube, the worst disturbance attaining the tube's bound",
         measured=[s["outside"], s["worst_attains_min"]], threshold=[0, 1.0], verdict="PASS" if ok else "FAIL",
         evidence=("evaluated nothing: no BVP had a schedule" if not s["trajectories"] else
                   f"{s['trajectories']} trajectories through {s['bvps']} BVPs of {name} under {family} at "
@@ -62,7 +62,9 @@ def _tubes(rep: Report, ctx: Context) -> dict:
                     f"{fmt(first.get('allowed'))}"),
         verdict="REPRODUCED" if c["no"] == 0 and c["unknown"] == 0 else "NOT REPRODUCED",
         evidence=("the first BVP is planned before any kinodynamic distance was measured, so its augmentation is "
-                  "the robot's radius alone; exact tubes for the flown update schedule, gains and probe; " + cmd)))
+                  "the robot's radius alone; exact tubes for the flown update schedule, gains and probe, so a 'no' is "
+                  "a counterexample for the controller as it acted (another disturbance would move its events); "
+                  + cmd)))
     return out
 
 

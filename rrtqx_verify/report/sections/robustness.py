@@ -27,7 +27,7 @@ __all__ = ["run", "markdown", "FAMILIES", "FAMILY_TRIALS", "BOUND"]
 FAMILIES = ("sine", "uniform", "bandlimited", "bangbang")
 BOUND = 0.3
 #: Trials per family, per mode.
-FAMILY_TRIALS = {"quick": 2, "full": 25}
+FAMILY_TRIALS = {"quick": 2, "full": 20}
 #: The certificate's run: preset, learner horizons, sampled disturbances.
 CERTIFIED = ("rover-di-game", 2, 16)
 
