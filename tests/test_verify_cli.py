@@ -87,7 +87,9 @@ def test_report_writes_and_is_deterministic(tmp_path, capsys):
     # nothing else left behind (atomic writes leave no temporary files)
     names = sorted(p.name for p in a.iterdir())
     assert {"junit.xml", "report.json", "report.md"} <= set(names)
-    assert all(n.endswith(".png") for n in set(names) - {"junit.xml", "report.json", "report.md"})
+    # besides the figures, the falsifier's counterexample (a replay file) when it found one
+    assert ja["sections"]["robustness"]["falsification"]["augmentation_off"]["replay_file"] == "counterexample.json"
+    assert all(n.endswith(".png") for n in set(names) - {"junit.xml", "report.json", "report.md", "counterexample.json"})
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging directory left
 
 

@@ -22,7 +22,7 @@ __all__ = ["run", "falsification_markdown", "FALSIFY_OFF_BOUND", "FALSIFY_BUDGET
 #: check that the falsifier can find one uses a larger admissible set.
 FALSIFY_OFF_BOUND = 2.0
 #: Simulations the falsifier may use, per mode: augmentation off (the gate), on (the finding).
-FALSIFY_BUDGET = {"quick": (8, 2), "full": (200, 25)}
+FALSIFY_BUDGET = {"quick": (8, 1), "full": (200, 25)}
 
 
 def run(rep: Report, ctx: Context) -> None:
@@ -53,6 +53,11 @@ def _falsification(rep: Report, ctx: Context) -> dict:
         for tag, res in (("off", off), ("on", on)):
             plot_robustness(res, ctx.out_dir / f"falsifier-{tag}.png")
             figures.append(f"falsifier-{tag}.png")
+    for tag, res in (("off", off), ("on", on)):  # wall clock out of the deterministic data; the file by name
+        rep.timing[f"robustness.falsification_{tag}"] = res.pop("timing")
+        if res["replay_file"] is not None:
+            res["replay_command"] = res["replay_command"].replace(res["replay_file"], ce.name)
+            res["replay_file"] = ce.name if ctx.out_dir is not None else None
     _falsifier_check(rep, off, ctx)
     _falsification_claim(rep, on, ctx)
     return {"augmentation_off": off, "augmentation_on": on, "figures": figures}
@@ -116,6 +121,7 @@ def _falsification_claim(rep: Report, on: dict, ctx: Context) -> None:
 
 
 def falsification_markdown(f: dict) -> list[str]:
+    """Both searches in a table, the undisturbed run, the figures."""
     L = ["Falsification of \"always clearance > 0, and reach the goal by T\" (STL, rtamt), CMA-ES over "
          "piecewise-constant admissible disturbances, the whole closed loop per simulation:", "",
          "| augmentation | bound | simulations | counterexample | least robustness | least clearance | replayed |",

@@ -36,6 +36,7 @@ def _tubes(rep: Report, ctx: Context) -> dict:
     name, family, per = TUBES
     sc = with_disturbance(load_scenario(name), family, BOUND)
     out = navigation_tubes(sc, ctx.seed, per_family=per, keep=ctx.out_dir is not None)
+    rep.timing["robustness.tube_ms"] = out.pop("tube_ms")  # wall clock: out of the deterministic data
     if ctx.out_dir is not None:
         save_tube_figure(out, ctx.out_dir / "tubes.png")
         out.pop("result"), out.pop("plant")
@@ -69,12 +70,13 @@ def _tubes(rep: Report, ctx: Context) -> dict:
 
 
 def tube_markdown(t: dict) -> list[str]:
+    """The tubes' paragraph, the first BVPs' verdicts and the figure."""
     c, s, n = t["counts"], t["soundness"], t["navigation"]
     L = [f"Reach tubes of every BVP of one `{t['scenario']}` navigation (seed {t['seed']}, |d_i| <= {t['bound']:g}, "
          f"exact for the update schedule, gains and probe as flown): {c['yes']} of {sum(c.values())} BVPs stay inside "
          f"the augmentation the planner used (no {c['no']}, unknown {c['unknown']}); {s['trajectories']} simulated "
          f"trajectories, {s['outside']} outside; tightness (bound over the largest sampled) median "
-         f"{fmt(s['tightness_median'])}, max {fmt(s['tightness_max'])}; {fmt(t['tube_ms']['median'])} ms per tube. "
+         f"{fmt(s['tightness_median'])}, max {fmt(s['tightness_max'])}. "
          f"The flight: reached {n['reached_goal']}, collisions {n['collisions']}, largest D_rob^kin "
          f"{fmt(n['max_kinodynamic_distance'])}.", ""]
     L.append("| BVP | steps | tube bound on (7) | flown | allowed (augmentation minus robot radius) | verdict |")

@@ -1,0 +1,118 @@
+"""The catalogue of named mutants and how one is run (``tests/test_mutants.py`` and
+``tests/test_mutants_more.py`` each run half of it, so the two test workers share the load).
+
+The catalogue of named mutants: each breaks one thing in a copy of the package, and the quick report must fail.
+
+Every mutant is a textual edit of one source file in a temporary copy of ``rrtqx``,
+``rrtqx_verify`` and ``proofs_checks`` (the checkout is never touched). The quick report runs on the
+copy (``PYTHONPATH`` first, one numba cache that the copies share, see ``shared``) over the sections that hold the checks meant to
+catch it, and must exit 1 naming at least one of them. An unmutated copy over the same kind of
+sections exits 0, so a failure is the mutant's doing, not the copying's.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("rrtqx", "rrtqx_verify", "proofs_checks")
+
+
+@dataclass(frozen=True)
+class Mutant:
+    path: str
+    old: str
+    new: str
+    sections: str
+    caught_by: tuple[str, ...]
+
+
+MUTANTS = {
+    "critic_35_sign": Mutant("rrtqx/learning/_kernels.py", "Wflat[a] -= alpha_c * dt * grad[a]",
+                             "Wflat[a] += alpha_c * dt * grad[a]", "proofs", ("proofs.laws.paper",)),
+    "control_actor_36_sign": Mutant("rrtqx/learning/_kernels.py", "s += (Ga[j, i] + Kc[j, i]) * x[bi, i]",
+                                    "s += (Ga[j, i] - Kc[j, i]) * x[bi, i]", "proofs",
+                                    ("proofs.laws.paper", "proofs.fixedpoint.control_actor")),
+    "disturbance_actor_37_sign": Mutant("rrtqx/learning/_kernels.py", "ed[j] = s - s2", "ed[j] = s + s2", "proofs",
+                                        ("proofs.laws.paper", "proofs.fixedpoint.disturbance_actor")),
+    "trigger_never_fires": Mutant("rrtqx/learning/_trigger_kernel.py",
+                                  "ev = gap >= upper_bar * thr and (t - last_event_t[bi]) >= dwell * (1.0 - 1e-9)",
+                                  "ev = False", "proofs", ("proofs.laws.paper", "proofs.fixedpoint.control_actor")),
+    "trigger_always_fires": Mutant("rrtqx/learning/_trigger_kernel.py",
+                                   "ev = gap >= upper_bar * thr and (t - last_event_t[bi]) >= dwell * (1.0 - 1e-9)",
+                                   "ev = True", "proofs", ("proofs.laws.paper",)),
+    "consistent_critic_never_learns": Mutant("rrtqx/learning/consistent.py", "            if sol.ok:\n",
+                                             "            if False:\n", "learning",
+                                             ("learning.rover-di-game.consistent",
+                                              "learning.paper-vi-b-game.consistent")),
+    "riccati_missing_FF_term": Mutant("rrtqx/problem.py", "return self.F @ self.F.T / self.gamma**2 - self.B",
+                                      "return 0.0 * self.F @ self.F.T / self.gamma**2 - self.B", "proofs",
+                                      ("proofs.truth.closed_form", "proofs.truth.care_limit", "proofs.truth.gamma_T")),
+    "navigation_zero_control": Mutant("rrtqx/navigation/navigator.py", "        u = self.ctl.control()\n",
+                                      "        u = 0.0 * self.ctl.control()\n", "rover_di", ("navigation.rover-di",)),
+    "clearance_off_by_a_constant": Mutant("rrtqx/navigation/navigator.py",
+                                          "c = self.world.clearance(self.x[:self.pd]) - self.nav.robot_radius",
+                                          "c = self.world.clearance(self.x[:self.pd]) - self.nav.robot_radius + 0.5",
+                                          "navigation", ("navigation.clearance_geometry",)),
+    "certificate_without_the_input_cost": Mutant("rrtqx_verify/certify/attenuation.py",
+                                                 "out[i, j] = PA[i, j] + PA[j, i] + M[i, j] + q + xs",
+                                                 "out[i, j] = PA[i, j] + PA[j, i] + M[i, j] + 0.0 * q + xs", "robustness",
+                                                 ("robustness.certificate.worst_case", "robustness.certificate.sampled")),
+    "tube_with_half_the_bound": Mutant("rrtqx_verify/certify/tube.py", "H[k + 1, a] = s + b * acc",
+                                       "H[k + 1, a] = s + 0.5 * b * acc", "reach_tubes", ("robustness.tube.soundness",)),
+    "tube_without_the_control_updates": Mutant("rrtqx_verify/certify/tube.py", "            upd[k] = True\n",
+                                               "            upd[k] = k == 0\n", "reach_tubes",
+                                               ("robustness.tube.soundness",)),
+    "flight_records_updates_a_step_late": Mutant("rrtqx/navigation/navigator.py",
+                                                 'fl["events"].append((len(fl["u"]), self.ctl.held()[1]))',
+                                                 'fl["events"].append((len(fl["u"]) + 1, self.ctl.held()[1]))',
+                                                 "reach_tubes", ("robustness.tube.soundness",)),
+    "falsifier_spec_without_the_clearance": Mutant("rrtqx_verify/falsify/spec.py", 'SAFETY = "always (clearance > 0)"',
+                                                   'SAFETY = "always (clearance > -1000)"', "falsification",
+                                                   ("robustness.falsifier.finds_collision",)),
+    "segment_test_one_end_only": Mutant("rrtqx/planning/_kernel_segments.py",
+                                        "        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)\n",
+                                        "        t = 0.0 * t\n", "planner", ("planner.edges",)),
+    "rrtx_removal_skips_the_orphans": Mutant("rrtqx/planning/rrtx_events.py",
+                                             "self._prm, touched.astype(np.int64))",
+                                             "self._prm, touched[:0].astype(np.int64))", "planner",
+                                             ("planner.dijkstra",)),
+    "rrtx_rewire_skips_older_neighbours": Mutant("rrtqx/planning/_rrtx_kernel.py",
+                                                 "        if not pcull[k] and not pblk[k] and u != p:\n",
+                                                 "        if False:\n", "planner", ("planner.dijkstra",)),
+    "rrtx_parent_through_blocked_edge": Mutant("rrtqx/planning/_rrtx_kernel.py",
+                                               "        if pblk[k] or parent[u] == v or orph[u]:\n",
+                                               "        if parent[u] == v or orph[u]:\n", "planner",
+                                               ("planner.dijkstra", "planner.edges")),
+}
+
+
+def _copy(tmp: Path) -> Path:
+    dst = tmp / "pkg"
+    if dst.exists():
+        shutil.rmtree(dst)
+    for name in PACKAGES:
+        shutil.copytree(ROOT / name, dst / name, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    return dst
+
+
+def _report(tmp: Path, pkg: Path, sections: str) -> tuple[int, dict, str]:
+    env = {**os.environ, "PYTHONPATH": str(pkg), "NUMBA_CACHE_DIR": str(tmp / "numba-cache")}
+    out = tmp / "out"
+    if out.exists():
+        shutil.rmtree(out)
+    r = subprocess.run([sys.executable, "-m", "rrtqx_verify.cli", "report", "--quick", "--seed", "0", "--sections",
+                        sections, "--out", str(out)], capture_output=True, text=True, env=env, cwd=tmp, timeout=900)
+    rep = json.loads((out / "report.json").read_text()) if (out / "report.json").exists() else {}
+    return r.returncode, rep, r.stderr
+
+
+def catalogue_half(k: int) -> list[str]:
+    """Every other mutant name, from the k-th (k = 0, 1)."""
+    return sorted(MUTANTS)[k::2]
