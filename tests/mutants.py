@@ -93,12 +93,20 @@ MUTANTS = {
 }
 
 
+IGNORED = ("__pycache__", "*.nbi", "*.nbc")
+
+
+def _kept(path: Path) -> bool:
+    """Whether the copy keeps this file of the checkout (compiled caches stay behind)."""
+    return "__pycache__" not in path.parts and path.suffix not in (".nbi", ".nbc", ".pyc")
+
+
 def _copy(tmp: Path) -> Path:
     dst = tmp / "pkg"
     if dst.exists():
         shutil.rmtree(dst)
     for name in PACKAGES:
-        shutil.copytree(ROOT / name, dst / name, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+        shutil.copytree(ROOT / name, dst / name, ignore=shutil.ignore_patterns(*IGNORED))
     return dst
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from mutants import MUTANTS, _copy, _report, catalogue_half
+from mutants import MUTANTS, PACKAGES, ROOT, _copy, _kept, _report, catalogue_half
 
 
 @pytest.fixture(scope="module")
@@ -26,9 +26,19 @@ def shared(tmp_path_factory) -> Path:
 
 @pytest.mark.slow
 def test_the_unmutated_copy_passes(shared):
-    rc, rep, err = _report(shared, _copy(shared), "proofs,planner,navigation")
+    """A copy is the checkout's packages byte for byte (so it can differ only by where it lives), and the
+    report's subprocess pipeline on it (PYTHONPATH, the shared numba cache) passes the sections of the
+    compiled learner and planner kernels. That every section passes on the checkout itself, and gives the
+    same data from another path and process, is tests/test_verify_cli.py's determinism test."""
+    pkg = _copy(shared)
+    for name in PACKAGES:
+        src = sorted(p.relative_to(ROOT) for p in (ROOT / name).rglob("*") if p.is_file() and _kept(p))
+        dst = sorted(p.relative_to(pkg) for p in (pkg / name).rglob("*") if p.is_file())
+        assert src == dst, name
+        assert all((ROOT / f).read_bytes() == (pkg / f).read_bytes() for f in src), name
+    rc, rep, err = _report(shared, pkg, "proofs,planner")
     assert rc == 0, err[-2000:]
-    assert rep["summary"]["failed"] == 0 and rep["summary"]["checks"] >= 10
+    assert rep["summary"]["failed"] == 0 and rep["summary"]["checks"] >= 8
 
 
 @pytest.mark.slow

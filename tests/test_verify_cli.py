@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -66,19 +69,42 @@ def test_human_output(capsys):
     assert "NO saddle point" in out and "gamma_T" in out
 
 
+#: The sections the second, independent run repeats: every one but the two whose Monte-Carlo flights
+#: dominate the quick report's time (rover_di, uam_city); their per-seed determinism on the same
+#: executors is asserted by tests/test_uam_city.py, tests/test_fleet.py and tests/test_experiments.py.
+REPEATED = "ground_truth,conditions,learning,proofs,planner,navigation,montecarlo,robustness,reach_tubes,falsification"
+
+
+def _by_id(items: list) -> dict:
+    return {c["id"]: c for c in items}
+
+
 @pytest.mark.slow
 def test_report_writes_and_is_deterministic(tmp_path, capsys):
+    """The whole quick report passes and writes its files; a second run in another process (another
+    hash seed, another output path) gives the same data for every section it repeats."""
     a, b = tmp_path / "a", tmp_path / "b"
     # seed 0 is the seed of the committed report (README); at some other seeds the consistent learner's
     # disturbance gain error exceeds its 0.20 target and the report rightly exits 1 (learning.consistent_converges)
     assert main(["report", "--quick", "--out", str(a), "--seed", "0"]) == 0
-    assert main(["report", "--quick", "--out", str(b), "--seed", "0", "--junit", str(tmp_path / "j.xml")]) == 0
     capsys.readouterr()
+    env = {**os.environ, "PYTHONHASHSEED": "12345"}
+    r = subprocess.run([sys.executable, "-m", "rrtqx_verify.cli", "report", "--quick", "--seed", "0", "--sections",
+                        REPEATED, "--out", str(b), "--junit", str(tmp_path / "j.xml")], capture_output=True, text=True, env=env, timeout=900)
+    assert r.returncode == 0, r.stderr[-2000:]
     ja, jb = (json.loads((d / "report.json").read_text()) for d in (a, b))
     assert ja.pop("timing") and jb.pop("timing")
-    assert json.dumps(ja) == json.dumps(jb)
+    assert jb["sections"].pop("run") == REPEATED.split(",") and ja["sections"]["run"][-1] == "parameter_selection"
+    assert set(jb["sections"]) <= set(ja["sections"]) and len(jb["sections"]) >= 6
+    for key, sec in jb["sections"].items():
+        assert json.dumps(sec) == json.dumps(ja["sections"][key]), key
+    for kind in ("checks", "claims"):
+        ca, cb = _by_id(ja[kind]), _by_id(jb[kind])
+        assert len(cb) >= (20 if kind == "checks" else 5) and set(cb) <= set(ca)
+        for cid, c in cb.items():
+            assert json.dumps(c) == json.dumps(ca[cid]), cid
     assert ja["summary"]["failed"] == 0 and ja["summary"]["findings"] >= 1
-    assert {"ground_truth", "conditions", "learning", "proofs", "navigation"} <= set(ja["sections"])
+    assert {"ground_truth", "conditions", "learning", "proofs", "navigation", "rover_di", "uam_city"} <= set(ja["sections"])
     md = (a / "report.md").read_text()
     assert "INCONSISTENT" in md and "paper-vi-a" in md
     root = ET.parse(a / "junit.xml").getroot()

@@ -50,6 +50,8 @@ def kinodynamic_distance(xbar0, xbar, dim: int = 2) -> np.ndarray:
     """
     a = np.asarray(xbar0, float)
     b = np.asarray(xbar, float)
+    if a.ndim == 1 and b.ndim == 1:  # one state (every navigation step): plain floats, no array temporaries
+        return np.float64(_one_distance(a, b, dim))
     if dim == 3:
         cross = np.linalg.norm(np.cross(a[..., :3], b[..., :3]), axis=-1)
         d0 = np.linalg.norm(a[..., :3], axis=-1)
@@ -58,6 +60,19 @@ def kinodynamic_distance(xbar0, xbar, dim: int = 2) -> np.ndarray:
         d0 = np.hypot(a[..., 0], a[..., 1])
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(d0 > 0, np.abs(cross) / np.where(d0 > 0, d0, 1.0), 0.0)
+
+
+def _one_distance(a: np.ndarray, b: np.ndarray, dim: int) -> float:
+    """(7) for one pair of states, in floats."""
+    ax, ay, bx, by = float(a[0]), float(a[1]), float(b[0]), float(b[1])
+    if dim == 3:
+        az, bz = float(a[2]), float(b[2])
+        cross = math.sqrt((ay * bz - az * by) ** 2 + (az * bx - ax * bz) ** 2 + (ax * by - ay * bx) ** 2)
+        d0 = math.sqrt(ax * ax + ay * ay + az * az)
+    else:
+        cross = abs(ax * by - ay * bx)
+        d0 = math.hypot(ax, ay)
+    return cross / d0 if d0 > 0 else 0.0
 
 
 def augmentation_radius(d_kin: float, step: float, margin: float = 0.0) -> float:

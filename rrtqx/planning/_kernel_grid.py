@@ -84,6 +84,40 @@ def grid_near(S, G, st, prm, x, r, out_ids, out_d):
 
 
 @_NJ
+def _scan_cell(X, nxt, G, cell, x, d, best, bv):
+    """The nearest of the best so far and the nodes listed in one cell."""
+    v = G[cell]
+    while v >= 0:
+        s = sq_to_point(X, v, x, d)
+        if s < best:
+            best, bv = s, v
+        v = nxt[v]
+    return best, bv
+
+
+@_NJ
+def _scan_ring(X, nxt, G, ci, ring, nx, ny, nz, x, d, best, bv):
+    """Visit only the cells at Chebyshev distance ``ring`` from ``ci`` (8 ring cells in the plane,
+    about 26 ring^2 in space), so a search of R rings costs O(R^d) cells, not O(R^(d+1))."""
+    for i in range(max(ci[0] - ring, 0), min(ci[0] + ring, nx - 1) + 1):
+        edge_i = abs(i - ci[0]) == ring
+        if d == 2 and not edge_i:  # a column inside the ring: its two ends only
+            for j in (ci[1] - ring, ci[1] + ring):
+                if 0 <= j < ny:
+                    best, bv = _scan_cell(X, nxt, G, i * ny + j, x, d, best, bv)
+            continue
+        for j in range(max(ci[1] - ring, 0), min(ci[1] + ring, ny - 1) + 1):
+            if edge_i or abs(j - ci[1]) == ring:
+                for l in range(max(ci[2] - ring, 0), min(ci[2] + ring, nz - 1) + 1):
+                    best, bv = _scan_cell(X, nxt, G, (i * ny + j) * nz + l, x, d, best, bv)
+            else:  # inside the ring in i and j: its two faces in l only
+                for l in (ci[2] - ring, ci[2] + ring):
+                    if 0 <= l < nz:
+                        best, bv = _scan_cell(X, nxt, G, (i * ny + j) * nz + l, x, d, best, bv)
+    return best, bv
+
+
+@_NJ
 def grid_nearest(S, G, st, prm, x):
     """The indexed node nearest to x and its distance (-1, inf if none): rings of cells outwards."""
     X, nxt = S[0], S[17]
@@ -98,17 +132,10 @@ def grid_nearest(S, G, st, prm, x):
     ring = 0
     top = max(nx, ny, nz)
     while ring <= top:
-        for i in range(max(ci[0] - ring, 0), min(ci[0] + ring, nx - 1) + 1):
-            for j in range(max(ci[1] - ring, 0), min(ci[1] + ring, ny - 1) + 1):
-                for l in range(max(ci[2] - ring, 0), min(ci[2] + ring, nz - 1) + 1):
-                    if max(abs(i - ci[0]), abs(j - ci[1]), abs(l - ci[2])) != ring:
-                        continue
-                    v = G[(i * ny + j) * nz + l]
-                    while v >= 0:
-                        s = sq_to_point(X, v, x, d)
-                        if s < best:
-                            best, bv = s, v
-                        v = nxt[v]
+        if ring == 0:
+            best, bv = _scan_cell(X, nxt, G, (ci[0] * ny + ci[1]) * nz + ci[2], x, d, best, bv)
+        else:
+            best, bv = _scan_ring(X, nxt, G, ci, ring, nx, ny, nz, x, d, best, bv)
         # every cell beyond this ring is at least ring * h away from x
         if bv >= 0 and math.sqrt(best) <= ring * h:
             break

@@ -57,6 +57,22 @@ def test_grid_near_and_nearest_match_brute_force(d):
             assert np.isclose(dv, D.min()) and np.isclose(D[v], D.min())
 
 
+@pytest.mark.parametrize("d", [2, 3])
+def test_nearest_on_a_fine_grid_with_few_nodes_matches_brute_force(d):
+    """A tiny delta makes the node grid as fine as it goes (1024 cells a side in the plane, 128 in
+    space) while a few nodes sit far apart: the ring search must still find the nearest (it visits
+    only each ring's cells, so a far sample costs O(R^d) cells, not O(R^(d+1)))."""
+    P = RRTX([[-50, 50]] * d, [0.0] * d, None, delta=1e-3, rng=np.random.default_rng(d))
+    rng = np.random.default_rng(20 + d)
+    for n in (2, 12, 40):
+        P.grow_to(n)
+        X = P.coords
+        for x in rng.uniform(-55, 55, (25, d)):
+            v, dv = K.grid_nearest(P._SS, P._G, P._st, P._prm, x)
+            D = np.linalg.norm(X - x, axis=1)
+            assert np.isclose(dv, D.min()) and np.isclose(D[v], D.min())
+
+
 def test_compiled_segment_tests_in_space_through_churn():
     rng = np.random.default_rng(5)
 
