@@ -15,6 +15,19 @@ A scenario holds the game of the paper and everything a run needs around it. The
     recorded signal of ``file``, a path relative to the scenario file); ``bound``, the admissible set
     ``|d_i| <= bound`` (default: the amplitude), which the amplitude may not exceed
     (:mod:`rrtqx.sim.disturbance`).
+``[sensing]``
+    What the robot measures (:mod:`rrtqx.sim.sensing`): ``noise_std`` (one number, or one per
+    state, in the state's units; default 0, exact measurements) and ``noise_bandwidth`` (Hz; white
+    noise when absent, first-order low-pass coloured noise of the same std when given). The plant
+    runs on the true state; the learner and the navigation see only ``x + v``.
+``[actuation]``
+    ``u_max`` (each applied input is clipped to ``|u_i| <= u_max``; no limit when absent) and
+    ``delay_steps`` (the input applied at sample k is the one commanded at ``k - delay_steps``;
+    default 0). The learner sees the input that was applied.
+``[plant]``
+    One nonlinear option of the simulated plant: ``drag`` (quadratic drag ``-drag |v_i| v_i`` added
+    to the derivative of each velocity state; default 0, the linear plant (1)) and ``drag_states``
+    (0-based indices of the velocity states; default the second half of an even-sized state).
 ``[learning]``
     Learning-rate constants of (35)-(37): ``alpha_c``, ``alpha_a``, ``alpha_d``, the Bellman
     window ``bellman_window`` (Delta t of (26), seconds), ``learner`` (``"paper"`` or
@@ -81,6 +94,9 @@ __all__ = [
     "Scenario",
     "GameSpec",
     "DisturbanceSpec",
+    "SensingSpec",
+    "ActuationSpec",
+    "PlantSpec",
     "LearningSpec",
     "TriggerSpec",
     "NavigationSpec",
@@ -196,6 +212,31 @@ def _range(integer: bool = False, lo: float = 0.0) -> Callable[[Any], tuple]:
     return parse
 
 
+def _scalar_or_vector(value: Any) -> float | np.ndarray:
+    """A non-negative number, or a non-empty list of them (one per state)."""
+    if _is_number(value):
+        v = float(value)
+        if not math.isfinite(v) or v < 0:
+            raise _Bad(f"expected a non-negative number or one per state; found {v:g}")
+        return v
+    arr = _vector(value)
+    if np.any(arr < 0):
+        raise _Bad(f"expected non-negative entries; entry {int(np.argmax(arr < 0)) + 1} is {arr[arr < 0][0]:g}")
+    return arr
+
+
+def _indices(value: Any) -> tuple:
+    """A non-empty list of distinct state indices (0-based)."""
+    if not isinstance(value, list) or not value:
+        raise _Bad(f"expected a non-empty list of state indices; found {_typename(value)}")
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+            raise _Bad(f"expected integers >= 0 (0-based state indices); found {v!r}")
+    if len(set(value)) != len(value):
+        raise _Bad(f"expected distinct indices; found {value}")
+    return tuple(int(v) for v in value)
+
+
 def _text(value: Any) -> str:
     if not isinstance(value, str):
         raise _Bad(f"expected a string; found {_typename(value)}")
@@ -246,6 +287,18 @@ _SCHEMA: dict[str, dict[str, tuple[Callable[[Any], Any], Any]]] = {
         "hold": (_POSITIVE, 0.1),
         "bandwidth": (_POSITIVE, 2.0),
         "file": (_text, ""),
+    },
+    "sensing": {
+        "noise_std": (_scalar_or_vector, 0.0),
+        "noise_bandwidth": (_POSITIVE, None),
+    },
+    "actuation": {
+        "u_max": (_POSITIVE, None),
+        "delay_steps": (_integer(0), 0),
+    },
+    "plant": {
+        "drag": (_NONNEG, 0.0),
+        "drag_states": (_indices, None),
     },
     "learning": {
         "alpha_c": (_POSITIVE, _REQUIRED),
@@ -350,6 +403,53 @@ class DisturbanceSpec:
         return self.replay.peak if self.replay is not None else self.amplitude
 
 
+@dataclass(frozen=True, eq=False)
+class SensingSpec:
+    """What the robot measures of its state (:mod:`rrtqx.sim.sensing`): ``x + v``.
+
+    ``noise_std`` is v's standard deviation, one number or one per state, in the state's units;
+    v is white unless ``noise_bandwidth`` (Hz) is given (then first-order low-pass coloured, same std).
+    """
+
+    noise_std: Any = 0.0
+    noise_bandwidth: float | None = None
+
+    @property
+    def exact(self) -> bool:
+        """No measurement noise."""
+        return not np.any(np.asarray(self.noise_std, float) > 0)
+
+
+@dataclass(frozen=True)
+class ActuationSpec:
+    """What the actuators do with a commanded input (:mod:`rrtqx.sim.sensing`).
+
+    ``u_max``: each input is clipped to ``|u_i| <= u_max`` (None: no limit); ``delay_steps``: the
+    input applied at sample k is the one commanded at sample ``k - delay_steps`` (zero before).
+    """
+
+    u_max: float | None = None
+    delay_steps: int = 0
+
+    @property
+    def exact(self) -> bool:
+        """The commanded input is applied as it is, at once."""
+        return self.u_max is None and self.delay_steps == 0
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """The simulated plant beyond (1): quadratic drag ``-drag |v_i| v_i`` on the states ``drag_states``."""
+
+    drag: float = 0.0
+    drag_states: tuple = ()
+
+    @property
+    def linear(self) -> bool:
+        """The plant is (1) itself."""
+        return self.drag == 0.0
+
+
 @dataclass(frozen=True)
 class LearningSpec:
     """Learning rates of (35), (36), (37) and the Bellman window Delta t of (26)."""
@@ -448,6 +548,8 @@ class Scenario:
         Defaults when the table is absent.
     disturbance : DisturbanceSpec
         Zero when the table is absent.
+    sensing, actuation, plant : SensingSpec, ActuationSpec, PlantSpec
+        Exact measurements, ideal actuators and the linear plant (1) when the table is absent.
     source : str
         ``"preset:NAME"`` or the file path.
     """
@@ -455,6 +557,9 @@ class Scenario:
     name: str
     problem: GameProblem
     disturbance: DisturbanceSpec = field(default_factory=DisturbanceSpec)
+    sensing: SensingSpec = field(default_factory=SensingSpec)
+    actuation: ActuationSpec = field(default_factory=ActuationSpec)
+    plant: PlantSpec = field(default_factory=PlantSpec)
     game: GameSpec | None = None
     learning: LearningSpec | None = None
     trigger: TriggerSpec | None = None
@@ -544,6 +649,27 @@ def _disturbance(d: dict, q: int, source: str, fail) -> DisturbanceSpec:
     except ScenarioError as exc:
         raise fail("disturbance.file", str(exc).removeprefix("disturbance.file: ")) from None
     return DisturbanceSpec(**d, replay=sig)
+
+
+def _imperfections(parsed: dict, n: int, fail) -> tuple[SensingSpec, ActuationSpec, PlantSpec]:
+    """The ``[sensing]``, ``[actuation]`` and ``[plant]`` tables, checked against the state's size n."""
+    se = parsed.get("sensing", {"noise_std": 0.0, "noise_bandwidth": None})
+    std = se["noise_std"]
+    if isinstance(std, np.ndarray):
+        if std.shape != (n,):
+            raise fail("sensing.noise_std", f"expected one number or {n} (one per state); found {std.shape[0]}")
+        std.setflags(write=False)
+    sensing = SensingSpec(noise_std=std, noise_bandwidth=se["noise_bandwidth"])
+    actuation = ActuationSpec(**parsed["actuation"]) if "actuation" in parsed else ActuationSpec()
+    pl = parsed.get("plant", {"drag": 0.0, "drag_states": None})
+    states = pl["drag_states"]
+    if states is None:
+        if pl["drag"] > 0 and n % 2:
+            raise fail("plant.drag_states", f"missing required key (n = {n} is odd: say which states are velocities)")
+        states = tuple(range(n // 2, n)) if pl["drag"] > 0 else ()
+    elif max(states) >= n:
+        raise fail("plant.drag_states", f"expected indices below n = {n}; found {max(states)}")
+    return sensing, actuation, PlantSpec(drag=pl["drag"], drag_states=states)
 
 
 def parse_scenario(raw: Mapping[str, Any], origin: str = "scenario", name: str = "scenario",
@@ -661,12 +787,14 @@ def parse_scenario(raw: Mapping[str, Any], origin: str = "scenario", name: str =
     planner = PlannerSpec(**parsed["planner"]) if "planner" in parsed else PlannerSpec()
     disturbance = _disturbance(parsed["disturbance"], problem.q, source, fail) if "disturbance" in parsed \
         else DisturbanceSpec()
+    sensing, actuation, plant = _imperfections(parsed, n, fail)
     learning = LearningSpec(**parsed["learning"]) if "learning" in parsed else None
     trigger = TriggerSpec(**parsed["trigger"]) if "trigger" in parsed else None
     if learning is not None and learning.bellman_window > problem.T:
         raise fail("learning.bellman_window",
                    f"expected a window shorter than the horizon {problem.T:g}; found {learning.bellman_window:g}")
-    return Scenario(name=top.get("name", name), problem=problem, disturbance=disturbance, game=game,
+    return Scenario(name=top.get("name", name), problem=problem, disturbance=disturbance, sensing=sensing,
+                    actuation=actuation, plant=plant, game=game,
                     learning=learning, trigger=trigger, navigation=navigation, world=world,
                     planner=planner, description=top.get("description", ""), reference=top.get("reference", ""),
                     source=source)

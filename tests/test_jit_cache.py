@@ -55,9 +55,10 @@ def test_the_closed_loop_drivers_declare_their_kernels():
     import rrtqx.sim.closed_loop as cl
     from rrtqx._jit import source_fingerprint
     from rrtqx.learning import _consistent_kernel, _kernels, _trigger_kernel
+    from rrtqx.sim import sensing
 
     for disp, mods in ((cl._episode, [_kernels, _trigger_kernel]),
-                       (cl._consistent_chunk, [_consistent_kernel, _trigger_kernel]),
+                       (cl._consistent_chunk, [_consistent_kernel, _trigger_kernel, sensing]),
                        (_kernels.paper_observe, [_trigger_kernel]),
                        (_consistent_kernel.consistent_observe, [_trigger_kernel])):
         stamp = disp._cache._cache_file._source_stamp

@@ -80,7 +80,7 @@ def _by_id(items: list) -> dict:
 
 
 @pytest.mark.slow
-def test_report_writes_and_is_deterministic(tmp_path, capsys):
+def test_report_writes_and_is_deterministic(tmp_path):
     """The whole quick report passes and writes its files; a second run in another process (another
     hash seed, another output path) gives the same data for every section it repeats."""
     a, b = tmp_path / "a", tmp_path / "b"

@@ -16,37 +16,78 @@ from rrtqx._jit import cached_njit
 from rrtqx.learning import _trigger_kernel
 from rrtqx.learning._trigger_kernel import count_event, trigger_fires
 
-__all__ = ["consistent_observe", "actor_gain", "probe_into", "flush_windows"]
+__all__ = ["consistent_observe", "actor_gain", "probe_into", "flush_windows", "BLOCK_WINDOWS", "JACKKNIFE_BLOCKS"]
+
+#: Consecutive windows that go to one block of the jackknife (so a block's windows share their noise's
+#: correlations within it), and the number of blocks the windows go to in turn.
+BLOCK_WINDOWS = 25
+JACKKNIFE_BLOCKS = 8
 
 
 @njit(cache=True)
-def _flush(bi, xb, fi, fj, fscale, wtheta, wxx, wxa, wcount, G, Hs, Y, rows):
-    """Close game ``bi``'s open window at state ``xb``: add its weighted equation to the normal equations."""
+def _flush(bi, xb, fi, fj, fscale, wtheta, wxx, wxa, wcount, Gi, Hi, Y, rows, wlen, zprev, zn, Zi, Hz, Gb, Hb, Yb):
+    """Close game ``bi``'s open window at state ``xb``: add its weighted equation to the normal equations.
+
+    The regressor is extended by the window's length (the intercept that absorbs the constant offset a
+    measurement noise adds to ``int phi(x)``). Beside the least-squares sums ``Gi = sum c f f'``,
+    ``Hi = sum c f dphi'`` and ``Y``, the instrumental-variable sums ``Zi = sum c z f'`` and
+    ``Hz = sum c z dphi'`` use as instrument z the regressor of the window two before (it shares no
+    sample, hence no measurement noise, with this one). The least-squares sums are also kept per block
+    (``Gb``, ``Hb``, ``Yb``: windows ``k`` go to block ``(k // BLOCK_WINDOWS) % J``), for the jackknife of
+    the critic's error (:mod:`rrtqx.learning.hamiltonian`).
+    """
     nP = fi.shape[0]
-    p = G.shape[1]
+    p1 = Gi.shape[1]
+    p = p1 - 1
     if wcount[bi] > 0 and wxx[bi] > 0.0:
         c = 1.0 / wxx[bi]
         dphi = np.empty(nP)
+        f = np.empty(p1)
         for a in range(nP):
             dphi[a] = 0.5 * fscale[a] * (xb[fi[a]] * xb[fj[a]] - wxa[bi, fi[a]] * wxa[bi, fj[a]])
         for a in range(p):
-            ca_ = c * wtheta[bi, a]
-            for b in range(p):
-                G[bi, a, b] += ca_ * wtheta[bi, b]
+            f[a] = wtheta[bi, a]
+        f[p] = wlen[bi]
+        for a in range(p1):
+            ca_ = c * f[a]
+            for b in range(p1):
+                Gi[bi, a, b] += ca_ * f[b]
             for b in range(nP):
-                Hs[bi, a, b] += ca_ * dphi[b]
+                Hi[bi, a, b] += ca_ * dphi[b]
         for a in range(nP):
             for b in range(nP):
                 Y[bi, a, b] += c * dphi[a] * dphi[b]
+        blk = (rows[bi] // BLOCK_WINDOWS) % Gb.shape[1]
+        for a in range(p1):
+            ca_ = c * f[a]
+            for b in range(p1):
+                Gb[bi, blk, a, b] += ca_ * f[b]
+            for b in range(nP):
+                Hb[bi, blk, a, b] += ca_ * dphi[b]
+        for a in range(nP):
+            for b in range(nP):
+                Yb[bi, blk, a, b] += c * dphi[a] * dphi[b]
+        if zn[bi] >= 2:
+            for a in range(p1):
+                cz = c * zprev[bi, 1, a]
+                for b in range(p1):
+                    Zi[bi, a, b] += cz * f[b]
+                for b in range(nP):
+                    Hz[bi, a, b] += cz * dphi[b]
+        for a in range(p1):
+            zprev[bi, 1, a] = zprev[bi, 0, a]
+            zprev[bi, 0, a] = f[a]
+        zn[bi] += 1
         rows[bi] += 1
     wcount[bi] = 0
 
 
 @njit(cache=True)
-def flush_windows(x, fi, fj, fscale, wtheta, wxx, wxa, wcount, G, Hs, Y, rows):
+def flush_windows(x, fi, fj, fscale, wtheta, wxx, wxa, wcount, Gi, Hi, Y, rows, wlen, zprev, zn, Zi, Hz, Gb, Hb, Yb):
     """Close every game's open window at the states ``x`` (B, n) (end of a horizon or a BVP)."""
     for bi in range(x.shape[0]):
-        _flush(bi, x[bi], fi, fj, fscale, wtheta, wxx, wxa, wcount, G, Hs, Y, rows)
+        _flush(bi, x[bi], fi, fj, fscale, wtheta, wxx, wxa, wcount, Gi, Hi, Y, rows, wlen, zprev, zn, Zi, Hz, Gb, Hb,
+               Yb)
 
 
 @njit(cache=True)
@@ -101,7 +142,9 @@ def consistent_observe(t, h, close, x, u, d, x_prev,
                        # replay buffer (one open window and the normal equations)
                        wtheta, wxx, wxa, wcount, G, Hs, Y, rows,
                        # running cost and outputs
-                       C, gap_out, thr_out, ev_out, active, target_moved):
+                       C, gap_out, thr_out, ev_out, active, target_moved,
+                       # the window's length, the instruments (regressors of the last two windows), the IV sums
+                       wlen, zprev, zn, Zi, Hz, Gb, Hb, Yb):
     """One sample of every game in the batch: record, trigger, control actor jump, disturbance actor flow.
 
     ``x`` is the state reached at time ``t`` after holding ``u`` and ``d`` over the step of length
@@ -113,7 +156,7 @@ def consistent_observe(t, h, close, x, u, d, x_prev,
     m = u.shape[1]
     q = d.shape[1]
     nP = fi.shape[0]
-    p = G.shape[1]
+    p = G.shape[1] - 1
     xm = np.empty(n)
     Ga = np.empty((m, n))
     Gd = np.empty((q, n))
@@ -141,6 +184,7 @@ def consistent_observe(t, h, close, x, u, d, x_prev,
             for a in range(p):
                 wtheta[bi, a] = 0.0
             wxx[bi] = 0.0
+            wlen[bi] = 0.0
         for a in range(nP):
             wtheta[bi, a] += 0.5 * h * xm[fi[a]] * xm[fj[a]] * fscale[a]
         for i in range(n):
@@ -149,9 +193,11 @@ def consistent_observe(t, h, close, x, u, d, x_prev,
             for j in range(q):
                 wtheta[bi, nP + n * m + i * q + j] += h * xm[i] * d[bi, j]
             wxx[bi] += h * xm[i] * xm[i]
+        wlen[bi] += h
         wcount[bi] += 1
         if wcount[bi] >= spw or close:
-            _flush(bi, x[bi], fi, fj, fscale, wtheta, wxx, wxa, wcount, G, Hs, Y, rows)
+            _flush(bi, x[bi], fi, fj, fscale, wtheta, wxx, wxa, wcount, G, Hs, Y, rows, wlen, zprev, zn, Zi, Hz, Gb, Hb,
+                   Yb)
         # trigger (41) on the gap (2), with the previous sample's d_hat (Algorithm 3, line 5)
         ev = trigger_fires(bi, t, x, xhat, u_hold, d_hat, lminM, lminR, gamma2, one_minus_beta2, denom, upper_bar,
                            dwell, last_event_t, thr_nonpos, gap_out, thr_out, ev_out)

@@ -55,11 +55,17 @@ from __future__ import annotations
 import numpy as np
 
 from rrtqx.errors import ParameterError
-from rrtqx.learning._consistent_kernel import actor_gain, consistent_observe, flush_windows, probe_into
+from rrtqx.learning._consistent_kernel import (
+    JACKKNIFE_BLOCKS,
+    actor_gain,
+    consistent_observe,
+    flush_windows,
+    probe_into,
+)
 from rrtqx.learning.basis import QuadraticFeatures, TimeBasis, parse_time_basis
 from rrtqx.learning.config import LearnerConfig
 from rrtqx.learning.excitation import ExcitationRule, ProbeState, draw_probe
-from rrtqx.learning.hamiltonian import CriticSolution, RegressionLayout, solve_critic
+from rrtqx.learning.hamiltonian import ESTIMATORS, CriticSolution, RegressionLayout, solve_critic
 from rrtqx.learning.trigger import TriggerConstants
 
 __all__ = ["ConsistentLearner", "MAX_ACTOR_INTERVALS"]
@@ -116,10 +122,19 @@ class ConsistentLearner:
             if not v > 0:
                 raise ParameterError(f"{key}: expected a positive number of seconds; found {v}")
         self.rule = c.extra.get("excitation", ExcitationRule())
+        self.estimator = str(c.extra.get("estimator", "ls"))
+        if self.estimator not in ESTIMATORS:
+            raise ParameterError(f"estimator: expected one of {', '.join(ESTIMATORS)}; found {self.estimator!r}")
         B, K, n, m, q, p, nP = self.B, self.K, self.n, self.m, self.q, self.layout.p, self.layout.nP
         self.Wa0 = np.zeros((B, K, n, m)); self.WaT = np.zeros((B, K, n, m)); self.ca = np.ones(B)
         self.Wd0 = np.zeros((B, K, n, q)); self.WdT = np.zeros((B, K, n, q)); self.cd = np.ones(B)
-        self.G = np.zeros((B, p, p)); self.Hs = np.zeros((B, p, nP)); self.Y = np.zeros((B, nP, nP))
+        # least-squares sums over the regressor extended by the window length (the intercept), and the
+        # instrumental-variable sums (see rrtqx.learning.hamiltonian, "Measurement noise")
+        self.Gi = np.zeros((B, p + 1, p + 1)); self.Hi = np.zeros((B, p + 1, nP)); self.Y = np.zeros((B, nP, nP))
+        self.Zi = np.zeros((B, p + 1, p + 1)); self.Hz = np.zeros((B, p + 1, nP))
+        self.zprev = np.zeros((B, 2, p + 1)); self.zn = np.zeros(B, dtype=np.int64); self.wlen = np.zeros(B)
+        J = JACKKNIFE_BLOCKS
+        self.Gb = np.zeros((B, J, p + 1, p + 1)); self.Hb = np.zeros((B, J, p + 1, nP)); self.Yb = np.zeros((B, J, nP, nP))
         self.rows = np.zeros(B, dtype=np.int64)
         self.wtheta = np.zeros((B, p)); self.wxx = np.zeros(B); self.wxa = np.zeros((B, n))
         self.wcount = np.zeros(B, dtype=np.int64)
@@ -227,6 +242,17 @@ class ConsistentLearner:
         return out
 
     @property
+    def G(self) -> np.ndarray:
+        """``sum c phi phi'`` (B, p, p): the least-squares normal matrix without the intercept (a view)."""
+        p = self.layout.p
+        return self.Gi[:, :p, :p]
+
+    @property
+    def Hs(self) -> np.ndarray:
+        """``sum c phi dphi'`` (B, p, nP) without the intercept (a view)."""
+        return self.Hi[:, :self.layout.p]
+
+    @property
     def buf_count(self) -> np.ndarray:
         """Windows in each game's replay buffer."""
         return self.rows
@@ -289,8 +315,9 @@ class ConsistentLearner:
                   float(self.cfg.T), self.feat.i, self.feat.j, self.feat.feature_scale, int(self.spw))
         state = (self.Wa0, self.WaT, self.ca, self.Wd0, self.WdT, self.cd,
                  self.xhat, self.u_hold, self.d_hat, self.last_event_t, self.events, self.min_iet, self.sum_iet,
-                 self.thr_nonpos, self.wtheta, self.wxx, self.wxa, self.wcount, self.G, self.Hs, self.Y, self.rows,
-                 self.C, self.gap, self.threshold, self.event_mask, self.active, self.target_moved)
+                 self.thr_nonpos, self.wtheta, self.wxx, self.wxa, self.wcount, self.Gi, self.Hi, self.Y, self.rows,
+                 self.C, self.gap, self.threshold, self.event_mask, self.active, self.target_moved,
+                 self.wlen, self.zprev, self.zn, self.Zi, self.Hz, self.Gb, self.Hb, self.Yb)
         return consts, state
 
     def observe(self, x: np.ndarray, u: np.ndarray, d: np.ndarray, h: float | None = None,
@@ -316,7 +343,8 @@ class ConsistentLearner:
     def _close_window(self) -> None:
         """Close every open replay window (a window never straddles two horizons)."""
         flush_windows(self.x_prev, self.feat.i, self.feat.j, self.feat.feature_scale, self.wtheta, self.wxx,
-                      self.wxa, self.wcount, self.G, self.Hs, self.Y, self.rows)
+                      self.wxa, self.wcount, self.Gi, self.Hi, self.Y, self.rows, self.wlen, self.zprev, self.zn,
+                      self.Zi, self.Hz, self.Gb, self.Hb, self.Yb)
 
     def due(self) -> bool:
         """Whether a mid-horizon solve is due (probing, or no critic yet, and ``solve_every`` elapsed)."""
@@ -360,8 +388,10 @@ class ConsistentLearner:
         for bi in range(self.B):
             if not self.active[bi]:
                 continue
-            sol = solve_critic(self.G[bi], self.Hs[bi], self.Y[bi], int(self.rows[bi]), self.layout,
-                               self.M, self.R, c.gamma, self.P_T, c.T, self.nodes)
+            sol = solve_critic(self.Gi[bi], self.Hi[bi], self.Y[bi], int(self.rows[bi]), self.layout,
+                               self.M, self.R, c.gamma, self.P_T, c.T, self.nodes,
+                               iv=(self.Zi[bi], self.Hz[bi]) if self.estimator == "iv" else None,
+                               blocks=(self.Gb[bi], self.Hb[bi], self.Yb[bi]), dt=c.dt)
             self.solves[bi] += 1
             prev = self.solutions[bi]
             if sol.ok or prev is None or not prev.ok:

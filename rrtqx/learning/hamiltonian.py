@@ -78,7 +78,10 @@ from scipy.integrate import solve_ivp
 from rrtqx.learning.basis import QuadraticFeatures
 
 __all__ = ["RegressionLayout", "CriticSolution", "solve_critic", "group_diagnostics", "GROUPS",
-           "RANK_TOL", "IDENTIFIABLE_ERROR"]
+           "RANK_TOL", "IDENTIFIABLE_ERROR", "ESTIMATORS", "jackknife_errors"]
+
+#: The critic's estimators: instrumental variables with the intercept (default), least squares with it.
+ESTIMATORS = ("iv", "ls")
 
 GROUPS = ("P", "K", "L")
 
@@ -87,6 +90,13 @@ GROUPS = ("P", "K", "L")
 RANK_TOL = np.sqrt(1e-13)
 #: Largest predicted relative error at which a group still counts as identified.
 IDENTIFIABLE_ERROR = 0.1
+#: Evaluations of the learned Riccati ODE's right-hand side after which its integration is given up
+#: (a learned map that noise made wild can be so stiff that LSODA crawls; learned maps of exact data
+#: take a few hundred).
+MAX_RHS_CALLS = 20000
+#: With the jackknife's group errors above this, the control gain's own error is jackknifed through
+#: the Riccati ODE (11) (a few more integrations; on exact data the group errors stay below it).
+JACKKNIFE_GAIN_FROM = 1e-3
 #: |P| beyond this multiple of the problem's scale means the learned Riccati ODE escapes.
 ESCAPE_FACTOR = 1e10
 #: The relative residual is computed from the normal equations (``tr Y - 2 tr L'Hs + tr L'GL``), which
@@ -159,11 +169,16 @@ class CriticSolution:
     L: np.ndarray | None = None
     dense: Any = None
     escape_time: float | None = None
+    gain_error_bound: float | None = None
+    dropped: tuple = ()
+    quadrature_bias: float = 0.0
 
     def summary(self) -> dict:
         """JSON-ready diagnostics (no arrays)."""
         return {"solved": self.ok, "reason": self.reason or None, "rows": int(self.rows),
-                "residual": self.residual, "groups": self.groups, "escape_time": self.escape_time}
+                "residual": self.residual, "groups": self.groups, "escape_time": self.escape_time,
+                "gain_error_bound": self.gain_error_bound, "quadrature_bias": self.quadrature_bias,
+                "dropped": list(self.dropped)}
 
 
 def _schur_spectrum(Gs: np.ndarray, idx: np.ndarray, others: np.ndarray) -> np.ndarray:
@@ -179,7 +194,7 @@ def _schur_spectrum(Gs: np.ndarray, idx: np.ndarray, others: np.ndarray) -> np.n
 
 
 def group_diagnostics(Gs: np.ndarray, layout: RegressionLayout, residual: float,
-                      active: np.ndarray | None = None) -> dict:
+                      active: np.ndarray | None = None, jackknife: dict | None = None) -> dict:
     """Rank, condition number, smallest scaled singular value and predicted error of each group.
 
     Parameters
@@ -192,8 +207,12 @@ def group_diagnostics(Gs: np.ndarray, layout: RegressionLayout, residual: float,
         Relative weighted residual of the fit (``rho``).
     active : ndarray of bool, optional
         Columns taking part in the fit (default: the non-empty ones).
+    jackknife : dict, optional
+        Per group, the jackknife's 95 % relative error (:func:`jackknife_errors`); with it the
+        predicted error is that plus the cancellation floor ``RESIDUAL_FLOOR / s``, without it the
+        worst case ``rho / s``.
     """
-    p = layout.p
+    p = Gs.shape[0]  # the layout's columns, and the intercept when the regressor has one
     if active is None:
         active = np.diag(Gs) > 0
     out = {}
@@ -220,7 +239,8 @@ def group_diagnostics(Gs: np.ndarray, layout: RegressionLayout, residual: float,
             entry["reason"] = (f"the regression has rank {rank} of {idx.size} in this group "
                                f"(smallest scaled singular value {smin:.2g} <= {RANK_TOL:.2g})")
         else:
-            err = residual / smin if residual is not None else None
+            jk = (jackknife or {}).get(g)
+            err = (jk + RESIDUAL_FLOOR / smin) if jk is not None else (residual / smin if residual is not None else None)
             entry["predicted_error"] = err
             if err is not None and err > IDENTIFIABLE_ERROR:
                 entry["reason"] = f"predicted relative error {err:.2g} > {IDENTIFIABLE_ERROR:g}"
@@ -242,10 +262,77 @@ def _fit(G: np.ndarray, Hs: np.ndarray, Y: np.ndarray, cols: np.ndarray) -> tupl
         rhs = Hs[cols] / d[:, None]
         sol = V[:, keep] @ ((V[:, keep].T @ rhs) / w[keep, None])
         Lmap[cols] = sol / d[:, None]
+    return Lmap, _relative_residual(G, Hs, Y, Lmap)
+
+
+def _fit_iv(G: np.ndarray, Hs: np.ndarray, Y: np.ndarray, Z: np.ndarray, Hz: np.ndarray,
+            cols: np.ndarray) -> tuple[np.ndarray, float]:
+    """Instrumental-variable map on the columns ``cols``: ``(Z'F) theta = Z' dphi`` (scaled like :func:`_fit`),
+    and its relative residual over the least-squares sums ``G``, ``Hs``, ``Y``."""
+    p, nP = Hs.shape
+    Lmap = np.zeros((p, nP))
+    if cols.size:
+        d = np.sqrt(np.diag(G)[cols])
+        A = Z[np.ix_(cols, cols)] / np.outer(d, d)
+        U, sv, Vt = np.linalg.svd(A)
+        keep = sv > RANK_TOL**2 * max(sv[0], 1e-300)
+        rhs = Hz[cols] / d[:, None]
+        sol = Vt[keep].T @ ((U[:, keep].T @ rhs) / sv[keep, None])
+        Lmap[cols] = sol / d[:, None]
+    return Lmap, _relative_residual(G, Hs, Y, Lmap)
+
+
+def jackknife_errors(blocks, cols: np.ndarray, layout: RegressionLayout, fit) -> dict:
+    """Delete-one-block jackknife of the map: per group, the 95 % relative error of its rows.
+
+    ``blocks`` is ``(Gb, Hb, Yb)``, the least-squares sums of each block of windows (J, ...);
+    ``fit(G, Hs, Y, cols)`` the estimator. With J' non-empty blocks, the map is fitted J' times
+    without one block; the jackknife variance ``(J'-1)/J' sum |theta_(j) - mean|^2`` of a group's rows,
+    times Student's t quantile (97.5 %, J'-1 degrees of freedom), relative to the full fit's rows, is
+    the group's error (Efron and Stein 1981; blocks of consecutive windows keep the noise's
+    correlations inside a block, Kunsch 1989). Empty dict when fewer than 3 blocks hold data.
+    """
+    from scipy.stats import t as student
+
+    Gb, Hb, Yb = blocks
+    full = [a_.sum(axis=0) for a_ in (Gb, Hb, Yb)]
+    used = _usable_blocks(blocks, full, cols)
+    if len(used) < 3:
+        return {}
+    theta, _ = fit(*full, cols)
+    loo = np.array([fit(full[0] - Gb[j], full[1] - Hb[j], full[2] - Yb[j], cols)[0] for j in used])
+    J = len(used)
+    q = float(student.ppf(0.975, J - 1))
+    out = {}
+    for g in GROUPS:
+        idx = layout.group(g)
+        if idx.size == 0:
+            continue
+        dev = loo[:, idx] - loo[:, idx].mean(axis=0)
+        var = (J - 1) / J * float(np.sum(dev**2))
+        scale = float(np.linalg.norm(theta[idx]))
+        out[g] = q * np.sqrt(var) / scale if scale > 0 else None
+    return out
+
+
+def _usable_blocks(blocks, full, cols: np.ndarray) -> list[int]:
+    """Blocks that hold data and whose removal leaves every fitted column some data (a block that holds
+    all of a column's data cannot be left out: the fit without it has nothing to say about that column)."""
+    Gb, _, Yb = blocks
+    dg = np.diag(full[0])[cols]
+    return [j for j in range(Gb.shape[0]) if np.trace(Yb[j]) > 0
+            and np.all(dg - np.diag(Gb[j])[cols] > 1e-12 * np.maximum(dg, 1e-300))]
+
+
+def _relative_residual(G, Hs, Y, Lmap) -> float | None:
+    """``sqrt(sum c |dphi - theta' phi|^2 / sum c |dphi|^2)`` from the sums, floored at ``RESIDUAL_FLOOR``."""
     trY = float(np.trace(Y))
     res2 = trY - 2.0 * float(np.sum(Lmap * Hs)) + float(np.sum(Lmap * (G @ Lmap)))
-    rel = max(float(np.sqrt(max(res2, 0.0) / trY)), RESIDUAL_FLOOR) if trY > 0 else None
-    return Lmap, rel
+    return max(float(np.sqrt(max(res2, 0.0) / trY)), RESIDUAL_FLOOR) if trY > 0 else None
+
+
+class _TooStiff(Exception):
+    """The learned Riccati ODE needed more than ``MAX_RHS_CALLS`` evaluations."""
 
 
 def _unvech(v: np.ndarray, feat: QuadraticFeatures, n: int) -> np.ndarray:
@@ -264,7 +351,12 @@ def _integrate(Lmap: np.ndarray, layout: RegressionLayout, feat: QuadraticFeatur
     Lx, Lu, Ld = Lmap[:nP], Lmap[nP:nP + n * m], Lmap[nP + n * m:]
     scale = float(np.linalg.norm(P_T) + np.linalg.norm(M) * T + 1.0)
 
+    calls = [0]
+
     def rhs(_tau, v):
+        calls[0] += 1
+        if calls[0] > MAX_RHS_CALLS:
+            raise _TooStiff
         Hm = _unvech(Lx @ v, feat, n)
         Gu = (Lu @ v).reshape(n, m)
         Gd = (Ld @ v).reshape(n, q)
@@ -272,11 +364,16 @@ def _integrate(Lmap: np.ndarray, layout: RegressionLayout, feat: QuadraticFeatur
         return F[iu, ju]
 
     def escape(_tau, v):
-        return ESCAPE_FACTOR * scale - np.max(np.abs(v))
+        big = float(np.max(np.abs(v)))
+        return ESCAPE_FACTOR * scale - big if np.isfinite(big) else -1.0
 
     escape.terminal = True
-    sol = solve_ivp(rhs, (0.0, T), P_T[iu, ju], method="LSODA", dense_output=True, events=escape,
-                    rtol=1e-9, atol=1e-12 * scale)
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):
+            sol = solve_ivp(rhs, (0.0, T), P_T[iu, ju], method="LSODA", dense_output=True, events=escape,
+                            rtol=1e-9, atol=1e-12 * scale)
+    except (ValueError, _TooStiff):  # a non-finite P met the event's root finder, or the learned ODE is so
+        return None, None, None, None, None  # stiff that LSODA crawls: either way (11) is not integrated
     if sol.status == 1 or (sol.status == 0 and sol.t[-1] < T * (1 - 1e-12)):
         tau = float(sol.t_events[0][0]) if sol.t_events and len(sol.t_events[0]) else float(sol.t[-1])
         return None, None, None, None, T - tau
@@ -293,13 +390,15 @@ def _integrate(Lmap: np.ndarray, layout: RegressionLayout, feat: QuadraticFeatur
 
 
 def solve_critic(G: np.ndarray, Hs: np.ndarray, Y: np.ndarray, rows: int, layout: RegressionLayout,
-                 M, R, gamma: float, P_T, T: float, nodes: np.ndarray) -> CriticSolution:
+                 M, R, gamma: float, P_T, T: float, nodes: np.ndarray, iv=None, blocks=None,
+                 dt: float | None = None) -> CriticSolution:
     """Learn the Hamiltonian map from the normal equations and integrate the learned game (11).
 
     Parameters
     ----------
     G, Hs, Y : ndarray
-        ``sum c phi phi'`` (p, p), ``sum c phi dphi'`` (p, nP), ``sum c dphi dphi'`` (nP, nP).
+        ``sum c phi phi'`` (p, p), ``sum c phi dphi'`` (p, nP), ``sum c dphi dphi'`` (nP, nP); with
+        ``p + 1`` rows, the last column of the regressor is the window length (the intercept).
     rows : int
         Number of windows behind them.
     layout : RegressionLayout
@@ -308,54 +407,72 @@ def solve_critic(G: np.ndarray, Hs: np.ndarray, Y: np.ndarray, rows: int, layout
         The user's cost (3).
     nodes : ndarray
         Times at which to tabulate P, K, L.
+    iv : (Z, Hz), optional
+        The instrumental-variable sums ``sum c z phi'`` and ``sum c z dphi'`` (same shapes as G and Hs):
+        the map is their solution; None: least squares (with the intercept, when G has it).
+    blocks : (Gb, Hb, Yb), optional
+        The least-squares sums per block of windows: the predicted errors come from their jackknife
+        (:func:`jackknife_errors`), which sees the measurement noise; without them, ``rho / s``.
+    dt : float, optional
+        The sampling step: each group's predicted error then also carries the quadrature's bias
+        bound :func:`quadrature_bias` (which no residual shows).
 
     Returns
     -------
     CriticSolution
     """
-    G = np.asarray(G, float)
-    Hs = np.asarray(Hs, float)
-    Y = np.asarray(Y, float)
+    G, Hs, Y = (np.asarray(a_, float) for a_ in (G, Hs, Y))
     out = CriticSolution(ok=False, rows=int(rows), nodes=nodes)
     if rows == 0:
         out.reason = "the replay buffer is empty"
         return out
-    if not (np.all(np.isfinite(G)) and np.all(np.isfinite(Hs)) and np.all(np.isfinite(Y))):
+    arrays = (G, Hs, Y) + (tuple(np.asarray(a_, float) for a_ in iv) if iv is not None else ())
+    if not all(np.all(np.isfinite(a_)) for a_ in arrays):
         out.reason = "the replay buffer holds non-finite data"
         return out
+    fit = _fit if iv is None else (lambda G_, H_, Y_, c_: _fit_iv(G_, H_, Y_, arrays[3], arrays[4], c_))
+    pe = G.shape[0]
     diag = np.diag(G).copy()
     nonempty = diag > 1e-300 * max(1.0, float(np.max(diag)))
-    cols = np.arange(layout.p)[nonempty]
-    _, rel = _fit(G, Hs, Y, cols)
+    cols = np.arange(pe)[nonempty]
+    _, rel = fit(G, Hs, Y, cols)
     d = np.where(nonempty, np.sqrt(np.where(nonempty, diag, 1.0)), 1.0)
     Gs = np.where(np.outer(nonempty, nonempty), G / np.outer(d, d), 0.0)
-    groups = group_diagnostics(Gs, layout, rel, active=nonempty)
-    if not groups["L"]["identifiable"] and layout.q > 0:
+    jk = jackknife_errors(blocks, cols, layout, fit) if blocks is not None else None
+    groups = group_diagnostics(Gs, layout, rel, active=nonempty, jackknife=jk)
+    structural = groups["L"]["rank"] < groups["L"]["columns"] or not groups["L"]["columns"] \
+        or "zero" in groups["L"]["reason"]
+    if not groups["L"]["identifiable"] and layout.q > 0 and (structural or jk is None):
         Lidx = layout.group("L")
-        if not np.any(nonempty[Lidx]):
-            groups["L"]["reason"] = "the measured disturbance is zero: the data carry nothing of how d enters (1)"
-        else:
-            groups["L"]["reason"] = ("the measured disturbance does not vary independently of the state: "
-                                     + groups["L"]["reason"])
+        groups["L"]["reason"] = _disturbance_reason(groups["L"]["reason"], nonempty[Lidx], Gs[np.ix_(Lidx, Lidx)],
+                                                    layout)
         cols = np.setdiff1d(cols, Lidx)
-        _, rel = _fit(G, Hs, Y, cols)
+        out.dropped = ("L",)
+        _, rel = fit(G, Hs, Y, cols)
         Gs2 = Gs.copy()
         Gs2[:, Lidx] = 0.0
         Gs2[Lidx, :] = 0.0
         keep_L = groups["L"]
-        groups = group_diagnostics(Gs2, layout, rel, active=np.isin(np.arange(layout.p), cols))
+        if jk is not None:
+            jk = jackknife_errors(blocks, cols, layout, fit)
+        groups = group_diagnostics(Gs2, layout, rel, active=np.isin(np.arange(pe), cols), jackknife=jk)
         groups["L"] = keep_L
     out.groups, out.residual = groups, rel
-    missing = [g for g in ("P", "K") if not groups[g]["identifiable"]]
+    noisy = jk is not None  # the predicted errors see the noise: the gain's own error decides
+    missing = [g for g in ("P", "K") if not groups[g]["identifiable"]
+               and (not noisy or groups[g]["rank"] < groups[g]["columns"] or groups[g]["predicted_error"] is None
+                    or groups[g]["predicted_error"] > 1.0)]
     if missing:
         what = {"P": "the state has not explored every quadratic direction (P)",
                 "K": "the applied input has not varied independently of the state (K)"}
         out.reason = "; ".join(f"{what[g]}: {groups[g]['reason']}" for g in missing)
         return out
-    Lmap, _ = _fit(G, Hs, Y, cols)
+    Lmap, _ = fit(G, Hs, Y, cols)
+    Lmap = Lmap[:layout.p]  # the intercept's row absorbed the noise's offset; the game does not use it
     feat = QuadraticFeatures(layout.n, "features")
-    P, K, L, dense, esc = _integrate(Lmap, layout, feat, np.asarray(M, float), np.asarray(R, float),
-                                     float(gamma) ** 2, np.asarray(P_T, float), float(T), nodes)
+    args = (layout, feat, np.asarray(M, float), np.asarray(R, float), float(gamma) ** 2, np.asarray(P_T, float),
+            float(T), nodes)
+    P, K, L, dense, esc = _integrate(Lmap, *args)
     out.Lmap = Lmap
     if P is None:
         out.escape_time = esc
@@ -363,5 +480,101 @@ def solve_critic(G: np.ndarray, Hs: np.ndarray, Y: np.ndarray, rows: int, layout
                       f"saddle point on [0, {T:g}] at gamma = {gamma:g}" if esc is not None
                       else "the learned game Riccati ODE (11) could not be integrated")
         return out
+    bias = quadrature_bias(Lmap, layout, K, dt) if (dt is not None and noisy) else 0.0
+    out.quadrature_bias = bias
+    group_bound = max(groups[g]["predicted_error"] for g in ("P", "K"))
+    bound = group_bound + bias
+    if noisy and group_bound > JACKKNIFE_GAIN_FROM:
+        bound = _jackknife_gain(blocks, cols, layout, fit, K, args) + bias
+    out.gain_error_bound = float(bound)
+    if bound > IDENTIFIABLE_ERROR:
+        out.reason = (f"the learned control gain's predicted relative error {bound:.2g} > {IDENTIFIABLE_ERROR:g} "
+                      f"(jackknife over blocks of windows, with the quadrature's bias): the data are too noisy or "
+                      f"too few for this gain")
+        return out
     out.ok, out.P, out.K, out.L, out.dense = True, P, K, L, dense
     return out
+
+
+def _jackknife_gain(blocks, cols, layout, fit, K, args) -> float:
+    """The control gain's 95 % relative error over the horizon, by the delete-one-block jackknife.
+
+    Each block's leave-one-out map goes through the learned Riccati ODE (11) like the full one; a
+    leave-one-out map whose ODE escapes makes the error infinite (the data do not pin the game down).
+    """
+    from scipy.stats import t as student
+
+    Gb, Hb, Yb = blocks
+    full = [a_.sum(axis=0) for a_ in (Gb, Hb, Yb)]
+    used = _usable_blocks(blocks, full, cols)
+    if len(used) < 3:
+        return float("inf")
+    Ks = []
+    for j in used:
+        Lj, _ = fit(full[0] - Gb[j], full[1] - Hb[j], full[2] - Yb[j], cols)
+        Kj = _integrate(Lj[:layout.p], *args)[1]
+        if Kj is None:
+            return float("inf")
+        Ks.append(Kj)
+    Ks = np.array(Ks)
+    J = len(used)
+    dev = Ks - Ks.mean(axis=0)
+    var = (J - 1) / J * np.sum(dev**2, axis=0)  # (nodes, m, n)
+    spread = float(np.max(np.sqrt(np.sum(var, axis=(1, 2)))))
+    scale = float(np.max(np.linalg.norm(K, axis=(1, 2))))
+    return float(student.ppf(0.975, J - 1)) * spread / scale if scale > 0 else float("inf")
+
+
+def quadrature_bias(Lmap: np.ndarray, layout: RegressionLayout, K: np.ndarray, dt: float) -> float:
+    """A bound of the relative bias the sample-mean quadrature leaves in the map: ``(omega dt)^2 / 4``.
+
+    A window's integrals use each step's mean state, which is exact to ``O((omega dt)^2)`` for a state
+    moving at ``omega`` rad/s; the fit then absorbs the misfit (the residual does not show it: with
+    one-step windows a slightly different A fits exactly). ``omega`` is read from the learned map, not
+    from the plant: the spectral radius of the learned open loop ``A_hat`` and of the learned closed loops
+    ``A_hat - B_hat K(t)`` at the nodes (``A_hat`` and ``B_hat`` are the rows ``H(e_i e_i')[i]`` and
+    ``G_u(e_i e_i')[i]``). The constant 1/4 covers the measured biases (critic gain errors 5.3e-6 and
+    6.7e-6 at dt = 0.01 on rover-di-game and paper-vi-b-game, against bounds 3.2e-5 and 1.3e-5).
+    """
+    n, m, nP = layout.n, layout.m, layout.nP
+    feat = QuadraticFeatures(n, "features")
+    A, Bm = np.zeros((n, n)), np.zeros((n, m))
+    for a in range(nP):
+        i, j = int(feat.i[a]), int(feat.j[a])
+        if i != j:
+            continue
+        e = np.zeros(nP)
+        e[a] = 1.0
+        H = _unvech(Lmap[:nP] @ e, feat, n)
+        A[i] = H[i]
+        A[i, i] = 0.5 * H[i, i]
+        Bm[i] = (Lmap[nP:nP + n * m] @ e).reshape(n, m)[i]
+    scale = feat.feature_scale[[a for a in range(nP) if feat.i[a] == feat.j[a]]]
+    A /= scale[:, None] if np.all(scale > 0) else 1.0
+    Bm /= scale[:, None] if np.all(scale > 0) else 1.0
+    loops = [A] + [A - Bm @ K[k] for k in range(0, K.shape[0], max(1, K.shape[0] // 10))]
+    omega = max(float(np.max(np.abs(np.linalg.eigvals(Lp)))) for Lp in loops)
+    return (omega * dt) ** 2 / 4.0
+
+
+def _disturbance_reason(reason: str, present: np.ndarray, GL: np.ndarray, layout: RegressionLayout) -> str:
+    """Why the disturbance gain is not identifiable, naming collinear disturbance channels when that is why.
+
+    ``GL`` is the scaled normal matrix of the ``x (x) d`` columns (row-major: column ``i q + j`` is
+    ``x_i d_j``). Two channels are collinear when, for every state component, their columns are
+    (numerically) parallel: one disturbance signal drives both, and only their sum is seen.
+    """
+    if not np.any(present):
+        return "the measured disturbance is zero: the data carry nothing of how d enters (1)"
+    n, q = layout.n, layout.q
+    pairs = []
+    for j in range(q):
+        for k in range(j + 1, q):
+            cos = [abs(GL[i * q + j, i * q + k]) / np.sqrt(max(GL[i * q + j, i * q + j] * GL[i * q + k, i * q + k],
+                                                                 1e-300)) for i in range(n)]
+            if min(cos) > 1.0 - 1e-9:
+                pairs.append(f"d{j + 1} and d{k + 1}")
+    if pairs:
+        return (f"the disturbance channels {', '.join(pairs)} are collinear (one signal drives them): only their "
+                f"combined effect is seen, so how each enters (1) cannot be told apart: " + reason)
+    return "the measured disturbance does not vary independently of the state: " + reason

@@ -26,7 +26,9 @@ from rrtqx._jit import cached_njit
 from rrtqx.learning import _consistent_kernel, _kernels, _trigger_kernel
 from rrtqx.learning._consistent_kernel import consistent_observe, probe_into
 from rrtqx.learning._kernels import paper_observe
+from rrtqx.sim import sensing
 from rrtqx.sim.plant import LinearPlant
+from rrtqx.sim.sensing import Imperfections
 from rrtqx.timegrid import step_lengths
 
 __all__ = ["run_paper_episode", "run_consistent_horizon", "divergence_bounds", "DIVERGENCE_FACTOR"]
@@ -202,27 +204,36 @@ def run_paper_episode(learner, plant: LinearPlant, x0: np.ndarray, D: np.ndarray
     return {"x": x, "X": X, "U": U, "gap": gap, "threshold": thr, "events": ev, "diverged_at": div}
 
 
-@cached_njit(deps=(_consistent_kernel, _trigger_kernel))
+@cached_njit(deps=(_consistent_kernel, _trigger_kernel, sensing))
 def _consistent_chunk(Ad, Bd, Fd, AdL, BdL, FdL, dt, x, D, ts, hs, close_last, bound, diverged_at, amp, omega,
-                      phase, c, s, X_hist, U_hist, gap_hist, thr_hist, ev_hist, keep):
+                      phase, c, s, X_hist, U_hist, gap_hist, thr_hist, ev_hist, keep,
+                      xm_prev, noise, line, head, u_max, sat, Ac, Bc, Fc, drag, mask):
     B, n = x.shape
     m = Bd.shape[1]
     u_hold = s[7]
     active = s[26]
+    u_cmd = np.empty((B, m))
     u = np.empty((B, m))
-    x_prev = x.copy()
     xn = x.copy()
+    xm = np.empty((B, n))
     steps = ts.shape[0] - 1
     for kk in range(steps):
         t = ts[kk]
         h = hs[kk]
-        probe_into(u, u_hold, amp, omega, phase, t)
+        probe_into(u_cmd, u_hold, amp, omega, phase, t)
+        sensing._apply(u_cmd, u, line, head, u_max, sat)
         dk = D[kk]
         short = h != dt
         for bi in range(B):
             if not active[bi]:
                 continue
-            if short:
+            if drag > 0.0:
+                sensing.drag_step(Ac, Bc, Fc, drag, mask, x[bi], u[bi], dk[bi], h, sensing.DRAG_SUBSTEPS, xn[bi])
+                big = False
+                for i in range(n):
+                    if not (abs(xn[bi, i]) <= bound[bi]):
+                        big = True
+            elif short:
                 big = _plant_step(AdL, BdL, FdL, x, u, dk, bi, xn, bound[bi])
             else:
                 big = _plant_step(Ad, Bd, Fd, x, u, dk, bi, xn, bound[bi])
@@ -231,23 +242,27 @@ def _consistent_chunk(Ad, Bd, Fd, AdL, BdL, FdL, dt, x, D, ts, hs, close_last, b
                 diverged_at[bi] = t + h
                 for i in range(n):
                     xn[bi, i] = x[bi, i]
+        for bi in range(B):
+            for i in range(n):
+                xm[bi, i] = xn[bi, i] + noise[kk, bi, i]
         close = close_last and kk == steps - 1
-        consistent_observe(ts[kk + 1], h, close, xn, u, dk, x_prev,
+        consistent_observe(ts[kk + 1], h, close, xm, u, dk, xm_prev,
                            c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12], c[13],
                            c[14], c[15],
                            s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12], s[13],
                            s[14], s[15], s[16], s[17], s[18], s[19], s[20], s[21], s[22], s[23], s[24], s[25], s[26],
-                           s[27])
+                           s[27], s[28], s[29], s[30], s[31], s[32], s[33], s[34], s[35])
         if keep:
             _keep(kk, xn, u, s[23], s[24], s[25], X_hist, U_hist, gap_hist, thr_hist, ev_hist)
-        x_prev[:, :] = xn
+        xm_prev[:, :] = xm
         x[:, :] = xn
     return x
 
 
 def run_consistent_horizon(learner, plant: LinearPlant, x0: np.ndarray, D: np.ndarray, t0: float = 0.0,
                            probe: bool = True, keep_history: bool = True, snapshot=None, stride: int = 0,
-                           bounds: np.ndarray | None = None, diverged_at: np.ndarray | None = None):
+                           bounds: np.ndarray | None = None, diverged_at: np.ndarray | None = None,
+                           imperfections=None):
     """Run one horizon (from ``reset`` to T) of a batch of games with the consistent learner.
 
     The compiled loop stops at the learner's mid-horizon checkpoints (critic solves while it
@@ -277,6 +292,9 @@ def run_consistent_horizon(learner, plant: LinearPlant, x0: np.ndarray, D: np.nd
         Divergence bounds (default :func:`divergence_bounds` of ``x0``).
     diverged_at : ndarray (B,), optional
         Filled with the time of divergence (NaN where none).
+    imperfections : rrtqx.sim.sensing.Imperfections, optional
+        Measurement noise, input limits and delay, drag (default none: exact measurements of (1)).
+        The plant runs on the true state ``x``; the learner sees ``x + v`` and the applied input.
 
     Returns
     -------
@@ -286,7 +304,9 @@ def run_consistent_horizon(learner, plant: LinearPlant, x0: np.ndarray, D: np.nd
     """
     cfg = learner.cfg
     x0 = np.ascontiguousarray(x0, dtype=float).reshape(learner.B, learner.n)
-    learner.reset(x0.copy(), t0, probe=probe)
+    imp = imperfections if imperfections is not None else Imperfections.none(plant, learner.B)
+    xm = np.ascontiguousarray(imp.measure(x0))
+    learner.reset(xm.copy(), t0, probe=probe)
     tt = cfg.sample_times(t0)
     hs = step_lengths(cfg.T, cfg.dt, t0)
     steps = hs.size
@@ -311,10 +331,10 @@ def run_consistent_horizon(learner, plant: LinearPlant, x0: np.ndarray, D: np.nd
         x = _consistent_chunk(plant.Ad, plant.Bd, plant.Fd, AdL, BdL, FdL, cfg.dt, x, D[k:k + nk],
                               tt[k:k + nk + 1], hs[k:k + nk], k + nk == steps, bounds, div, learner.amp, learner.omega,
                               learner.phase, c, s, X[k:k + nk + 1], U[k:k + nk], gap[k:k + nk], thr[k:k + nk],
-                              ev[k:k + nk], keep_history)
+                              ev[k:k + nk], keep_history, xm, *imp.chunk_args(nk))
         k += nk
         learner.t = float(tt[k])
-        learner.x_prev = x.copy()
+        learner.x_prev = xm.copy()
         if k < steps:
             learner.checkpoint()
         if snapshot is not None and stride > 0 and k % stride == 0:

@@ -37,6 +37,7 @@ from rrtqx.errors import ParameterError
 from rrtqx.learning.config import LearnerConfig
 from rrtqx.learning.excitation import ExcitationRule
 from rrtqx.sim.plant import LinearPlant
+from rrtqx.sim.sensing import Imperfections
 from rrtqx.scenario import Scenario
 from rrtqx.timegrid import step_lengths
 
@@ -137,6 +138,9 @@ class GameRun:
     actor_snapshots : list of (float, ndarray)
         The control actor's gain on ``actor_gain_times[::10]``, 20 times a horizon and at its end, with
         the learning time since the run began (compiled runs).
+    imperfections : dict
+        What the sensing, actuation and plant were (:meth:`rrtqx.sim.sensing.Imperfections.summary`),
+        with the share of samples at which an input saturated.
     status : {"ok", "diverged"}
     failure : str or None
         One line saying what went wrong ("diverged in episode 3 at t = 2.1 s: |x| > 1e+06").
@@ -176,6 +180,7 @@ class GameRun:
     failure: str | None = None
     wall_time_s: float = 0.0
     learner_obj: Any = None
+    imperfections: dict = field(default_factory=dict)
 
 
 class _History:
@@ -252,7 +257,7 @@ class _GainRecorder:
 
 
 def _run_compiled(kind, lrn, plant, x, Dk, tt, probe, hist: _History | None, stride: int,
-                  record: _GainRecorder | None = None):
+                  record: _GainRecorder | None = None, imperfections=None):
     """One horizon in the compiled closed loop; returns (final x, divergence time or None)."""
 
     def snap(t: float) -> None:
@@ -276,7 +281,8 @@ def _run_compiled(kind, lrn, plant, x, Dk, tt, probe, hist: _History | None, str
         from rrtqx.sim.closed_loop import run_consistent_horizon
 
         out = run_consistent_horizon(lrn, plant, x, Dk, t0=float(tt[0]), probe=probe,
-                                     keep_history=hist is not None, snapshot=snap, stride=stride)
+                                     keep_history=hist is not None, snapshot=snap, stride=stride,
+                                     imperfections=imperfections)
         xf = out["x"]
         div = None if np.isnan(out["diverged_at"][0]) else float(out["diverged_at"][0])
     if hist is not None:
@@ -323,10 +329,14 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
         raise ParameterError(f"protocol: expected one of {', '.join(PROTOCOLS)}; found {protocol!r}")
     t_start = time.perf_counter()
     ss = np.random.SeedSequence(seed)
-    rng_learn, rng_dist = (np.random.default_rng(s) for s in ss.spawn(2))
+    rng_learn, rng_dist, rng_noise = (np.random.default_rng(s) for s in ss.spawn(3))
     cfg = learner_config(scenario, episodes=int(episodes), **options)
     p = scenario.problem
     plant = LinearPlant(p.A, p.B, p.F, cfg.dt)
+    imp = Imperfections(scenario, plant, 1, rng_noise)
+    if not imp.exact and learner != "consistent":
+        raise ParameterError(f"learner: noisy sensing, input limits, delay and drag ([sensing], [actuation], [plant]) "
+                             f"are simulated with the consistent learner; found learner {learner!r}")
     lrn = make_learner(learner, cfg, batch=1, rng=rng_learn)
     dist = Disturbance.from_spec(scenario.disturbance, p.q, 1, rng_dist)
     tt = cfg.sample_times()
@@ -351,7 +361,7 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
         probe = not (protocol == "episodes" and last and episodes > 1)
         if learner == "consistent" or compiled:
             record.start(ep)
-            x_new, div = _run_compiled(learner, lrn, plant, x, Dk, tt, probe, hist, stride, record)
+            x_new, div = _run_compiled(learner, lrn, plant, x, Dk, tt, probe, hist, stride, record, imp)
         else:
             lrn.reset(x.copy(), 0.0)
             x_new, div = _run_python(lrn, plant, x, lambda tk: Dk[int(round(tk / cfg.dt))], tt,
@@ -389,4 +399,4 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
                    actor_snapshots=record.rows if record is not None else [],
                    buffer_rank=rank,
                    buffer_size=size, status=status, failure=failure, wall_time_s=time.perf_counter() - t_start,
-                   learner_obj=lrn)
+                   learner_obj=lrn, imperfections=imp.summary())

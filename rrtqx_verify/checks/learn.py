@@ -39,6 +39,9 @@ class Thresholds:
     max_gain_error: float = 0.10
     max_integrated_error: float = 0.05
     max_disturbance_error: float = 0.20
+    #: Events per sample above which a run is not called intermittent (the trigger (41) then updates the
+    #: control at a large share of the samples, which is sampled-data control, not event-triggered).
+    max_event_rate: float = 0.20
 
 
 def _run_record(run: GameRun, scenario: Scenario, learner: str, protocol: str) -> dict[str, Any]:
@@ -54,6 +57,9 @@ def _run_record(run: GameRun, scenario: Scenario, learner: str, protocol: str) -
         "threshold_nonpositive_samples": run.threshold_nonpositive[-1],
         "threshold_nonpositive_per_episode": run.threshold_nonpositive,
         "samples_per_episode": int(run.t.size - 1),
+        "event_rate": run.events[-1] / max(int(run.t.size - 1), 1),
+        "event_rate_per_episode": [e / max(int(run.t.size - 1), 1) for e in run.events],
+        "imperfections": run.imperfections,
         "dwell": float(run.learner_obj.cfg.dwell),
         "cost": run.costs[-1] if ok else None, "costs_per_episode": run.costs,
         "time_basis": basis_spec, "buffer_rank": run.buffer_rank, "buffer_size": run.buffer_size,
@@ -94,34 +100,51 @@ def _verdict(out: dict[str, Any], th: Thresholds) -> dict[str, Any]:
     crit = out.get("critic")
     if crit is not None and not crit["solved"]:
         fails.append(f"the critic is not solved: {crit['reason']}")
-    if out.get("identifiable", {}).get("L") is False:
+    if out.get("identifiable", {}).get("L") is False and "L" in (crit or {}).get("dropped", ["L"]):
         fails.append("the disturbance gain is not identifiable from the data: " + crit["groups"]["L"]["reason"])
+    rate = out.get("event_rate")
+    intermittent = rate is None or rate <= th.max_event_rate
     if not fails:
         for key, lim in (("gain_error", th.max_gain_error), ("gain_error_integrated", th.max_integrated_error),
                          ("disturbance_gain_error", th.max_disturbance_error)):
             v = out.get(key)
             if v is not None and v > lim:
                 fails.append(f"{key} {v:.3g} > {lim:g}")
-    res = {"converged": not fails, "failures": fails, "thresholds": asdict(th)}
+    res = {"converged": not fails, "failures": fails, "thresholds": asdict(th), "intermittent": intermittent}
     per = out.get("gain_error_per_horizon")
     if per is not None:
         hits = [i + 1 for i, v in enumerate(per) if v <= th.max_gain_error]
         res["first_horizon_within_gain_threshold"] = hits[0] if hits else None
     snaps = out.get("gain_error_snapshots")
     if snaps is not None:
-        hit = [t for t, v in snaps if v <= th.max_gain_error]
-        res["time_within_gain_threshold"] = hit[0] if hit else None
+        res["time_within_gain_threshold"] = settling_time(snaps, th.max_gain_error)
     return res
+
+
+def settling_time(snapshots: list, threshold: float) -> float | None:
+    """The learning time after which the gain error stays at or below ``threshold`` (the first snapshot
+    of the last run of snapshots within it), None when the last snapshot is above it."""
+    t_in = None
+    for t, v in snapshots:
+        if v is None or v > threshold:
+            t_in = None
+        elif t_in is None:
+            t_in = t
+    return t_in
 
 
 def verdict_line(out: dict[str, Any]) -> str:
     """One line saying whether the learner learned the saddle point, and if not, why."""
     head = f"{out['learner']} learner on {out['scenario']} ({out['protocol']}, {out['episodes']} horizon(s))"
     v = out["verdict"]
+    rate = out.get("event_rate")
+    tail = "" if v.get("intermittent", True) else (
+        f"; not intermittent: events at {rate:.1%} of the samples (> {v['thresholds']['max_event_rate']:.0%})")
     if v["converged"]:
+        dist = out["disturbance_gain_error"]
         return (f"{head}: learned the saddle point (gain error {out['gain_error']:.3g}, integrated "
-                f"{out['gain_error_integrated']:.3g}, disturbance {out['disturbance_gain_error']:.3g})")
-    return f"{head}: did not learn the saddle point: " + "; ".join(v["failures"])
+                f"{out['gain_error_integrated']:.3g}, disturbance {'-' if dist is None else f'{dist:.3g}'}){tail}")
+    return f"{head}: did not learn the saddle point: " + "; ".join(v["failures"]) + tail
 
 
 def learn_summary(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed: int = 0,

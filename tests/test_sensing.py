@@ -1,0 +1,147 @@
+"""Imperfect sensing and actuation, the drag plant, and what the critic says about noisy data."""
+
+from __future__ import annotations
+
+import math
+import pathlib
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from rrtqx.errors import ParameterError, ScenarioError
+from rrtqx.learning.hamiltonian import _disturbance_reason, RegressionLayout
+from rrtqx.scenario import load_scenario
+from rrtqx.sim.game import run_game
+from rrtqx.sim.sensing import DRAG_SUBSTEPS, Imperfections, MeasurementNoise, drag_step
+from rrtqx_verify.checks.learn import learn_summary, settling_time
+
+PRESET = pathlib.Path(__file__).resolve().parents[1] / "rrtqx" / "presets" / "rover-di-game.toml"
+
+
+def _scenario(tmp_path, extra: str, name: str = "s"):
+    p = tmp_path / f"{name}.toml"
+    p.write_text(PRESET.read_text() + "\n" + extra)
+    return load_scenario(p)
+
+
+@pytest.mark.parametrize("extra, key", [
+    ("[sensing]\nnoise_std = -0.1\n", "sensing.noise_std"),
+    ("[sensing]\nnoise_std = [0.1, 0.2]\n", "sensing.noise_std"),
+    ("[sensing]\nnoise_bandwidth = 0\n", "sensing.noise_bandwidth"),
+    ("[actuation]\nu_max = 0\n", "actuation.u_max"),
+    ("[actuation]\ndelay_steps = -1\n", "actuation.delay_steps"),
+    ("[actuation]\ndelay_steps = 1.5\n", "actuation.delay_steps"),
+    ("[plant]\ndrag = -1\n", "plant.drag"),
+    ("[plant]\ndrag = 0.1\ndrag_states = [4]\n", "plant.drag_states"),
+    ("[plant]\ndrag_states = [1, 1]\n", "plant.drag_states"),
+    ("[sensing]\nnoise = 0.1\n", "sensing.noise"),
+])
+def test_bad_tables_name_the_key(tmp_path, extra, key):
+    with pytest.raises(ScenarioError) as e:
+        _scenario(tmp_path, extra)
+    assert f"scenario.{key}:" in str(e.value) and "\n" not in str(e.value)
+
+
+def test_the_tables_parse(tmp_path):
+    sc = _scenario(tmp_path, "[sensing]\nnoise_std = [0.1, 0.1, 0.0, 0.0]\nnoise_bandwidth = 5.0\n"
+                             "[actuation]\nu_max = 2.0\ndelay_steps = 3\n[plant]\ndrag = 0.2\n")
+    assert not sc.sensing.exact and sc.sensing.noise_bandwidth == 5.0
+    assert sc.actuation.u_max == 2.0 and sc.actuation.delay_steps == 3
+    assert sc.plant.drag_states == (2, 3)  # the second half of the state: the velocities
+
+
+def test_delay_then_saturation():
+    sc = load_scenario("rover-di-game")
+    import dataclasses
+
+    from rrtqx.scenario import ActuationSpec
+    from rrtqx.sim.plant import LinearPlant
+
+    sc = dataclasses.replace(sc, actuation=ActuationSpec(u_max=1.0, delay_steps=2))
+    p = sc.problem
+    imp = Imperfections(sc, LinearPlant(p.A, p.B, p.F, 1e-3), 1, np.random.default_rng(0))
+    cmds = [np.array([[0.5, -3.0]]), np.array([[2.0, 0.1]]), np.array([[0.2, 0.3]]), np.array([[0.0, 0.0]])]
+    out = [imp.apply(u) for u in cmds]
+    assert np.array_equal(out[0], [[0.0, 0.0]]) and np.array_equal(out[1], [[0.0, 0.0]])
+    assert np.array_equal(out[2], [[0.5, -1.0]]) and np.array_equal(out[3], [[1.0, 0.1]])
+    assert imp.saturated_share == 0.5
+
+
+def test_noise_keeps_its_std_white_and_coloured():
+    from rrtqx.scenario import SensingSpec
+
+    for fc in (None, 2.0):
+        v = MeasurementNoise(SensingSpec(noise_std=[0.1, 0.0, 0.3], noise_bandwidth=fc), 3, 1, 1e-3,
+                             np.random.default_rng(1)).draw(400_000)[:, 0]
+        assert np.allclose(v.std(axis=0), [0.1, 0.0, 0.3], rtol=0.05, atol=1e-12)
+        lag = np.corrcoef(v[1:, 0], v[:-1, 0])[0, 1]
+        assert (abs(lag) < 0.01) if fc is None else (lag > 0.9)
+
+
+def test_drag_step_matches_an_ode_solver():
+    rng = np.random.default_rng(3)
+    A, B, F = rng.normal(size=(4, 4)) * 0.5, rng.normal(size=(4, 2)), rng.normal(size=(4, 1))
+    mask = np.array([False, False, True, True])
+    x, u, d = rng.normal(size=4), rng.normal(size=2), rng.normal(size=1)
+
+    def f(_t, z):
+        return A @ z + B @ u + F @ d - 0.7 * np.where(mask, np.abs(z) * z, 0.0)
+
+    ref = solve_ivp(f, (0.0, 0.01), x, rtol=1e-12, atol=1e-14).y[:, -1]
+    out = np.empty(4)
+    drag_step(A, B, F, 0.7, mask, x, u, d, 0.01, DRAG_SUBSTEPS, out)
+    assert np.allclose(out, ref, rtol=0, atol=1e-11)
+    drag_step(A, B, F, 0.0, mask, x, u, d, 0.01, DRAG_SUBSTEPS, out)  # no drag: the linear plant
+    assert not np.allclose(out, ref, atol=1e-6)
+
+
+def test_exact_tables_change_nothing(tmp_path):
+    a = run_game(load_scenario("rover-di-game"), "consistent", 2, seed=4)
+    b = run_game(_scenario(tmp_path, "[sensing]\nnoise_std = 0.0\n[actuation]\ndelay_steps = 0\n"), "consistent", 2,
+                 seed=4)
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.K_actor, b.K_actor) and a.costs == b.costs
+
+
+def test_the_plant_gets_the_saturated_input_and_the_learner_sees_it(tmp_path):
+    run = run_game(_scenario(tmp_path, "[actuation]\nu_max = 1.5\ndelay_steps = 2\n"), "consistent", 2, seed=0)
+    assert np.max(np.abs(run.u)) <= 1.5 + 1e-12
+    assert run.imperfections["saturated_share"] > 0.01 and run.imperfections["delay_steps"] == 2
+
+
+def test_the_paper_learner_refuses_imperfect_data(tmp_path):
+    with pytest.raises(ParameterError, match="consistent learner"):
+        run_game(_scenario(tmp_path, "[sensing]\nnoise_std = 0.01\n"), "paper", 1)
+
+
+@pytest.mark.slow
+def test_small_noise_is_learned_and_the_bound_covers_the_error(tmp_path):
+    """0.002 (about 0.1 % of the state's RMS): the critic converges, its gain bound covers its true error,
+    and the error is the noise's (far above the exact-data error), so the bound is not covering by luck
+    of a noiseless run."""
+    sc = _scenario(tmp_path, "[sensing]\nnoise_std = 0.002\n")
+    out = learn_summary(sc, "consistent", 8, seed=0)
+    c = out["critic"]
+    assert out["verdict"]["converged"], out["verdict"]
+    assert out["critic_gain_error"] <= c["gain_error_bound"] <= 0.1
+    assert out["critic_gain_error"] > 1e-4  # the noise shows: it is not the exact-data error (~5e-8)
+    assert out["imperfections"]["noise_std"] == 0.002
+    assert 0.0 < out["event_rate"] < 1.0
+
+
+def test_collinear_disturbance_channels_are_named():
+    lay = RegressionLayout(2, 1, 2)
+    GL = np.ones((4, 4))  # x_i d_1 and x_i d_2 parallel for every i: one signal drives both channels
+    msg = _disturbance_reason("r", np.ones(4, dtype=bool), GL, lay)
+    assert "d1 and d2 are collinear" in msg
+    GL = np.eye(4)
+    assert "collinear" not in _disturbance_reason("r", np.ones(4, dtype=bool), GL, lay)
+    assert "zero" in _disturbance_reason("r", np.zeros(4, dtype=bool), GL, lay)
+
+
+def test_settling_time_is_the_time_after_which_it_stays_below():
+    snaps = [[1.0, 0.5], [2.0, 0.05], [3.0, 0.2], [4.0, 0.05], [5.0, 0.01]]
+    assert settling_time(snaps, 0.1) == 4.0
+    assert settling_time(snaps[:3], 0.1) is None
+    assert settling_time([[1.0, 0.01]], 0.1) == 1.0
+    assert math.isclose(settling_time(snaps, 1.0), 1.0)
