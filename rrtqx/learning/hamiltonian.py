@@ -411,8 +411,11 @@ def solve_critic(G: np.ndarray, Hs: np.ndarray, Y: np.ndarray, rows: int, layout
         The instrumental-variable sums ``sum c z phi'`` and ``sum c z dphi'`` (same shapes as G and Hs):
         the map is their solution; None: least squares (with the intercept, when G has it).
     blocks : (Gb, Hb, Yb), optional
-        The least-squares sums per block of windows: the predicted errors come from their jackknife
-        (:func:`jackknife_errors`), which sees the measurement noise; without them, ``rho / s``.
+        The least-squares sums per block of windows. With them and an intercept, the fit is first the
+        exact-data one (no intercept, worst-case errors ``rho / s``); only when that fails on its error
+        bound alone (full rank, ``rho / s > IDENTIFIABLE_ERROR``: the residual of noisy data) is the map
+        refitted with the intercept, and the predicted errors come from the jackknife
+        (:func:`jackknife_errors`), which sees the noise.
     dt : float, optional
         The sampling step: each group's predicted error then also carries the quadrature's bias
         bound :func:`quadrature_bias` (which no residual shows).
@@ -421,6 +424,27 @@ def solve_critic(G: np.ndarray, Hs: np.ndarray, Y: np.ndarray, rows: int, layout
     -------
     CriticSolution
     """
+    p = layout.p
+    if G.shape[0] == p + 1 and blocks is not None:
+        first = _solve(G[:p, :p], Hs[:p], Y, rows, layout, M, R, gamma, P_T, T, nodes,
+                       None if iv is None else (iv[0][:p, :p], iv[1][:p]), None, None)
+        if first.ok or not _noise_limited(first):
+            return first
+    return _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt)
+
+
+def _noise_limited(sol: CriticSolution) -> bool:
+    """The least-squares fit without intercept failed only on its worst-case error bound: P and K have full
+    rank but ``rho / s`` exceeds ``IDENTIFIABLE_ERROR`` (what measurement noise does to the residual)."""
+    g = sol.groups
+    if not g or sol.escape_time is not None or sol.Lmap is not None:
+        return False
+    full = all(g[k]["rank"] == g[k]["columns"] for k in ("P", "K"))
+    return full and any(g[k]["reason"].startswith("predicted relative error") for k in ("P", "K"))
+
+
+def _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt) -> CriticSolution:
+    """:func:`solve_critic` on the sums as given (see there)."""
     G, Hs, Y = (np.asarray(a_, float) for a_ in (G, Hs, Y))
     out = CriticSolution(ok=False, rows=int(rows), nodes=nodes)
     if rows == 0:
