@@ -81,16 +81,21 @@ def _by_id(items: list) -> dict:
 
 @pytest.mark.slow
 def test_report_writes_and_is_deterministic(tmp_path):
-    """The whole quick report passes and writes its files; a second run in another process (another
-    hash seed, another output path) gives the same data for every section it repeats."""
+    """The whole quick report passes and writes its files; a second run (another hash seed, another
+    output path) gives the same data for every section it repeats.
+
+    Both run as the command, each in a fresh process: the learned numbers depend in their last digits
+    on the BLAS library's thread count (measured: OPENBLAS_NUM_THREADS=1 against the default changes
+    the learning section), and a test process's BLAS state is whatever earlier tests left it in."""
     a, b = tmp_path / "a", tmp_path / "b"
     # seed 0 is the seed of the committed report (README); at some other seeds the consistent learner's
     # disturbance gain error exceeds its 0.20 target and the report rightly exits 1 (learning.consistent_converges)
-    assert main(["report", "--quick", "--out", str(a), "--seed", "0"]) == 0
-    capsys.readouterr()
+    cmd = [sys.executable, "-m", "rrtqx_verify.cli", "report", "--quick", "--seed", "0"]
+    r = subprocess.run(cmd + ["--out", str(a)], capture_output=True, text=True, timeout=1200)
+    assert r.returncode == 0, r.stderr[-2000:]
     env = {**os.environ, "PYTHONHASHSEED": "12345"}
-    r = subprocess.run([sys.executable, "-m", "rrtqx_verify.cli", "report", "--quick", "--seed", "0", "--sections",
-                        REPEATED, "--out", str(b), "--junit", str(tmp_path / "j.xml")], capture_output=True, text=True, env=env, timeout=900)
+    r = subprocess.run(cmd + ["--sections", REPEATED, "--out", str(b), "--junit", str(tmp_path / "j.xml")],
+                       capture_output=True, text=True, env=env, timeout=900)
     assert r.returncode == 0, r.stderr[-2000:]
     ja, jb = (json.loads((d / "report.json").read_text()) for d in (a, b))
     assert ja.pop("timing") and jb.pop("timing")
