@@ -38,8 +38,9 @@ A scenario holds the game of the paper and everything a run needs around it. The
 ``[trigger]``
     Event-trigger constants of (41): ``beta`` in [0, 1), Lipschitz constants ``L`` and ``L1``,
     ``upper_bar`` (the fraction of the threshold that fires an event; 0.95 in VI-A) and ``dwell``
-    (seconds: no event sooner than this after the previous one; 0, the default, is (41) as
-    printed; see :mod:`rrtqx.learning.trigger`).
+    (seconds: no event sooner than this after the previous one; 0 is (41) as printed; absent,
+    the learner's default: 8 samples for the consistent learner, 0 for the paper's; see
+    :mod:`rrtqx.learning.trigger`).
 ``[navigation]``
     ``start``, ``goal`` (length-n states), the admissible window ``rho`` in (0, 1) and the
     ``perception_radius``; the simulation of Algorithm 1 (:mod:`rrtqx.navigation`): ``dt``
@@ -314,7 +315,7 @@ _SCHEMA: dict[str, dict[str, tuple[Callable[[Any], Any], Any]]] = {
         "L": (_POSITIVE, _REQUIRED),
         "L1": (_POSITIVE, _REQUIRED),
         "upper_bar": (_real(0.0, 1.0, lo_open=True, what="a fraction"), 0.95),
-        "dwell": (_NONNEG, 0.0),
+        "dwell": (_NONNEG, None),
     },
     "navigation": {
         "start": (_vector, _REQUIRED),
@@ -471,7 +472,7 @@ class TriggerSpec:
     L: float
     L1: float
     upper_bar: float = 0.95
-    dwell: float = 0.0
+    dwell: float | None = None
 
 
 @dataclass(frozen=True, eq=False)

@@ -457,7 +457,7 @@ def build_parser() -> OneLineParser:
     le.add_argument("--episodes", type=int, default=1, help="horizons: episodes, or horizons of the online run")
     le.add_argument("--protocol", choices=("episodes", "online"), default="episodes",
                     help="episodes: every horizon restarts at x0; online: one continuous run, no resets")
-    le.add_argument("--dwell", type=float, default=None, help="trigger dwell in seconds (default: the scenario's, 0)")
+    le.add_argument("--dwell", type=float, default=None, help="trigger dwell in seconds; 0 is (41) as printed (default: the scenario's, else 8 samples for the consistent learner, 0 for the paper's)")
     le.add_argument("--max-gain-error", type=float, default=0.10)
     le.add_argument("--max-integrated-error", type=float, default=0.05)
     le.add_argument("--max-disturbance-error", type=float, default=0.20)

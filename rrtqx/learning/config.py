@@ -54,9 +54,11 @@ class LearnerConfig:
         Trigger constants of (41).
     upper_bar : float
         Fraction of the threshold (41) at which an event fires (Section VI-A: 0.95).
-    dwell : float
+    dwell : float or None
         Time regularisation of the trigger: no event fires less than ``dwell`` seconds after the
-        previous one (default 0: (41) as printed). See :mod:`rrtqx.learning.trigger`.
+        previous one; 0 is (41) as printed. None (the default) leaves it to the learner: the paper's
+        learner uses 0, the consistent one ``DEFAULT_DWELL_SAMPLES`` samples
+        (:func:`rrtqx.learning.trigger.default_dwell`).
     bellman_window : float
         Delta t of (26) and (28), seconds.
     time_basis : str
@@ -93,7 +95,7 @@ class LearnerConfig:
     L: float
     L1: float
     upper_bar: float = 0.95
-    dwell: float = 0.0
+    dwell: float | None = None
     bellman_window: float = 0.01
     time_basis: str = "constant"
     doubling: str = "features"
@@ -119,7 +121,7 @@ class LearnerConfig:
         if self.bellman_window < self.dt:
             raise ParameterError(f"learning.bellman_window: expected at least one step dt = {self.dt:g}; "
                                  f"found {self.bellman_window:g}")
-        if not (np.isfinite(self.dwell) and self.dwell >= 0.0):
+        if self.dwell is not None and not (np.isfinite(self.dwell) and self.dwell >= 0.0):
             raise ParameterError(f"trigger.dwell: expected a non-negative number of seconds; found {self.dwell}")
         step_count(self.T, self.dt)
         if self.episodes < 1:

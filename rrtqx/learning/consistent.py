@@ -19,7 +19,8 @@ kernel (20)) without forming A, B or F; the critic's ``P(t)`` is the learned gam
 (11) integrated backward from ``P(T)``, and ``K(t) = R^-1 (P B)'``, ``L(t) = gamma^-2 (P F)'``. The
 identity holds for any applied u and measured d (off-policy), so data of every horizon, BVP and
 probing level pool into one buffer. The critic is solved every ``first_solve_every`` seconds
-(default T/40) until a solve succeeds, then every ``solve_every`` seconds (default T/4) while the
+(default T/40; the interval doubles after each solve that failed for noise alone, full rank but a
+too large error bound, since only more data helps then) until a solve succeeds, then every ``solve_every`` seconds (default T/4) while the
 probe is on, and at the end of every horizon (a solve costs milliseconds).
 Until a solve succeeds the actors keep their initial (zero) gains and the output says
 ``solved: false`` with the reason.
@@ -41,7 +42,9 @@ held (intermittent control). The disturbance actor flows continuously,
 lazily as ``W = W* + c (W0 - W*)`` with one scalar c per actor, so a sample costs O(n (m + q)).
 
 **Trigger** (41) as printed with the upper bar, on the previous sample's ``d_hat`` (Algorithm 3's
-order), and an optional dwell (``LearnerConfig.dwell``, :mod:`rrtqx.learning.trigger`). Samples
+order), time-regularised by a dwell (``LearnerConfig.dwell``; default ``DEFAULT_DWELL_SAMPLES`` = 8
+samples, so at most one event in 8 samples; ``dwell = 0`` is (41) as printed; see
+:mod:`rrtqx.learning.trigger`). Samples
 where the threshold is not positive are counted (``threshold_nonpositive_samples``). One event
 beyond (41): after every successful critic solve, an event fires at the first sample the dwell
 allows, whatever the gap. (41) watches only the state's drift from the last sampled state; a rover
@@ -66,7 +69,7 @@ from rrtqx.learning.basis import QuadraticFeatures, TimeBasis, parse_time_basis
 from rrtqx.learning.config import LearnerConfig
 from rrtqx.learning.excitation import ExcitationRule, ProbeState, draw_probe
 from rrtqx.learning.hamiltonian import ESTIMATORS, CriticSolution, RegressionLayout, solve_critic
-from rrtqx.learning.trigger import TriggerConstants
+from rrtqx.learning.trigger import TriggerConstants, default_dwell
 
 __all__ = ["ConsistentLearner", "MAX_ACTOR_INTERVALS"]
 
@@ -113,6 +116,7 @@ class ConsistentLearner:
         if np.any(self.beta < 0) or np.any(self.beta >= 1):
             raise ParameterError("beta: expected values in [0, 1)")
         self.trig = TriggerConstants(self.M, self.R, c.gamma, self.beta, c.L, c.L1, c.upper_bar)
+        self.dwell = default_dwell(c.dwell, c.dt)
         self.layout = RegressionLayout(self.n, self.m, self.q)
         self.feat = QuadraticFeatures(self.n, "features")
         self.spw = c.window_steps
@@ -144,6 +148,7 @@ class ConsistentLearner:
         self.phase = np.zeros((B, m, self.rule.components))
         self.solutions: list[CriticSolution | None] = [None] * B
         self.solves = np.zeros(B, dtype=np.int64)
+        self.noisy_fails = 0  # consecutive solves whose failures were all for noise alone (see _solve_interval)
         self.active = np.ones(B, dtype=bool)
         self.target_moved = np.zeros(B, dtype=bool)  # a solve moved the actors' targets: an event is due
         self.thr_nonpos_total = np.zeros(B, dtype=np.int64)
@@ -276,9 +281,13 @@ class ConsistentLearner:
         self.next_rule = getattr(self, "next_rule", self.solve_every)
 
     def _solve_interval(self) -> float:
-        """``first_solve_every`` until every game has a critic, then ``solve_every``."""
+        """``first_solve_every`` until every game has a critic, then ``solve_every``; while every unsolved
+        critic failed on noise alone (full rank, error bound too large: more data is what helps), the interval
+        doubles with each such solve, up to ``solve_every``."""
         solved = all(s_ is not None and s_.ok for s_ in self.solutions)
-        return self.solve_every if solved else self.first_solve_every
+        if solved:
+            return self.solve_every
+        return min(self.solve_every, self.first_solve_every * 2.0 ** min(self.noisy_fails, 30))
 
     def reset(self, x0: np.ndarray, t0: float = 0.0, probe: bool = True) -> None:
         """Start a horizon (a game, a BVP) at state ``x0`` (B, n) and game time ``t0``.
@@ -311,7 +320,7 @@ class ConsistentLearner:
         """(constants, state) tuples in the order of :func:`rrtqx.learning._consistent_kernel.consistent_observe`."""
         tr = self.trig
         consts = (self.M, self.R, self.gamma2, tr.lmin_M, tr.lmin_R, tr.denominator, tr.one_minus_beta2,
-                  tr.upper_bar, float(self.cfg.dwell), float(self.cfg.alpha_a), float(self.cfg.alpha_d),
+                  tr.upper_bar, self.dwell, float(self.cfg.alpha_a), float(self.cfg.alpha_d),
                   float(self.cfg.T), self.feat.i, self.feat.j, self.feat.feature_scale, int(self.spw))
         state = (self.Wa0, self.WaT, self.ca, self.Wd0, self.WdT, self.cd,
                  self.xhat, self.u_hold, self.d_hat, self.last_event_t, self.events, self.min_iet, self.sum_iet,
@@ -381,6 +390,7 @@ class ConsistentLearner:
         seconds of recorded data (not per solve, so frequent early solves do not inflate it).
         """
         c = self.cfg
+        noisy = True
         data_time = float(np.max(self.rows)) * self.spw * c.dt  # seconds of data in the replay buffer
         adapt = data_time >= self.next_rule - 0.5 * self.spw * c.dt
         if adapt:
@@ -394,6 +404,7 @@ class ConsistentLearner:
                                blocks=(self.Gb[bi], self.Hb[bi], self.Yb[bi]), dt=c.dt)
             self.solves[bi] += 1
             prev = self.solutions[bi]
+            noisy = noisy and (sol.ok or sol.noise_limited)
             if sol.ok or prev is None or not prev.ok:
                 self.solutions[bi] = sol
             if sol.ok:
@@ -408,8 +419,9 @@ class ConsistentLearner:
                 Lg = sol.groups["L"]
                 d_informative = Lg["identifiable"] or "zero" not in Lg["reason"]
                 pr = self.probes[bi]
-                pr.update(sol.groups, d_informative, adapt=adapt)
+                pr.update(sol.groups, d_informative, adapt=adapt, noise_limited=sol.noise_limited)
                 self.amp[bi] = pr.amplitude if (pr.active and self.probe_on) else 0.0
+        self.noisy_fails = self.noisy_fails + 1 if noisy else 0
 
     def deactivate(self, index: int) -> None:
         """Stop one game of the batch (it diverged); its statistics stay as they are."""

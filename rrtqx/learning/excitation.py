@@ -26,7 +26,10 @@ data are rich, then stop). At every critic solve the regression's own diagnostic
   too unless the measured disturbance carries no information on it (which probing cannot change)
   -> the probe stops for good;
 * *not informative, improving*: the predicted error fell by at least ``stall_ratio`` since the last
-  solve -> keep the amplitude;
+  solve -> keep the amplitude, unless the solve failed on measurement noise alone (full rank, the
+  control gain's jackknife bound too large: ``CriticSolution.noise_limited``), where the amplitude
+  grows as when stalled (measured at 1 % noise on random games 0 and 3: a probe at the cost-balanced
+  amplitude took the gain errors from 0.06 and not solved to 1.5e-3 and 7.1e-3);
 * *not informative, stalled* -> multiply the amplitude by ``growth`` (at most ``max_growth`` times
   ``a0`` in all); once at the cap, or after ``stall_limit`` stalled solves in a row at any amplitude
   once P and K are identified, the data are as informative as the sampling allows (the quadrature
@@ -112,11 +115,16 @@ class ProbeState:
             self.a0 = self.rule.scale * initial_amplitude(M, R, x)
             self.amplitude = self.a0
 
-    def update(self, groups: dict, disturbance_informative: bool, adapt: bool = True) -> None:
+    def update(self, groups: dict, disturbance_informative: bool, adapt: bool = True,
+               noise_limited: bool = False) -> None:
         """Apply the rule after a critic solve, from its per-group diagnostics.
 
         ``adapt=False`` only tests whether the buffer has become informative (a solve between two
         adaptation points of the rule, which come every ``solve_every`` seconds of data).
+        ``noise_limited``: the solve failed on measurement noise alone (full rank, the control gain's
+        error bound too large); the buffer is then not informative whatever the groups say, and the
+        amplitude grows at every adaptation point (a probe twice as large halves the noise's share of
+        the data; more data of the same size only shrinks it as one over the root of its length).
         """
         if not self.active:
             return
@@ -124,7 +132,7 @@ class ProbeState:
         need = ["P", "K"] + (["L"] if disturbance_informative else [])
         errs = [groups[g]["predicted_error"] for g in need]
         err = None if any(e is None for e in errs) else max(errs)
-        if err is not None and err <= rule.target_error:
+        if err is not None and err <= rule.target_error and not noise_limited:
             self._stop(f"informative: predicted error {err:.2g} <= {rule.target_error:g}", err)
             return
         if not adapt:
@@ -141,7 +149,7 @@ class ProbeState:
         elif not improving and known and err is not None and self.stalls >= rule.stall_limit:
             self._stop(f"quadrature floor: predicted error {err:.2g} stopped falling (amplitude {self.amplitude:.3g})",
                        err, floor=True)
-        elif not improving and self.history:
+        elif (not improving or noise_limited) and self.history:
             self.amplitude = min(self.amplitude * rule.growth, rule.max_growth * self.a0)
         self.last_error = err if err is not None else self.last_error
         entry["active_after"] = self.active

@@ -172,13 +172,14 @@ class CriticSolution:
     gain_error_bound: float | None = None
     dropped: tuple = ()
     quadrature_bias: float = 0.0
+    noise_limited: bool = False
 
     def summary(self) -> dict:
         """JSON-ready diagnostics (no arrays)."""
         return {"solved": self.ok, "reason": self.reason or None, "rows": int(self.rows),
                 "residual": self.residual, "groups": self.groups, "escape_time": self.escape_time,
                 "gain_error_bound": self.gain_error_bound, "quadrature_bias": self.quadrature_bias,
-                "dropped": list(self.dropped)}
+                "dropped": list(self.dropped), "noise_limited": self.noise_limited}
 
 
 def _schur_spectrum(Gs: np.ndarray, idx: np.ndarray, others: np.ndarray) -> np.ndarray:
@@ -490,6 +491,7 @@ def _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt) -
         what = {"P": "the state has not explored every quadratic direction (P)",
                 "K": "the applied input has not varied independently of the state (K)"}
         out.reason = "; ".join(f"{what[g]}: {groups[g]['reason']}" for g in missing)
+        out.noise_limited = noisy and all(groups[g]["rank"] == groups[g]["columns"] for g in missing)
         return out
     Lmap, _ = fit(G, Hs, Y, cols)
     Lmap = Lmap[:layout.p]  # the intercept's row absorbed the noise's offset; the game does not use it
@@ -512,6 +514,7 @@ def _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt) -
         bound = _jackknife_gain(blocks, cols, layout, fit, K, args) + bias
     out.gain_error_bound = float(bound)
     if bound > IDENTIFIABLE_ERROR:
+        out.noise_limited = noisy
         out.reason = (f"the learned control gain's predicted relative error {bound:.2g} > {IDENTIFIABLE_ERROR:g} "
                       f"(jackknife over blocks of windows, with the quadrature's bias): the data are too noisy or "
                       f"too few for this gain")

@@ -90,6 +90,7 @@ class PaperLearner:
         self.B = int(batch)
         self.rng = rng if rng is not None else np.random.default_rng(0)
         c = config
+        self.dwell = float(c.dwell or 0.0)  # (41) as printed unless a dwell is set
         self.n, self.m, self.q, self.N = c.n, c.m, c.q, c.N
         self.feat = QuadraticFeatures(self.N, c.doubling)
         self.p = self.feat.p
@@ -247,7 +248,7 @@ class PaperLearner:
                   cfg.alpha_c, cfg.alpha_a, cfg.alpha_d, self.e2_sign, self.use_e2,
                   cfg.critic_disturbance == "measured", cfg.blocks == "known",
                   self.trig.lmin_M, self.trig.lmin_R, self.trig.denominator, self.trig.one_minus_beta2,
-                  self.trig.upper_bar, float(cfg.dwell), self.w, self.rank_target)
+                  self.trig.upper_bar, self.dwell, self.w, self.rank_target)
         state = (self.Wc, self.Wa, self.Wd, self.C, self.ring_Phi, self.ring_C, self.ring_x,
                  self.xhat, self.u_hold, self.d_hat,
                  self.buf_omega, self.buf_const, self.buf_norm, self.buf_count, self.recording,

@@ -37,6 +37,7 @@ class NavigationResult:
     sim_time: float
     replans: int
     control_updates: int
+    event_rate: float | None
     mean_inter_event_time: float | None
     min_inter_event_time: float | None
     max_kinodynamic_distance: float
@@ -73,7 +74,7 @@ class NavigationResult:
     def summary(self) -> dict:
         """The JSON-ready fields (no histories); wall-clock fields under ``timing``."""
         keys = ["reached_goal", "collisions", "collision_steps", "min_clearance", "time_to_goal", "sim_time",
-                "replans", "control_updates", "mean_inter_event_time", "min_inter_event_time",
+                "replans", "control_updates", "event_rate", "mean_inter_event_time", "min_inter_event_time",
                 "max_kinodynamic_distance", "augmentation_radius", "bvps", "bvp_timeouts", "waypoints_reached",
                 "no_path_events", "final_distance_to_goal", "obstacles_perceived", "world_changes",
                 "world_deferred", "start", "goal", "dynamics", "controller", "status", "failure", "robot_radius",
@@ -85,6 +86,12 @@ class NavigationResult:
         return out
 
 
+def _event_rate(events: int, sim_time: float, dt: float) -> float | None:
+    """Control updates per sample of the flight (None before the first sample)."""
+    samples = int(round(sim_time / dt))
+    return events / samples if samples > 0 else None
+
+
 def collect_result(nv, reached: bool, time_to_goal, wall: float) -> NavigationResult:
     """The :class:`NavigationResult` of the finished navigator ``nv`` (reached or not, its wall time)."""
     st, ev = nv.stats, nv.stats["events"]
@@ -92,7 +99,8 @@ def collect_result(nv, reached: bool, time_to_goal, wall: float) -> NavigationRe
     res = NavigationResult(
         reached_goal=reached, collisions=st["collisions"], collision_steps=st["collision_steps"],
         min_clearance=float(nv.min_clear), time_to_goal=time_to_goal, sim_time=float(nv.t), replans=st["replans"],
-        control_updates=int(ev), mean_inter_event_time=(st["sum_iet"] / ev if ev else None),
+        control_updates=int(ev), event_rate=_event_rate(int(ev), float(nv.t), float(nv.nav.dt)),
+        mean_inter_event_time=(st["sum_iet"] / ev if ev else None),
         min_inter_event_time=(st["min_iet"] if ev else None), max_kinodynamic_distance=float(nv.d_kin),
         augmentation_radius=float(nv.aug_r), bvps=st["bvps"], bvp_timeouts=st["timeouts"],
         waypoints_reached=st["reached"], no_path_events=st["nopath"],

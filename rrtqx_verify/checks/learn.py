@@ -60,7 +60,7 @@ def _run_record(run: GameRun, scenario: Scenario, learner: str, protocol: str) -
         "event_rate": run.events[-1] / max(int(run.t.size - 1), 1),
         "event_rate_per_episode": [e / max(int(run.t.size - 1), 1) for e in run.events],
         "imperfections": run.imperfections,
-        "dwell": float(run.learner_obj.cfg.dwell),
+        "dwell": float(run.learner_obj.dwell),
         "cost": run.costs[-1] if ok else None, "costs_per_episode": run.costs,
         "time_basis": basis_spec, "buffer_rank": run.buffer_rank, "buffer_size": run.buffer_size,
     }
@@ -110,6 +110,9 @@ def _verdict(out: dict[str, Any], th: Thresholds) -> dict[str, Any]:
             v = out.get(key)
             if v is not None and v > lim:
                 fails.append(f"{key} {v:.3g} > {lim:g}")
+    if not intermittent:
+        fails.append(f"not intermittent: events at {rate:.1%} of the samples (> {th.max_event_rate:.0%}); "
+                     f"a dwell (--dwell) bounds the rate by dt/dwell")
     res = {"converged": not fails, "failures": fails, "thresholds": asdict(th), "intermittent": intermittent}
     per = out.get("gain_error_per_horizon")
     if per is not None:
@@ -137,14 +140,11 @@ def verdict_line(out: dict[str, Any]) -> str:
     """One line saying whether the learner learned the saddle point, and if not, why."""
     head = f"{out['learner']} learner on {out['scenario']} ({out['protocol']}, {out['episodes']} horizon(s))"
     v = out["verdict"]
-    rate = out.get("event_rate")
-    tail = "" if v.get("intermittent", True) else (
-        f"; not intermittent: events at {rate:.1%} of the samples (> {v['thresholds']['max_event_rate']:.0%})")
     if v["converged"]:
         dist = out["disturbance_gain_error"]
         return (f"{head}: learned the saddle point (gain error {out['gain_error']:.3g}, integrated "
-                f"{out['gain_error_integrated']:.3g}, disturbance {'-' if dist is None else f'{dist:.3g}'}){tail}")
-    return f"{head}: did not learn the saddle point: " + "; ".join(v["failures"]) + tail
+                f"{out['gain_error_integrated']:.3g}, disturbance {'-' if dist is None else f'{dist:.3g}'})")
+    return f"{head}: did not learn the saddle point: " + "; ".join(v["failures"])
 
 
 def learn_summary(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed: int = 0,

@@ -38,6 +38,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from rrtqx.errors import ParameterError
+from rrtqx.learning.trigger import default_dwell
 from rrtqx.scenario import Scenario
 from rrtqx_verify.truth.conditions import ALPHA_RATIO, ConditionTruth
 
@@ -143,7 +144,16 @@ def scenario_constants(scenario: Scenario, learner: str) -> dict[str, Any]:
     lr, tr = scenario.learning, scenario.trigger
     return {"alpha_c": lr.alpha_c, "alpha_a": lr.alpha_a, "alpha_d": lr.alpha_d, "bellman_window": lr.bellman_window,
             "time_basis": lr.time_basis, "probe_scale": lr.probe_scale, "beta": tr.beta, "L": tr.L, "L1": tr.L1,
-            "dwell": tr.dwell, "learner": learner}
+            "dwell": _effective_dwell(scenario, learner), "learner": learner}
+
+
+def _effective_dwell(scenario: Scenario, learner: str) -> float:
+    """The scenario's dwell, or the learner's default when it sets none (8 samples for the consistent learner,
+    0 for the paper's: :func:`rrtqx.learning.trigger.default_dwell`)."""
+    dwell = scenario.trigger.dwell
+    if dwell is not None or learner != "consistent":
+        return float(dwell or 0.0)
+    return default_dwell(None, scenario.game.dt if scenario.game is not None else 1e-3)
 
 
 def with_constants(scenario: Scenario, constants: dict[str, Any], learner: str) -> Scenario:
