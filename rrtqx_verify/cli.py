@@ -28,6 +28,14 @@ from rrtqx_verify.report.registry import SECTIONS
 __all__ = ["main", "build_parser"]
 
 
+#: ``learn``'s default number of horizons per protocol: one episode (it learns from x0 and is then
+#: measured on its own last horizon), four online horizons (the first carries the learning transient, so
+#: its applied gain is not yet the saddle point's; measured with the consistent learner, seed 0: with one
+#: online horizon the applied gain's error was 0.128 on rover-di-game and 0.278 on paper-vi-b-game, exit 1,
+#: while the gain at the horizon's end was already within 4e-5; with four, 3.9e-5 and 2.4e-5, exit 0).
+DEFAULT_HORIZONS = {"episodes": 1, "online": 4}
+
+
 def _fmt_matrix(M) -> str:
     A = np.atleast_2d(np.asarray(M, dtype=float))
     return "\n".join("    [" + ", ".join(f"{v: .6g}" for v in row) + "]" for row in A)
@@ -78,6 +86,8 @@ def _cmd_learn(args: argparse.Namespace) -> int:
     from rrtqx.errors import ParameterError
     from rrtqx_verify.checks.learn import Thresholds, learn_summary, verdict_line
 
+    if args.episodes is None:
+        args.episodes = DEFAULT_HORIZONS[args.protocol]
     if args.episodes < 1:
         raise ParameterError(f"--episodes: expected a positive integer; found {args.episodes}")
     for flag, v in (("--dwell", args.dwell), ("--max-gain-error", args.max_gain_error),
@@ -122,11 +132,12 @@ def _print_learn(out: dict, name: str) -> None:
     if out.get("note"):
         w(f"  note: {out['note']}\n")
     if out["gain_error"] is not None:
-        w(f"  gain error {fmt(out['gain_error'])} (integrated {fmt(out['gain_error_integrated'])}); critic gain error "
+        w(f"  gain error of the control actor as applied over the last horizon {fmt(out['gain_error'])} (integrated "
+          f"{fmt(out['gain_error_integrated'])}); critic gain error "
           f"{fmt(out['critic_gain_error'])}; disturbance gain error {fmt(out['disturbance_gain_error'])}\n")
         w(f"  projection floor {fmt(out['projection_floor'])}\n")
-    if out.get("gain_error_per_horizon") is not None:
-        w("  gain error per horizon " + ", ".join(fmt(v) for v in out["gain_error_per_horizon"]) + "\n")
+    if out.get("end_of_horizon_gain_error") is not None:
+        w("  gain error of the actor's gain at the end of each horizon " + ", ".join(fmt(v) for v in out["end_of_horizon_gain_error"]) + "\n")
 
 
 def _cmd_gains(args: argparse.Namespace) -> int:
@@ -454,7 +465,8 @@ def build_parser() -> OneLineParser:
     le = sub.add_parser("learn", help="learn one game online and compare it with the ground truth (Figure 2)")
     le.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
     le.add_argument("--learner", choices=("paper", "consistent"), default="paper")
-    le.add_argument("--episodes", type=int, default=1, help="horizons: episodes, or horizons of the online run")
+    le.add_argument("--episodes", type=int, default=None,
+                    help="horizons: episodes, or horizons of the online run (default 1 episode, 4 online horizons)")
     le.add_argument("--protocol", choices=("episodes", "online"), default="episodes",
                     help="episodes: every horizon restarts at x0; online: one continuous run, no resets")
     le.add_argument("--dwell", type=float, default=None, help="trigger dwell in seconds; 0 is (41) as printed (default: the scenario's, else 8 samples for the consistent learner, 0 for the paper's)")

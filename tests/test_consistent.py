@@ -118,7 +118,7 @@ def test_online_protocol_learns_from_one_trajectory(name):
     out = learn_summary(load_scenario(name), "consistent", 3, seed=2, protocol="online")
     assert out["verdict"]["converged"], out["verdict"]
     assert out["verdict"]["first_horizon_within_gain_threshold"] == 1
-    assert max(out["gain_error_per_horizon"]) <= 0.10
+    assert max(out["end_of_horizon_gain_error"]) <= 0.10
     assert out["critic"]["solved"] and out["excitation"]["active"] is False
 
 

@@ -145,3 +145,42 @@ def test_settling_time_is_the_time_after_which_it_stays_below():
     assert settling_time(snaps[:3], 0.1) is None
     assert settling_time([[1.0, 0.01]], 0.1) == 1.0
     assert math.isclose(settling_time(snaps, 1.0), 1.0)
+
+
+def test_default_dwell_is_eight_samples_for_the_consistent_learner_and_zero_for_the_papers():
+    from rrtqx.learning.consistent import ConsistentLearner
+    from rrtqx.learning.paper import PaperLearner
+    from rrtqx.learning.trigger import DEFAULT_DWELL_SAMPLES
+    from rrtqx.sim.game import learner_config
+
+    sc = load_scenario("rover-di-game")
+    cfg = learner_config(sc)
+    assert cfg.dwell is None
+    assert ConsistentLearner(cfg).dwell == pytest.approx(DEFAULT_DWELL_SAMPLES * cfg.dt)
+    assert PaperLearner(cfg).dwell == 0.0
+    assert ConsistentLearner(learner_config(sc, dwell=0.0)).dwell == 0.0
+
+
+def test_a_trigger_that_fires_at_most_samples_fails_the_verdict_and_the_default_dwell_keeps_it_intermittent():
+    """random-2 with (41) as printed fires at about 60 % of the samples (measured 0.62): not intermittent,
+    so the verdict fails although the gains are learned; with the default dwell the rate is <= 1/8."""
+    from rrtqx_verify.checks.randomgames import random_game
+
+    sc, _ = random_game(2)
+    printed = learn_summary(sc, "consistent", 8, seed=2, dwell=0.0)
+    assert printed["event_rate"] > 0.2 and printed["gain_error"] < 1e-3
+    assert not printed["verdict"]["intermittent"] and not printed["verdict"]["converged"]
+    assert any(f.startswith("not intermittent") for f in printed["verdict"]["failures"])
+    default = learn_summary(sc, "consistent", 8, seed=2)
+    assert default["event_rate"] <= 1 / 8 + 1e-9 and default["verdict"]["converged"]
+    assert default["gain_error"] == pytest.approx(printed["gain_error"], rel=1e-3)
+
+
+def test_a_critic_that_fails_on_noise_alone_backs_off_and_says_so(tmp_path):
+    sc = _scenario(tmp_path, "[sensing]\nnoise_std = 0.05\n")
+    run = run_game(sc, learner="consistent", episodes=2, seed=0)
+    lrn = run.learner_obj
+    sol = lrn.solutions[0]
+    assert not sol.ok and sol.noise_limited and sol.summary()["noise_limited"]
+    # first_solve_every = T/40 would give about 80 solves over two horizons; the back-off far fewer
+    assert lrn.solves[0] < 30

@@ -72,7 +72,7 @@ def test_human_output(capsys):
 #: The sections the second, independent run repeats: every one but the two whose Monte-Carlo flights
 #: dominate the quick report's time (rover_di, uam_city); their per-seed determinism on the same
 #: executors is asserted by tests/test_uam_city.py, tests/test_fleet.py and tests/test_experiments.py.
-REPEATED = "ground_truth,conditions,learning,proofs,planner,navigation,montecarlo,robustness,reach_tubes,falsification"
+REPEATED = "ground_truth,conditions,learning,sensing,proofs,planner,navigation,montecarlo,robustness,reach_tubes,falsification"
 
 
 def _by_id(items: list) -> dict:

@@ -28,8 +28,10 @@ data are rich, then stop). At every critic solve the regression's own diagnostic
 * *not informative, improving*: the predicted error fell by at least ``stall_ratio`` since the last
   solve -> keep the amplitude, unless the solve failed on measurement noise alone (full rank, the
   control gain's jackknife bound too large: ``CriticSolution.noise_limited``), where the amplitude
-  grows as when stalled (measured at 1 % noise on random games 0 and 3: a probe at the cost-balanced
-  amplitude took the gain errors from 0.06 and not solved to 1.5e-3 and 7.1e-3);
+  grows as when stalled. Measured at 1 % noise on random games 0 and 3 (8 episodes): a probe
+  started at the cost-balanced amplitude (``scale = 1``) took the gain errors from 0.062 and not
+  solved to 1.5e-3 and 7.1e-3; growing from the default start, game 0 reached 0.029 and game 3 still
+  failed (its early windows, of the small probe, stay in the buffer);
 * *not informative, stalled* -> multiply the amplitude by ``growth`` (at most ``max_growth`` times
   ``a0`` in all); once at the cap, or after ``stall_limit`` stalled solves in a row at any amplitude
   once P and K are identified, the data are as informative as the sampling allows (the quadrature

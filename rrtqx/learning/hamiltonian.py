@@ -418,8 +418,10 @@ def solve_critic(G: np.ndarray, Hs: np.ndarray, Y: np.ndarray, rows: int, layout
         refitted with the intercept, and the predicted errors come from the jackknife
         (:func:`jackknife_errors`), which sees the noise.
     dt : float, optional
-        The sampling step: each group's predicted error then also carries the quadrature's bias
-        bound :func:`quadrature_bias` (which no residual shows).
+        The sampling step: the control gain's error bound (``gain_error_bound``) then also carries the
+        quadrature's bias bound :func:`quadrature_bias` (which no residual shows), with exact data as with
+        noisy (without it, 3 of 50 random games' exact-data bounds fell short of the true error, by
+        factors 1.2, 1.1 and 6: ``benchmarks/learner_noise.py``).
 
     Returns
     -------
@@ -428,7 +430,7 @@ def solve_critic(G: np.ndarray, Hs: np.ndarray, Y: np.ndarray, rows: int, layout
     p = layout.p
     if G.shape[0] == p + 1 and blocks is not None:
         first = _solve(G[:p, :p], Hs[:p], Y, rows, layout, M, R, gamma, P_T, T, nodes,
-                       None if iv is None else (iv[0][:p, :p], iv[1][:p]), None, None)
+                       None if iv is None else (iv[0][:p, :p], iv[1][:p]), None, dt)
         if first.ok or not _noise_limited(first):
             return first
     return _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt)
@@ -506,15 +508,17 @@ def _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt) -
                       f"saddle point on [0, {T:g}] at gamma = {gamma:g}" if esc is not None
                       else "the learned game Riccati ODE (11) could not be integrated")
         return out
-    bias = quadrature_bias(Lmap, layout, K, dt) if (dt is not None and noisy) else 0.0
+    bias = quadrature_bias(Lmap, layout, K, dt) if dt is not None else 0.0
     out.quadrature_bias = bias
     group_bound = max(groups[g]["predicted_error"] for g in ("P", "K"))
     bound = group_bound + bias
     if noisy and group_bound > JACKKNIFE_GAIN_FROM:
         bound = _jackknife_gain(blocks, cols, layout, fit, K, args) + bias
     out.gain_error_bound = float(bound)
-    if bound > IDENTIFIABLE_ERROR:
-        out.noise_limited = noisy
+    # exact data: the groups' identifiability decided above; the quadrature's bias bound is reported, not gated
+    # (it is a worst case: random-4 at dt = 0.01 learned to 4.6e-6 with a bias bound of 3.99)
+    if noisy and bound > IDENTIFIABLE_ERROR:
+        out.noise_limited = True
         out.reason = (f"the learned control gain's predicted relative error {bound:.2g} > {IDENTIFIABLE_ERROR:g} "
                       f"(jackknife over blocks of windows, with the quadrature's bias): the data are too noisy or "
                       f"too few for this gain")

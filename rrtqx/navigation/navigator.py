@@ -122,6 +122,7 @@ class Navigator:
         self.pd = pd = len(self.world.bounds)
         self.goal_xy = self.x_goal[:pd].copy()
         self.plant, self.ctl, self.dist = parts.plant, parts.controller, parts.disturbance
+        self.imp = parts.imperfections
         self.bounds = np.asarray(self.world.bounds, float)
         self.dt = nav.dt
         self.rec_stride = max(1, int(round(0.05 / self.dt)))
@@ -236,6 +237,8 @@ class Navigator:
     def act_and_learn(self) -> None:
         """One step: the controller's input, the plant (1), the learner's observation, the BVP's cost."""
         u = self.ctl.control()
+        if self.imp is not None:
+            u = self.imp.apply(u[None])[0]  # what the actuators apply: delayed, clipped
         d = self.dist.sample(self.t, self.t_bvp, self.xbar)[0]
         fl = self.flight
         if fl is not None:
@@ -243,11 +246,12 @@ class Navigator:
             fl["v"].append(self.ctl.held()[0])
             fl["d"].append(np.array(d, float))
         h = self.dt
+        step = self.plant.step if self.imp is None else self.imp.step
         if self.dyn == "error":
-            xbar = self.plant.step(self.xbar[None], u[None], d[None])[0]
+            xbar = step(self.xbar[None], u[None], d[None])[0]
             self.x = xbar + self.x_r
         else:
-            self.x = self.plant.step(self.x[None], u[None], d[None])[0]
+            self.x = step(self.x[None], u[None], d[None])[0]
             xbar = self.x - self.x_r
         if not np.all(np.abs(self.x) <= self.bound):
             self.failure = (f"diverged in BVP {self.bvp['index'] + 1} at t = {self.t + h:.4g} s: |x| > "
@@ -259,7 +263,7 @@ class Navigator:
         b["u_energy"] += h * float(u @ u)
         b["ff_energy"] += h * self.ff_sq
         self.xbar = xbar
-        ev = self.ctl.observe(xbar, u, d, h)
+        ev = self.ctl.observe(xbar if self.imp is None else self.imp.measure(xbar[None])[0], u, d, h)
         if fl is not None:
             fl["x"].append(xbar.copy())
             if ev:
@@ -405,7 +409,7 @@ class Navigator:
             self.D0 = float(np.linalg.norm(self.xbar0))
         self.target_goal = bool(np.allclose(target_xy, self.goal_xy, atol=1e-12))
         self.t_bvp = 0.0
-        self.ctl.begin_bvp(self.xbar)
+        self.ctl.begin_bvp(self.xbar if self.imp is None else self.imp.measure(self.xbar[None])[0])
         self._start_flight()
         uff = absolute_hold_input(self.p.A, self.p.B, self.x_r) if self.dyn == "error" else np.zeros(self.p.m)
         self.ff_sq = float(uff @ uff)

@@ -13,8 +13,12 @@ draws fresh random weights per BVP (VI-B) unless ``keep_weights``; the consisten
 critic and one replay buffer for the whole navigation (every BVP is the same game in error
 coordinates) and re-solves at least once per BVP.
 
-Seeds: the run's seed spawns five generators, in this order: world, planner samples, learner
-weights, disturbance, endpoints.
+Imperfect data (``[sensing]``, ``[actuation]``, ``[plant]``; :mod:`rrtqx.sim.sensing`): the
+controller is given the measured state and the plant gets the delayed, clipped input; the clearance,
+the cost and the collisions are the true state's.
+
+Seeds: the run's seed spawns six generators, in this order: world, planner samples, learner
+weights, disturbance, endpoints, measurement noise.
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ from rrtqx.sim.city import random_city
 from rrtqx.sim.disturbance import Disturbance
 from rrtqx.sim.game import learner_config
 from rrtqx.sim.plant import LinearPlant
+from rrtqx.sim.sensing import Imperfections
 from rrtqx.sim.world import random_forest
 
 __all__ = ["NavigationParts", "build_parts", "as_seedseq", "absolute_hold_input"]
@@ -52,6 +57,7 @@ class NavigationParts:
     controller: Controller
     disturbance: Disturbance
     rng_plan: np.random.Generator
+    imperfections: Any = None  #: :class:`rrtqx.sim.sensing.Imperfections` (None: exact sensing and actuators)
 
 
 def as_seedseq(seed) -> np.random.SeedSequence:
@@ -134,16 +140,19 @@ def build_parts(scenario: Scenario, ss: np.random.SeedSequence, *, vary_endpoint
     -------
     NavigationParts
     """
-    rng_world, rng_plan, rng_learn, rng_dist, rng_end = (np.random.default_rng(s) for s in ss.spawn(5))
+    rng_world, rng_plan, rng_learn, rng_dist, rng_end, rng_noise = (np.random.default_rng(s) for s in ss.spawn(6))
     nav, p = scenario.navigation, scenario.problem
     x_start, x_goal = _endpoints(scenario, start, goal, vary_endpoints, rng_end)
     the_world = _world(scenario, world, x_start, x_goal, rng_world)
     bw = max(scenario.learning.bellman_window if scenario.learning else nav.dt, nav.dt)
     cfg = learner_config(scenario, dt=nav.dt, init_scale=nav.init_scale, bellman_window=bw)
+    plant = LinearPlant(p.A, p.B, p.F, nav.dt)
+    imp = Imperfections(scenario, plant, 1, rng_noise)
     return NavigationParts(
         problem=p, nav=nav, planner=scenario.planner, x_start=x_start, x_goal=x_goal, world=the_world,
-        plant=LinearPlant(p.A, p.B, p.F, nav.dt), controller=_controller(controller, scenario, cfg, rng_learn),
-        disturbance=_disturbance(disturbance, scenario, rng_dist), rng_plan=rng_plan)
+        plant=plant, controller=_controller(controller, scenario, cfg, rng_learn),
+        disturbance=_disturbance(disturbance, scenario, rng_dist), rng_plan=rng_plan,
+        imperfections=None if imp.exact else imp)
 
 
 def _disturbance(spec, scenario: Scenario, rng):

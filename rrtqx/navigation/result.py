@@ -65,6 +65,7 @@ class NavigationResult:
     bvp_records: list
     learner: dict
     timing: dict
+    imperfections: dict | None = None
     history: dict = field(default_factory=dict, repr=False)
     planner: Any = field(default=None, repr=False)
     world: Any = field(default=None, repr=False)
@@ -79,7 +80,7 @@ class NavigationResult:
                 "no_path_events", "final_distance_to_goal", "obstacles_perceived", "world_changes",
                 "world_deferred", "start", "goal", "dynamics", "controller", "status", "failure", "robot_radius",
                 "total_cost",
-                "input_energy", "feedforward_energy", "trees_requested", "trees_placed"]
+                "input_energy", "feedforward_energy", "trees_requested", "trees_placed", "imperfections"]
         out = {k: getattr(self, k) for k in keys}
         out["bvps_detail"] = [{k: v for k, v in b.items() if k != "gain_table"} for b in self.bvp_records]
         out["timing"] = dict(self.timing)
@@ -112,7 +113,7 @@ def collect_result(nv, reached: bool, time_to_goal, wall: float) -> NavigationRe
         total_cost=float(sum(b["cost"] for b in recs)), input_energy=float(sum(b["u_energy"] for b in recs)),
         feedforward_energy=float(sum(b["ff_energy"] for b in recs)),
         trees_requested=int(getattr(nv.world, "requested", len(nv.world.trees))), trees_placed=len(nv.world.trees),
-        bvp_records=recs, learner=nv.ctl.diagnostics(),
+        bvp_records=recs, learner=nv.ctl.diagnostics(), imperfections=None if nv.imp is None else nv.imp.summary(),
         timing={"wall_time_s": wall, "planning_wall_time_s": nv.plan_wall,
                 "real_time_factor": (nv.t / wall if wall > 0 else None)},
         history={k_: (np.asarray(v) if k_ in ("t", "x", "y", "z", "clearance", "d_rob", "goal_distance", "trajectory")

@@ -85,7 +85,7 @@ def _compare(run: GameRun, sol, out: dict[str, Any]) -> None:
         out["disturbance_gain_error"] = out["disturbance_gain_error_integrated"] = None
     if run.actor_gains:
         Ks = sol.K_at(run.actor_gain_times)
-        out["gain_error_per_horizon"] = [gain_errors(G, Ks)[0] for G in run.actor_gains]
+        out["end_of_horizon_gain_error"] = [gain_errors(G, Ks)[0] for G in run.actor_gains]
     if run.actor_snapshots:
         Kc = sol.K_at(run.actor_gain_times[::10])
         out["gain_error_snapshots"] = [[t, gain_errors(G, Kc)[0]] for t, G in run.actor_snapshots]
@@ -114,7 +114,7 @@ def _verdict(out: dict[str, Any], th: Thresholds) -> dict[str, Any]:
         fails.append(f"not intermittent: events at {rate:.1%} of the samples (> {th.max_event_rate:.0%}); "
                      f"a dwell (--dwell) bounds the rate by dt/dwell")
     res = {"converged": not fails, "failures": fails, "thresholds": asdict(th), "intermittent": intermittent}
-    per = out.get("gain_error_per_horizon")
+    per = out.get("end_of_horizon_gain_error")
     if per is not None:
         hits = [i + 1 for i, v in enumerate(per) if v <= th.max_gain_error]
         res["first_horizon_within_gain_threshold"] = hits[0] if hits else None

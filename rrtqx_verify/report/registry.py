@@ -40,19 +40,20 @@ class Section:
 
 #: The sections in the order they run (``--sections`` picks a subset, in this order).
 SECTIONS: tuple[Section, ...] = (
-    Section("ground_truth", per_scenario=True, page=9),
+    Section("ground_truth", per_scenario=True, page=10),
     Section("conditions", per_scenario=True, page=2),
     Section("learning", page=3),
+    Section("sensing", page=4),
     Section("proofs", page=1),
     Section("planner"),
-    Section("navigation", page=8),
+    Section("navigation", page=9),
     Section("montecarlo"),  # its rows go in the navigation part
-    Section("rover_di", page=4),
-    Section("uam_city", page=5),
-    Section("robustness", page=6),
+    Section("rover_di", page=5),
+    Section("uam_city", page=6),
+    Section("robustness", page=7),
     Section("reach_tubes", note="its rows go in the robustness part"),
     Section("falsification", note="its rows go in the robustness part"),
-    Section("parameter_selection", page=7, note="full mode only"),
+    Section("parameter_selection", page=8, note="full mode only"),
 )
 
 #: The presets the per-scenario sections audit, in order.

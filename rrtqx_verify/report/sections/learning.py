@@ -2,11 +2,13 @@
 
 Claims: Figure 2's event count and inter-event times, and the convergence of the paper's learner.
 Checks: the consistent learner learns the saddle-point gains of paper-vi-b-game and rover-di-game
-in both protocols, and random well-posed games (:mod:`rrtqx_verify.checks.randomgames`).
+in both protocols, and random well-posed games (:mod:`rrtqx_verify.checks.randomgames`), and the
+error bound it reports about its critic covers the critic's true error in every one of those runs.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any
 
@@ -29,10 +31,15 @@ LEARNING_RUNS = {
 LEARNING_FIGURES = {"paper-vi-a": "figure2_paper-vi-a.png", "paper-vi-b-game": "figure2_paper-vi-b-game.png",
                     "paper-vi-b-game.consistent": "figure2_paper-vi-b-game_consistent.png",
                     "rover-di-game.consistent": "figure2_rover-di-game_consistent.png"}
-#: The time-regularised trigger measured beside (41) as printed.
+#: The time-regularised trigger measured beside (41) as printed, for the paper's learner (which runs (41) as
+#: printed by default); the consistent learner's default dwell (8 samples) is measured beside dwell 0.
 DWELL = 0.05
 #: Random games of the generalisation check per mode.
 RANDOM_GAMES = {"quick": 4, "full": 20}
+#: The bound check's coarsely sampled copies of the first random games (dt = COARSE_DT): there the
+#: quadrature's bias is what the reported bound must cover (a bound without it fell short on random games
+#: 0, 3 and 4 at dt = 0.01).
+COARSE_GAMES, COARSE_DT = 4, 0.01
 
 
 def run(rep: Report, ctx: Context) -> None:
@@ -49,19 +56,30 @@ def run(rep: Report, ctx: Context) -> None:
     trig = {}
     for key in ("paper-vi-b-game", "paper-vi-b-game.consistent", "rover-di-game.consistent"):
         name, learner, horizons, protocol = LEARNING_RUNS[key]
-        trig[key] = learn_summary(load_scenario(name), learner, horizons, seed, protocol=protocol, dwell=DWELL)
+        trig[key] = learn_summary(load_scenario(name), learner, horizons, seed, protocol=protocol,
+                                  dwell=DWELL if learner == "paper" else 0.0)
     rand = []
     for s in range(seed, seed + RANDOM_GAMES[mode]):
         sc, info = random_game(s)
         r = learn_summary(sc, "consistent", 8, seed=s)
         rand.append({"seed": s, **{k: info[k] for k in ("n", "m", "q", "unstable", "T")},
                      "converged": r["verdict"]["converged"], "gain_error": r["gain_error"],
-                     "disturbance_gain_error": r["disturbance_gain_error"], "failures": r["verdict"]["failures"]})
+                     "disturbance_gain_error": r["disturbance_gain_error"], "failures": r["verdict"]["failures"],
+                     "critic_gain_error": r["critic_gain_error"],
+                     "gain_error_bound": (r.get("critic") or {}).get("gain_error_bound")})
+    coarse = []
+    for s in range(seed, seed + COARSE_GAMES):
+        sc, _ = random_game(s)
+        sc = dataclasses.replace(sc, game=dataclasses.replace(sc.game, dt=COARSE_DT))
+        r = learn_summary(sc, "consistent", 8, seed=s)
+        coarse.append({"seed": s, "critic_gain_error": r["critic_gain_error"],
+                       "gain_error_bound": (r.get("critic") or {}).get("gain_error_bound"),
+                       "converged": r["verdict"]["converged"]})
     rep.timing["learning"] = time.perf_counter() - t0
     for d in list(runs.values()) + list(trig.values()):
         d.pop("timing", None)
     rep.sections["learning"] = {**runs, "trigger_dwell": {"dwell": DWELL, "runs": trig}, "random_games": rand,
-                                "figures": [LEARNING_FIGURES[k] for k in LEARNING_FIGURES if out_dir is not None]}
+                                "random_games_coarse": coarse, "figures": [LEARNING_FIGURES[k] for k in LEARNING_FIGURES if out_dir is not None]}
     a, b, c = runs["paper-vi-a"], runs["paper-vi-b-game"], runs["paper-vi-b-game.consistent"]
     rep.claims.append(Claim(
         id="figure2.events", reference="Section VI-A, Figure 2 (c), (d)",
@@ -103,6 +121,7 @@ def run(rep: Report, ctx: Context) -> None:
                       f"zero control {fmt(base.get('zero_control_cost'))}") +
                      f"; rrtqx-verify learn {LEARNING_RUNS[key][0]} --learner consistent --episodes {d['episodes']} "
                      f"--protocol {d['protocol']}"))
+    _bound_check(rep, runs, rand, coarse)
     n_ok = sum(r["converged"] for r in rand)
     rep.checks.append(Check(
         id="learning.consistent.random_games", reference="Section IV (our consistent learner)",
@@ -110,6 +129,23 @@ def run(rep: Report, ctx: Context) -> None:
         measured=f"{n_ok}/{len(rand)}", threshold=">= 90 %", verdict="PASS" if n_ok >= 0.9 * len(rand) else "FAIL",
         evidence="seeds " + ", ".join(f"{r['seed']} ({r['n']}x{r['m']}x{r['q']}, {'unstable' if r['unstable'] else 'stable'}): "
                                       f"{'ok' if r['converged'] else 'FAIL'}" for r in rand)))
+
+
+def _bound_check(rep: Report, runs: dict[str, Any], rand: list[dict[str, Any]], coarse: list[dict[str, Any]]) -> None:
+    """The consistent learner's reported gain-error bound covers its critic's true gain error, exact data."""
+    pairs = [(k, d["critic_gain_error"], (d.get("critic") or {}).get("gain_error_bound")) for k, d in runs.items()
+             if d["learner"] == "consistent"] + [(f"random-{r['seed']}", r["critic_gain_error"], r["gain_error_bound"])
+                                                 for r in rand] + [
+        (f"random-{r['seed']} at dt {COARSE_DT:g}", r["critic_gain_error"], r["gain_error_bound"]) for r in coarse]
+    judged = [(k, e, b) for k, e, b in pairs if e is not None and b is not None]
+    missed = [f"{k}: {fmt(e)} > {fmt(b)}" for k, e, b in judged if e > b]
+    rep.checks.append(Check(
+        id="learning.consistent.bound_covers", reference="Section IV (our consistent learner)",
+        claim="the consistent learner's reported gain_error_bound covers its critic's true gain error (exact data)",
+        measured=f"{len(judged) - len(missed)}/{len(judged)}", threshold="all, and at least one bound",
+        verdict="PASS" if judged and not missed else "FAIL",
+        evidence=("; ".join(missed) if missed else
+                  "; ".join(f"{k}: {fmt(e)} <= {fmt(b)}" for k, e, b in judged) if judged else "no run reported a bound")))
 
 
 def markdown(lr: dict) -> list[str]:
@@ -146,13 +182,16 @@ def markdown(lr: dict) -> list[str]:
     L.append("")
     td = lr["trigger_dwell"]
     L.append(f"**The trigger's blind spot.** Where the threshold of (41) is not positive, an event fires at every sample. "
-             f"Beside (41) as printed, the time-regularised trigger with a dwell of {td['dwell']:g} s:")
+             f"Beside (41) as printed (dwell 0), the time-regularised trigger: a dwell of {td['dwell']:g} s for the "
+             f"paper's learner, the default dwell of 8 samples for the consistent one:")
     L.append("")
-    L.append("| run | trigger | events | min / mean inter-event time [s] | threshold <= 0 | gain error |")
-    L.append("|---|---|---|---|---|---|")
+    L.append("| run | trigger | events | events / sample | min / mean inter-event time [s] | threshold <= 0 | gain error |")
+    L.append("|---|---|---|---|---|---|---|")
     for key, d2 in td["runs"].items():
-        for lab, d in (("(41)", lr[key]), (f"dwell {td['dwell']:g} s", d2)):
-            L.append(f"| {key} | {lab} | {d['events']} | {fmt(d['min_inter_event_time'])} / "
+        pair = ((("(41)", lr[key]), (f"dwell {td['dwell']:g} s", d2)) if lr[key]["learner"] == "paper" else
+                (("(41), dwell 0", d2), (f"default dwell {fmt(lr[key]['dwell'])} s", lr[key])))
+        for lab, d in pair:
+            L.append(f"| {key} | {lab} | {d['events']} | {d['event_rate']:.3f} | {fmt(d['min_inter_event_time'])} / "
                      f"{fmt(d['mean_inter_event_time'])} | {d['threshold_nonpositive_samples']} | {fmt(d['gain_error'])} |")
     L.append("")
     rg = lr["random_games"]
