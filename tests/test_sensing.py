@@ -184,3 +184,60 @@ def test_a_critic_that_fails_on_noise_alone_backs_off_and_says_so(tmp_path):
     assert not sol.ok and sol.noise_limited and sol.summary()["noise_limited"]
     # first_solve_every = T/40 would give about 80 solves over two horizons; the back-off far fewer
     assert lrn.solves[0] < 30
+
+
+def test_navigation_applies_the_limit_and_delay_and_the_controller_sees_the_measurement(tmp_path):
+    """The navigation's plant gets the clipped input and the controller the measured state; the exact
+    tables leave a navigation as it was (the noise has its own generator, spawned after the others)."""
+    import dataclasses
+
+    from navsmall import small_scenario
+    from rrtqx.navigation import navigate
+    from rrtqx.scenario import ActuationSpec, SensingSpec
+
+    sc, _ = small_scenario(tmp_path)
+    seen = []
+
+    class Spy:
+        def __call__(self, scenario, config, rng):
+            from rrtqx_verify.truth.oracle import OracleFactory
+
+            ctl = OracleFactory()(scenario, config, rng)
+            inner = ctl.observe
+
+            def observe(xbar, u, d, h):
+                seen.append((np.array(xbar), np.array(u)))
+                return inner(xbar, u, d, h)
+
+            ctl.observe = observe
+            return ctl
+
+    exact = navigate(sc, seed=1, controller=Spy()).summary()
+    assert exact["imperfections"] is None
+    seen.clear()
+    imp = dataclasses.replace(sc, sensing=SensingSpec(noise_std=0.05), actuation=ActuationSpec(u_max=0.3, delay_steps=2))
+    res = navigate(imp, seed=1, controller=Spy(), record_flight=True)
+    noisy = res.summary()
+    assert noisy["imperfections"]["saturated_share"] > 0.0 and noisy["imperfections"]["delay_steps"] == 2
+    true_x = np.asarray(res.flights[0]["x"])[1:]  # the true error states of the first BVP, after each step
+    meas = np.array([x for x, _ in seen[:len(true_x)]])
+    assert 0.03 < float(np.std(meas - true_x)) < 0.07  # the controller saw x + v, v of std 0.05
+    us = np.array([u for _, u in seen])
+    assert np.max(np.abs(us)) <= 0.3 + 1e-12 and np.allclose(us[:2], 0.0)  # clipped, and nothing for two samples
+    again = navigate(sc, seed=1, controller=Spy()).summary()
+    assert again["total_cost"] == exact["total_cost"] and again["min_clearance"] == exact["min_clearance"]
+
+
+def test_the_probe_boost_raises_to_the_cost_balanced_amplitude_once_and_the_buffer_restarts(tmp_path):
+    from rrtqx.learning.excitation import ExcitationRule, ProbeState
+
+    pr = ProbeState(ExcitationRule())
+    M, R, x0 = np.eye(2), np.eye(1), np.array([1.0, 0.0])
+    pr.arm(M, R, x0)
+    small = pr.amplitude
+    assert pr.boost() and pr.amplitude == pytest.approx(small / ExcitationRule().scale)
+    assert not pr.boost()  # once
+    sc = _scenario(tmp_path, "[sensing]\nnoise_std = 0.05\n")
+    run = run_game(sc, learner="consistent", episodes=2, seed=0)
+    hist = run.learner_obj.probes[0].history
+    assert sum("boost" in h for h in hist) == 1

@@ -420,8 +420,19 @@ class ConsistentLearner:
                 d_informative = Lg["identifiable"] or "zero" not in Lg["reason"]
                 pr = self.probes[bi]
                 pr.update(sol.groups, d_informative, adapt=adapt, noise_limited=sol.noise_limited)
+                if sol.noise_limited and pr.boost():
+                    self._forget(bi)
+                    noisy = False
                 self.amp[bi] = pr.amplitude if (pr.active and self.probe_on) else 0.0
         self.noisy_fails = self.noisy_fails + 1 if noisy else 0
+
+    def _forget(self, bi: int) -> None:
+        """Empty game ``bi``'s replay buffer (its sums); the open window goes on."""
+        for a_ in (self.Gi, self.Hi, self.Y, self.Zi, self.Hz, self.zprev, self.Gb, self.Hb, self.Yb):
+            a_[bi] = 0.0
+        self.rows[bi] = 0
+        self.zn[bi] = 0
+        self.next_rule = min(self.next_rule, self.solve_every)  # the probe rule adapts on the new data's clock
 
     def deactivate(self, index: int) -> None:
         """Stop one game of the batch (it diverged); its statistics stay as they are."""

@@ -102,6 +102,12 @@ ESCAPE_FACTOR = 1e10
 #: The relative residual is computed from the normal equations (``tr Y - 2 tr L'Hs + tr L'GL``), which
 #: cancels to about this level in double precision; a smaller residual is reported as this floor.
 RESIDUAL_FLOOR = 1e-8
+#: A fit's relative residual above which the data count as measured with noise (the condition of ``CriticSolution.noise_limited``):
+#: exact data leave only the quadrature's misfit, measured at 2.6e-7 to 8.2e-4 (20 random games, dt = 1e-3,
+#: and paper-vi-b-game) where the fits were too uncertain early on; noise of 0.1 % of the state's RMS
+#: left 6.9e-3 to 5.1e-2, and rover-di-game at noise std 0.002 0.34 (one exact game of 20, random-9, passed it
+#: at an early solve; its probe was raised and it learned as before, 7.4e-5).
+NOISE_RESIDUAL = 3e-3
 
 
 @dataclass(frozen=True)
@@ -155,6 +161,9 @@ class CriticSolution:
         ``dense(t)`` gives ``vech(P(t))`` at any t in [0, T].
     escape_time : float or None
         Where the learned Riccati ODE escaped, if it did.
+    noise_limited : bool
+        The solve failed on measurement noise alone: full rank, the jackknife's error bound too large,
+        and a relative residual above ``NOISE_RESIDUAL`` (more data, or a larger probe, is what helps).
     """
 
     ok: bool
@@ -493,7 +502,8 @@ def _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt) -
         what = {"P": "the state has not explored every quadratic direction (P)",
                 "K": "the applied input has not varied independently of the state (K)"}
         out.reason = "; ".join(f"{what[g]}: {groups[g]['reason']}" for g in missing)
-        out.noise_limited = noisy and all(groups[g]["rank"] == groups[g]["columns"] for g in missing)
+        out.noise_limited = noisy and rel is not None and rel > NOISE_RESIDUAL and all(
+            groups[g]["rank"] == groups[g]["columns"] for g in missing)
         return out
     Lmap, _ = fit(G, Hs, Y, cols)
     Lmap = Lmap[:layout.p]  # the intercept's row absorbed the noise's offset; the game does not use it
@@ -518,7 +528,7 @@ def _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt) -
     # exact data: the groups' identifiability decided above; the quadrature's bias bound is reported, not gated
     # (it is a worst case: random-4 at dt = 0.01 learned to 4.6e-6 with a bias bound of 3.99)
     if noisy and bound > IDENTIFIABLE_ERROR:
-        out.noise_limited = True
+        out.noise_limited = rel is not None and rel > NOISE_RESIDUAL
         out.reason = (f"the learned control gain's predicted relative error {bound:.2g} > {IDENTIFIABLE_ERROR:g} "
                       f"(jackknife over blocks of windows, with the quadrature's bias): the data are too noisy or "
                       f"too few for this gain")

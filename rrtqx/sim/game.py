@@ -260,14 +260,13 @@ def _run_compiled(kind, lrn, plant, x, Dk, tt, probe, hist: _History | None, str
                   record: _GainRecorder | None = None, imperfections=None):
     """One horizon in the compiled closed loop; returns (final x, divergence time or None)."""
 
-    def snap(t: float) -> None:
+    def _snap(t: float) -> None:
         if hist is not None:
             hist.snap(t)
         if record is not None:
             record(t)
 
-    if record is None and hist is None:
-        snap = None
+    snap = None if (record is None and hist is None) else _snap
     if hist is None and record is not None:
         stride = max(1, int(round(record.spacing / lrn.cfg.dt)))
     if kind == "paper":
