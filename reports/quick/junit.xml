@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="utf-8"?>
-<testsuite name="rrtqx-verify" tests="33" failures="0" errors="0" skipped="0">
+<testsuite name="rrtqx-verify" tests="36" failures="0" errors="0" skipped="0">
   <testcase classname="gamma_star" name="gamma_star.sdp_vs_hamiltonian.paper-vi-a" />
   <testcase classname="gamma_star" name="gamma_star.certificate.paper-vi-a" />
   <testcase classname="gamma_T" name="gamma_T.below_gamma_star.paper-vi-a" />
@@ -11,7 +11,10 @@
   <testcase classname="learning" name="learning.rover-di-game.consistent" />
   <testcase classname="learning" name="learning.paper-vi-b-game.consistent.online" />
   <testcase classname="learning" name="learning.rover-di-game.consistent.online" />
+  <testcase classname="learning" name="learning.consistent.bound_covers" />
   <testcase classname="learning" name="learning.consistent.random_games" />
+  <testcase classname="sensing" name="sensing.rover-di-game.noise" />
+  <testcase classname="sensing" name="sensing.random_games.bound" />
   <testcase classname="proofs" name="proofs.truth.closed_form" />
   <testcase classname="proofs" name="proofs.truth.care_limit" />
   <testcase classname="proofs" name="proofs.truth.gamma_T" />

@@ -25,8 +25,9 @@ the cost-balanced amplitude to it, once, and the learner restarts its replay buf
 the small probe would otherwise outnumber the informative ones for good). Measured over 50 random
 games at 1 % noise of the state's RMS (8 episodes, ``benchmarks/learner_noise.py``): with the probe
 started at 1 % and only grown up to 2.56 times the cost-balanced amplitude, 14 % of the games learned
-to a gain error <= 0.05; with the boost (and the growth cap moving with it, to 256 times the
-cost-balanced amplitude), 48 %; started at the cost-balanced amplitude, 56 %.
+to a gain error <= 0.05; with the boost (cap unchanged), 18 %; with a cap moving with the boost to 256
+times the cost-balanced amplitude, 50 % (not the default: see :meth:`ProbeState.boost`); started at the
+cost-balanced amplitude with that same cap, 56 %.
 
 **Adaptation and stop** (the paper's relaxed persistence of excitation: probe until the recorded
 data are rich, then stop). At every critic solve the regression's own diagnostics
