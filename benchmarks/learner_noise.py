@@ -43,9 +43,9 @@ def _reference(sc, seed: int, episodes: int):
     """Per-state RMS of the true state over the exact first episode, and the 90th percentile of |u_i| over
     the last episode of an exact run of ``episodes`` episodes (the learned controller's inputs)."""
     from rrtqx.sim.game import run_game
+    from rrtqx_verify.checks.randomgames import state_rms
 
-    run = run_game(sc, learner="consistent", episodes=1, seed=seed)
-    rms = np.sqrt(np.mean(run.x**2, axis=0))
+    rms = state_rms(sc, seed)
     full = run_game(sc, learner="consistent", episodes=episodes, seed=seed)
     return rms, float(np.quantile(np.abs(full.u), 0.9))
 

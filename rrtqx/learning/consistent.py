@@ -20,8 +20,8 @@ kernel (20)) without forming A, B or F; the critic's ``P(t)`` is the learned gam
 identity holds for any applied u and measured d (off-policy), so data of every horizon, BVP and
 probing level pool into one buffer. The critic is solved every ``first_solve_every`` seconds
 (default T/40; the interval doubles after each solve that failed for noise alone, full rank but a
-too large error bound, since only more data helps then) until a solve succeeds, then every ``solve_every`` seconds (default T/4) while the
-probe is on, and at the end of every horizon (a solve costs milliseconds).
+too large error bound, since only more data helps then) until a solve succeeds, then every
+``solve_every`` seconds (default T/4) while the probe is on, and at the end of every horizon (a solve costs milliseconds).
 Until a solve succeeds the actors keep their initial (zero) gains and the output says
 ``solved: false`` with the reason.
 

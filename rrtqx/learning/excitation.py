@@ -62,7 +62,6 @@ import numpy as np
 __all__ = ["ExcitationRule", "ProbeState", "draw_probe", "probe_value", "initial_amplitude"]
 
 
-
 @dataclass(frozen=True)
 class ExcitationRule:
     """Constants of the probing rule (see the module docstring for what each one does)."""
@@ -177,7 +176,7 @@ class ProbeState:
             return False
         self.boosted = True
         # the cost-balanced amplitude; the cap stays max_growth * a0 (2.56 times it): a cap that moved with the
-        # boost (256 times it) learned more games (48 % against 14 % at 1 % noise) but drove the rover-di
+        # boost (256 times it) learned more games (50 % against 18 % at 1 % noise) but drove the rover-di
         # navigation into a tree (1 of 3 trials) with a probe of thousands of m/s^2
         self.amplitude = min(max(self.amplitude, self.a0 / self.rule.scale), self.rule.max_growth * self.a0)
         self.last_error, self.stalls = None, 0

@@ -102,9 +102,9 @@ ESCAPE_FACTOR = 1e10
 #: The relative residual is computed from the normal equations (``tr Y - 2 tr L'Hs + tr L'GL``), which
 #: cancels to about this level in double precision; a smaller residual is reported as this floor.
 RESIDUAL_FLOOR = 1e-8
-#: A fit's relative residual above which the data count as measured with noise (the condition of ``CriticSolution.noise_limited``):
-#: exact data leave only the quadrature's misfit, measured at 2.6e-7 to 8.2e-4 (20 random games, dt = 1e-3,
-#: and paper-vi-b-game) where the fits were too uncertain early on; noise of 0.1 % of the state's RMS
+#: A fit's relative residual above which the data count as measured with noise (a condition of
+#: ``CriticSolution.noise_limited``): exact data leave only the quadrature's misfit, measured at 2.6e-7 to
+#: 8.2e-4 at the early solves that failed (20 random games, dt = 1e-3, and paper-vi-b-game); noise of 0.1 % of the state's RMS
 #: left 6.9e-3 to 5.1e-2, and rover-di-game at noise std 0.002 0.34 (one exact game of 20, random-9, passed it
 #: at an early solve; its probe was raised and it learned as before, 7.4e-5).
 NOISE_RESIDUAL = 3e-3

@@ -32,7 +32,7 @@ from rrtqx.scenario import DisturbanceSpec, GameSpec, LearningSpec, Scenario, Tr
 from rrtqx_verify.truth.gamma import gamma_horizon, gamma_star_hamiltonian
 from rrtqx_verify.truth.riccati import solve_riccati
 
-__all__ = ["random_game"]
+__all__ = ["random_game", "state_rms"]
 
 
 def _spd(rng: np.random.Generator, n: int, floor: float = 0.2, scale: float = 1.0) -> np.ndarray:
@@ -100,3 +100,12 @@ def random_game(seed: int) -> tuple[Scenario, dict]:
     info.update(seed=seed, n=n, m=m, q=q, unstable=unstable, T=T, gamma=gamma, gamma_star=g_star, gamma_T=g_T,
                 disturbance_amplitude=d_amp, hold=hold)
     return sc, info
+
+
+def state_rms(scenario: Scenario, seed: int) -> np.ndarray:
+    """Per state, the RMS of the true state over the game's exact first episode (consistent learner): the
+    scale that noise levels given as a fraction of the state's RMS refer to."""
+    from rrtqx.sim.game import run_game
+
+    run = run_game(scenario, learner="consistent", episodes=1, seed=seed)
+    return np.sqrt(np.mean(run.x**2, axis=0))

@@ -20,8 +20,6 @@ import dataclasses
 import time
 from typing import Any
 
-import numpy as np
-
 from rrtqx.scenario import SensingSpec, load_scenario
 from rrtqx_verify.report.model import Check, Context, Report, fmt
 
@@ -47,15 +45,13 @@ def _row(out: dict[str, Any]) -> dict[str, Any]:
 
 
 def _random_game_rows(seed: int, games: int) -> list[dict[str, Any]]:
-    from rrtqx.sim.game import run_game
     from rrtqx_verify.checks.learn import learn_summary
-    from rrtqx_verify.checks.randomgames import random_game
+    from rrtqx_verify.checks.randomgames import random_game, state_rms
 
     rows = []
     for s in range(seed, seed + games):
         sc, info = random_game(s)
-        exact = run_game(sc, learner="consistent", episodes=1, seed=s)
-        std = RANDOM_NOISE * np.sqrt(np.mean(exact.x**2, axis=0))
+        std = RANDOM_NOISE * state_rms(sc, s)
         out = learn_summary(dataclasses.replace(sc, sensing=SensingSpec(noise_std=std)), "consistent", 8, seed=s)
         rows.append({"seed": s, **{k: info[k] for k in ("n", "m", "q", "unstable")}, **_row(out)})
     return rows
