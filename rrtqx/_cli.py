@@ -10,13 +10,17 @@ divergence, a learned game without saddle point: :class:`~rrtqx.errors.SolverFai
 from __future__ import annotations
 
 import argparse
+import math
 import sys
+import time
 from collections.abc import Callable, Sequence
 
 from rrtqx.errors import NoSaddlePoint, RrtqxError, SolverFailure
 from rrtqx.io import dumps_json
 
-__all__ = ["OneLineParser", "run_main", "print_json", "finish", "EXIT_OK", "EXIT_FINDING", "EXIT_USAGE"]
+__all__ = ["OneLineParser", "run_main", "print_json", "finish", "EXIT_OK", "EXIT_FINDING", "EXIT_USAGE",
+           "seed", "count", "natural", "positive", "nonnegative", "share", "finite", "NUMBER_TYPES",
+           "progress_bar"]
 
 EXIT_OK = 0
 EXIT_FINDING = 1
@@ -25,6 +29,110 @@ EXIT_USAGE = 2
 
 class UsageError(RrtqxError):
     """A command line that cannot be parsed."""
+
+
+def _integer(text: str, low: int, what: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {what}; found {text!r}") from None
+    if v < low:
+        raise argparse.ArgumentTypeError(f"expected {what}; found {text!r}")
+    return v
+
+
+def _real(text: str, ok, what: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {what}; found {text!r}") from None
+    if not math.isfinite(v) or not ok(v):
+        raise argparse.ArgumentTypeError(f"expected {what}; found {text!r}")
+    return v
+
+
+def seed(text: str) -> int:
+    """A root seed: an integer >= 0 (numpy's SeedSequence takes no negative entropy)."""
+    return _integer(text, 0, "a seed, an integer >= 0")
+
+
+def count(text: str) -> int:
+    """A number of things (trials, samples, workers, steps): an integer >= 1."""
+    return _integer(text, 1, "an integer >= 1")
+
+
+def natural(text: str) -> int:
+    """An integer >= 0 (a count that may be zero)."""
+    return _integer(text, 0, "an integer >= 0")
+
+
+def positive(text: str) -> float:
+    """A finite number > 0."""
+    return _real(text, lambda v: v > 0, "a finite number > 0")
+
+
+def nonnegative(text: str) -> float:
+    """A finite number >= 0."""
+    return _real(text, lambda v: v >= 0, "a finite number >= 0")
+
+
+def share(text: str) -> float:
+    """A share: a finite number in [0, 1]."""
+    return _real(text, lambda v: 0 <= v <= 1, "a number in [0, 1]")
+
+
+def finite(text: str) -> float:
+    """Any finite number (a coordinate)."""
+    return _real(text, lambda v: True, "a finite number")
+
+
+#: The argument types every numeric option of both commands uses (a test walks the parsers for it).
+NUMBER_TYPES = (seed, count, natural, positive, nonnegative, share, finite)
+
+
+def progress_bar(total, unit: str, desc: str, enabled: bool = True):
+    """A progress display on stderr (tqdm), shown only when ``enabled`` (commands pass ``not --json``) and
+    stderr is a terminal; it leaves no line behind."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit=unit, desc=desc, file=sys.stderr, leave=False, dynamic_ncols=True,
+                disable=None if enabled else True)
+
+
+#: The options that name a file a command writes, with the suffix each must have: one rule for every
+#: command (the folder must exist, the name must not be a folder and must end in the suffix; refused before
+#: anything runs, with exit 2), and each file written is announced on stdout (not under --json).
+OUTPUT_FILES = {"plot": ".png", "export": ".json", "out_toml": ".toml", "junit": ".xml"}
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """Raise :class:`UsageError` for an output file of ``args`` that cannot be written as asked."""
+    from pathlib import Path
+
+    for dest, suffix in OUTPUT_FILES.items():
+        target = getattr(args, dest, None)
+        if not target:
+            continue
+        flag, path = "--" + dest.replace("_", "-"), Path(target)
+        if path.is_dir():
+            raise UsageError(f"{flag}: {target} is a folder; expected a file name ending in {suffix}")
+        if path.suffix.lower() != suffix:
+            raise UsageError(f"{flag}: expected a file name ending in {suffix}; found {target!r}")
+        if not path.parent.is_dir():
+            raise UsageError(f"{flag}: the folder {str(path.parent)!r} does not exist")
+
+
+def announce_outputs(args: argparse.Namespace, since: float) -> None:
+    """One line on stdout per output file the command wrote (modified after ``since``, a ``time.time()``);
+    nothing under ``--json``, whose stdout is one JSON object (and whose stderr is the verdict alone)."""
+    from pathlib import Path
+
+    if getattr(args, "json", False):
+        return
+    for dest in OUTPUT_FILES:
+        target = getattr(args, dest, None)
+        if target and dest != "junit" and Path(target).is_file() and Path(target).stat().st_mtime >= since - 1:
+            print(f"--{dest.replace('_', '-')} written to {target}")
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -74,7 +182,11 @@ def run_main(build_parser: Callable[[], argparse.ArgumentParser], argv: Sequence
         if func is None:
             parser.print_help(sys.stderr)
             return EXIT_USAGE
-        return int(func(args))
+        check_outputs(args)
+        since = time.time()
+        code = int(func(args))
+        announce_outputs(args, since)
+        return code
     except (SolverFailure, NoSaddlePoint) as exc:
         print(f"{parser.prog}: numerical failure: " + " ".join(str(exc).split()), file=sys.stderr)
         return EXIT_FINDING

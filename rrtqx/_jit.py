@@ -16,12 +16,14 @@ from __future__ import annotations
 
 import hashlib
 import inspect
+import os
+import sys
 from collections.abc import Callable, Sequence
 from types import ModuleType
 
 from numba import njit
 
-__all__ = ["cached_njit", "source_fingerprint"]
+__all__ = ["cached_njit", "source_fingerprint", "announce_first_compile"]
 
 
 def source_fingerprint(modules: Sequence[ModuleType]) -> str:
@@ -57,3 +59,24 @@ def cached_njit(deps: Sequence[ModuleType] = (), **options) -> Callable:
         return disp
 
     return decorate
+
+
+_ANNOUNCED: set[str] = set()
+
+
+def announce_first_compile(modules: Sequence[ModuleType], what: str) -> bool:
+    """Say once per process, on a terminal's stderr, that ``what`` is about to be compiled because no
+    cached machine code of the modules' compiled functions exists yet (the first run on a machine, or
+    after an edit); True when it said so."""
+    if what in _ANNOUNCED or not sys.stderr.isatty():
+        return False
+    _ANNOUNCED.add(what)
+    for mod in modules:
+        for obj in vars(mod).values():
+            cache = getattr(obj, "_cache", None)
+            index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
+            if index is not None and not os.path.exists(index):
+                print(f"rrtqx: compiling {what} for this machine (first run only, about 15-25 s; cached afterwards)",
+                      file=sys.stderr, flush=True)
+                return True
+    return False

@@ -59,6 +59,9 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
 def save_png(fig, path: str | os.PathLike, **savefig_options) -> Path:
     """Render a matplotlib figure to PNG, close it, and write the file atomically.
 
+    With ``RRTQX_FIGURE_CHECK=strict`` (the test suite), a figure that lacks an axis label or a legend
+    (:func:`rrtqx.figures.figure_problems`) raises ValueError instead.
+
     Parameters
     ----------
     fig : matplotlib.figure.Figure
@@ -77,8 +80,13 @@ def save_png(fig, path: str | os.PathLike, **savefig_options) -> Path:
 
     import matplotlib.pyplot as plt
 
+    from rrtqx.figures import figure_problems, strict
+
     buf = io.BytesIO()
     try:
+        problems = figure_problems(fig) if strict() else []
+        if problems:
+            raise ValueError(f"figure {Path(path).name}: " + "; ".join(problems))
         fig.savefig(buf, format="png", **savefig_options)
     finally:
         plt.close(fig)

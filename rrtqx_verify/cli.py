@@ -18,9 +18,16 @@ from rrtqx._cli import (
     EXIT_FINDING,
     EXIT_OK,
     OneLineParser,
+    count,
     finish,
+    natural,
+    nonnegative,
+    positive,
     print_json,
+    progress_bar,
     run_main,
+    seed,
+    share,
 )
 from rrtqx.scenario import list_presets, load_scenario
 from rrtqx_verify.report.registry import SECTIONS
@@ -100,8 +107,9 @@ def _cmd_learn(args: argparse.Namespace) -> int:
         raise ParameterError(f"{args.scenario}: learn needs the [game], [learning] and [trigger] tables")
     th = Thresholds(args.max_gain_error, args.max_integrated_error, args.max_disturbance_error)
     opts = {} if args.dwell is None else {"dwell": args.dwell}
-    out = learn_summary(sc, learner=args.learner, episodes=args.episodes, seed=args.seed, plot=args.plot,
-                        protocol=args.protocol, thresholds=th, **opts)
+    with progress_bar(args.episodes, "horizon", f"learn {sc.name}", enabled=not args.json) as bar:
+        out = learn_summary(sc, learner=args.learner, episodes=args.episodes, seed=args.seed, plot=args.plot,
+                            protocol=args.protocol, thresholds=th, progress=bar.update, **opts)
     return finish(out, out["verdict"]["converged"], verdict_line(out), args.json, lambda o: _print_learn(o, sc.name))
 
 
@@ -150,7 +158,15 @@ def _cmd_gains(args: argparse.Namespace) -> int:
         suggestion_toml,
     )
 
+    from rrtqx.errors import ParameterError
+    from rrtqx.scenario import LearningSpec, TriggerSpec
+
+    if args.free_beta and not args.suggest:
+        raise ParameterError("--free-beta: only with --suggest (it lets the suggestion choose beta)")
     sc = load_scenario(args.scenario)
+    if not args.suggest and (sc.learning is None or sc.trigger is None):
+        raise ParameterError(f"{args.scenario}: gains checks the constants of the [learning] and [trigger] tables, "
+                             "which it lacks; add them, or run with --suggest")
     out: dict = {"scenario": sc.name, "eta": args.eta, "alpha_d_reading": args.alpha_d_reading}
     target = sc
     if args.suggest:
@@ -159,8 +175,8 @@ def _cmd_gains(args: argparse.Namespace) -> int:
         out["suggested"] = sug
         out["toml"] = snippet
         new = tomllib.loads(snippet)
-        lr = dataclasses.replace(sc.learning, **new["learning"])
-        tr = dataclasses.replace(sc.trigger, **new["trigger"])
+        lr = dataclasses.replace(sc.learning, **new["learning"]) if sc.learning else LearningSpec(**new["learning"])
+        tr = dataclasses.replace(sc.trigger, **new["trigger"]) if sc.trigger else TriggerSpec(**new["trigger"])
         target = dataclasses.replace(sc, learning=lr, trigger=tr)
     conds = check_conditions(target, eta=args.eta, alpha_d_reading=args.alpha_d_reading)
     out["conditions"] = [c.as_dict() for c in conds]
@@ -174,7 +190,8 @@ def _cmd_gains(args: argparse.Namespace) -> int:
             lhs = "-" if c.lhs is None else f"{c.lhs:.6g}"
             rhs = "-" if c.rhs is None else f"{c.rhs:.6g}"
             mg = "-" if c.margin is None else f"{c.margin:+.3g}"
-            w(f"  {'holds ' if c.holds else 'FAILS '} {c.id:16s} {c.reference:16s} lhs {lhs:>12s}  rhs {rhs:>12s}  margin {mg:>8s}  {c.claim}\n")
+            w(f"  {'holds ' if c.holds else 'FAILS '} {c.id:16s} {c.reference:16s} {lhs:>12s} {c.relation:2s} {rhs:<12s} "
+              f"margin {mg:>8s}  {c.claim}\n")
         if args.suggest:
             w("\n# paste into the scenario:\n" + out["toml"])
     return EXIT_OK if out["all_hold"] else EXIT_FINDING
@@ -220,11 +237,15 @@ def _cmd_navigate(args: argparse.Namespace) -> int:
 
         sc = with_dynamic(sc, args.dynamic)
     ctl = CONTROLLERS if args.controller == "all" else (args.controller,)
-    res = run_navigation_check(sc, ctl, args.trials, args.seed, executor=args.executor, workers=args.workers)
+    if args.trial is not None and args.trials != 1:
+        raise ParameterError("--trial: flies one trial alone; leave --trials out")
+    with progress_bar(args.trials * len(ctl), "navigation", f"navigate {sc.name}", enabled=not args.json) as bar:
+        res = run_navigation_check(sc, ctl, args.trials, args.seed, executor=args.executor, workers=args.workers,
+                                   trial=args.trial, progress=bar.update)
     if args.plot:
         plot_navigation_check(res, args.plot)
     v = res["verdict"]
-    line = (f"navigate {sc.name} ({args.trials} trial(s)): " +
+    line = (f"navigate {sc.name} ({args.trials} trial(s){'' if args.trial is None else f', trial {args.trial}'}): " +
             ("the learner's navigation holds its targets" if v["holds"] else "; ".join(v["failures"])))
     return finish(res, v["holds"], line, args.json, lambda r: _print_navigate(r, ctl))
 
@@ -256,7 +277,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     if args.workers < 1:
         raise ParameterError(f"--workers: expected a positive integer; found {args.workers}")
     sc = load_scenario(args.scenario)
-    out = tune(sc, learner=args.learner, objective=args.objective, trials=args.trials, seeds=args.seeds,
+    out = tune(sc, learner=args.learner, objective=args.objective, candidates=args.candidates, seeds=args.seeds,
                held_out=args.held_out, horizons=args.horizons, protocol=args.protocol, seed=args.seed,
                executor=args.executor, workers=args.workers, batch=args.batch, min_share=args.min_share,
                progress=not args.json, scheduler=args.scheduler)
@@ -272,9 +293,11 @@ def _print_tune(out: dict) -> None:
 
     w = sys.stdout.write
     fmt = lambda v: "-" if v is None else f"{v:.4g}"  # noqa: E731
-    w(f"tune {out['scenario']}: {out['learner']} learner, objective {out['objective']}, {out['trials']} candidates "
-      f"({out['conditions_failed']} failed a condition), {out['feasible']} converged at all {len(out['search_seeds'])} "
-      f"search seeds; {out['horizons']} horizons per run ({out['protocol']})\n\nPareto front:\n")
+    w(f"tune {out['scenario']}: {out['learner']} learner, objective {out['objective']}, {out['drawn']} candidates "
+      f"drawn: {out['conditions_failed']} failed a condition, {out['feasible']} feasible (inside the conditions and "
+      f"converged at all {len(out['search_seeds'])} search seeds); the scenario's defaults "
+      f"{'feasible' if out['defaults_feasible'] else 'not feasible'}; {out['horizons']} horizons per run "
+      f"({out['protocol']})\n\nPareto front:\n")
     w(pareto_table(out))
     if out["chosen"] is None:
         b = out.get("best_reached")
@@ -431,6 +454,11 @@ def _cmd_report(args: argparse.Namespace) -> int:
         if bad or not sections:
             raise ParameterError(f"--sections: expected a comma-separated subset of {', '.join(names())}; "
                                  f"found {args.sections!r}")
+        mode = "full" if args.full else "quick"
+        off = [f"{s.name} runs only in the {'/'.join(s.modes)} report" for s in SECTIONS
+               if s.name in sections and mode not in s.modes]
+        if off:
+            raise ParameterError(f"--sections: {'; '.join(off)} (this is the {mode} report)")
     return run_report(out_dir=args.out, junit=args.junit, seed=args.seed, mode="full" if args.full else "quick",
                       scenarios=args.scenario or None, sections=sections)
 
@@ -444,7 +472,8 @@ def build_parser() -> OneLineParser:
 
     r = sub.add_parser("riccati", help="solve the game Riccati ODE (11) (CasADi, checked against scipy)")
     r.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
-    r.add_argument("--backend", choices=("casadi", "scipy", "expm"), default="casadi")
+    r.add_argument("--backend", choices=("casadi", "scipy", "expm"), default="casadi",
+                   help="the solver of (11): CasADi (default), scipy's LSODA, or the Hamiltonian matrix exponential")
     r.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     r.set_defaults(func=_cmd_riccati)
 
@@ -457,99 +486,108 @@ def build_parser() -> OneLineParser:
     ga.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
     ga.add_argument("--suggest", action="store_true", help="solve for L1, alpha_a, alpha_d, alpha_c (cvxpy + Clarabel)")
     ga.add_argument("--free-beta", action="store_true", help="with --suggest, let beta vary too")
-    ga.add_argument("--eta", type=float, default=1.0, help="the unity-order constant of (56) (default 1)")
-    ga.add_argument("--alpha-d-reading", choices=("magnitude", "as_printed"), default="magnitude")
+    ga.add_argument("--eta", type=positive, default=1.0, help="the unity-order constant of (56) (default 1)")
+    ga.add_argument("--alpha-d-reading", choices=("magnitude", "as_printed"), default="magnitude",
+                    help="read the alpha_d bound of (42) on the magnitude of its terms (default) or as printed")
     ga.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     ga.set_defaults(func=_cmd_gains)
 
     le = sub.add_parser("learn", help="learn one game online and compare it with the ground truth (Figure 2)")
     le.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
-    le.add_argument("--learner", choices=("paper", "consistent"), default="paper")
-    le.add_argument("--episodes", type=int, default=None,
+    le.add_argument("--learner", choices=("paper", "consistent"), default="paper",
+                    help="the paper's actor-critic (default) or the consistent learner")
+    le.add_argument("--episodes", type=count, default=None, metavar="N",
                     help="horizons: episodes, or horizons of the online run (default 1 episode, 4 online horizons)")
     le.add_argument("--protocol", choices=("episodes", "online"), default="episodes",
                     help="episodes: every horizon restarts at x0; online: one continuous run, no resets")
-    le.add_argument("--dwell", type=float, default=None, help="trigger dwell in seconds; 0 is (41) as printed (default: the scenario's, else 8 samples for the consistent learner, 0 for the paper's)")
-    le.add_argument("--max-gain-error", type=float, default=0.10)
-    le.add_argument("--max-integrated-error", type=float, default=0.05)
-    le.add_argument("--max-disturbance-error", type=float, default=0.20)
-    le.add_argument("--seed", type=int, default=0)
-    le.add_argument("--plot", default=None, help="write Figure 2 (a)-(g) to this PNG")
+    le.add_argument("--dwell", type=nonnegative, default=None, help="trigger dwell in seconds; 0 is (41) as printed (default: the scenario's, else 8 samples for the consistent learner, 0 for the paper's)")
+    le.add_argument("--max-gain-error", type=positive, default=0.10, metavar="E",
+                    help="verdict: largest relative control-gain error over the last horizon (default 0.10)")
+    le.add_argument("--max-integrated-error", type=positive, default=0.05, metavar="E",
+                    help="verdict: largest integrated relative error of the trajectory (default 0.05)")
+    le.add_argument("--max-disturbance-error", type=positive, default=0.20, metavar="E",
+                    help="verdict: largest relative disturbance-gain error (default 0.20)")
+    le.add_argument("--seed", type=seed, default=0, metavar="S", help="seed of the initial weights, probe and disturbance (default 0)")
+    le.add_argument("--plot", default=None, metavar="FILE.png", help="write Figure 2 (a)-(h) to this PNG")
     le.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     le.set_defaults(func=_cmd_learn)
 
     nv = sub.add_parser("navigate", help="the navigation with the learner, zero control and the saddle-point oracle")
     nv.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
-    nv.add_argument("--controller", choices=("learner", "zero", "oracle", "all"), default="all")
+    nv.add_argument("--controller", choices=("learner", "zero", "oracle", "all"), default="all",
+                    help="which controllers fly the same worlds (default all three)")
     nv.add_argument("--learner", choices=("paper", "consistent"), default=None, help="override [learning] learner")
     nv.add_argument("--dynamic", choices=("static", "vanish", "move"), default=None, help="override [world] dynamic")
-    nv.add_argument("--trials", type=int, default=1, help="worlds (1: the scenario's endpoints; more: Monte-Carlo)")
-    nv.add_argument("--seed", type=int, default=0)
-    nv.add_argument("--executor", choices=("serial", "process", "dask"), default="process")
-    nv.add_argument("--workers", type=int, default=2)
-    nv.add_argument("--plot", default=None, help="write the gain error and cost per BVP to this PNG")
+    nv.add_argument("--trials", type=count, default=1, metavar="N",
+                    help="navigations, each in its own world (1: the scenario's endpoints; more: Monte-Carlo, trial k on child seed k)")
+    nv.add_argument("--seed", type=seed, default=0, metavar="S", help="root seed (default 0)")
+    nv.add_argument("--trial", type=natural, default=None, metavar="K",
+                    help="fly trial K of the Monte-Carlo run with this --seed alone (as rrtqx navigate --trial K)")
+    nv.add_argument("--executor", choices=("serial", "process", "dask"), default="process", help="where the trials run (default process)")
+    nv.add_argument("--workers", type=count, default=2, metavar="W", help="worker processes (default 2)")
+    nv.add_argument("--plot", default=None, metavar="FILE.png", help="write the gain error and cost per BVP to this PNG")
     nv.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     nv.set_defaults(func=_cmd_navigate)
 
     tu = sub.add_parser("tune", help="choose the learner's constants by simulation, inside the conditions of gains")
     tu.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
-    tu.add_argument("--learner", choices=("consistent", "paper"), default="consistent")
+    tu.add_argument("--learner", choices=("consistent", "paper"), default="consistent", help="the learner whose constants are chosen (default consistent)")
     tu.add_argument("--objective", choices=("events", "time", "cost"), default="events",
                     help="what the chosen point minimises: events per horizon, time to converge, cost")
-    tu.add_argument("--trials", type=int, default=48, help="candidates the optimiser draws (default 48)")
-    tu.add_argument("--seeds", type=int, default=3, help="seeds per candidate in the search (default 3)")
-    tu.add_argument("--held-out", type=int, default=20, help="held-out seeds of the re-measurement (default 20)")
-    tu.add_argument("--horizons", type=int, default=4, help="horizons per run, as learn --episodes (default 4)")
-    tu.add_argument("--protocol", choices=("episodes", "online"), default="episodes")
-    tu.add_argument("--min-share", type=float, default=0.95, help="held-out convergence share asked (default 0.95)")
-    tu.add_argument("--batch", type=int, default=16, help="candidates per optimiser batch (default 16)")
-    tu.add_argument("--seed", type=int, default=0)
-    tu.add_argument("--executor", choices=("serial", "process", "dask"), default="process")
-    tu.add_argument("--workers", type=int, default=2)
-    tu.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (with --executor dask)")
-    tu.add_argument("--plot", default=None, help="write the Pareto figure to this PNG")
-    tu.add_argument("--out-toml", default=None, help="write the scenario with the chosen constants to this TOML")
+    tu.add_argument("--candidates", type=count, default=48, metavar="N", help="candidates the optimiser draws (default 48)")
+    tu.add_argument("--seeds", type=count, metavar="N", default=3, help="seeds per candidate in the search (default 3)")
+    tu.add_argument("--held-out", type=count, metavar="N", default=20, help="held-out seeds of the re-measurement (default 20)")
+    tu.add_argument("--horizons", type=count, metavar="N", default=4, help="horizons per run, as learn --episodes (default 4)")
+    tu.add_argument("--protocol", choices=("episodes", "online"), default="episodes", help="as learn --protocol (default episodes)")
+    tu.add_argument("--min-share", type=share, metavar="F", default=0.95, help="held-out convergence share asked (default 0.95)")
+    tu.add_argument("--batch", type=count, metavar="N", default=16, help="candidates per optimiser batch (default 16)")
+    tu.add_argument("--seed", type=seed, default=0, metavar="S", help="seed of the optimiser and the runs (default 0)")
+    tu.add_argument("--executor", choices=("serial", "process", "dask"), default="process", help="where the runs go (default process)")
+    tu.add_argument("--workers", type=count, default=2, metavar="W", help="worker processes (default 2)")
+    tu.add_argument("--scheduler", default=None, metavar="ADDRESS", help="address of a running Dask scheduler (with --executor dask)")
+    tu.add_argument("--plot", default=None, metavar="FILE.png", help="write the Pareto figure to this PNG")
+    tu.add_argument("--out-toml", default=None, metavar="FILE.toml", help="write the scenario with the chosen constants to this TOML")
     tu.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     tu.set_defaults(func=_cmd_tune)
 
     ce = sub.add_parser("certify", help="the attenuation a learned gain certifies, beside K* and zero control")
     ce.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
-    ce.add_argument("--learner", choices=("consistent", "paper"), default="consistent")
-    ce.add_argument("--episodes", type=int, default=4, help="horizons learned before the gain is certified (default 4)")
-    ce.add_argument("--samples", type=int, default=24, help="admissible disturbances simulated against it (default 24)")
-    ce.add_argument("--seed", type=int, default=0)
+    ce.add_argument("--learner", choices=("consistent", "paper"), default="consistent", help="the learner whose gain is certified (default consistent)")
+    ce.add_argument("--episodes", type=count, metavar="N", default=4, help="horizons learned before the gain is certified (default 4)")
+    ce.add_argument("--samples", type=count, metavar="N", default=24, help="admissible disturbances simulated against it (default 24)")
+    ce.add_argument("--seed", type=seed, default=0, metavar="S", help="seed of the learning run and the sampled disturbances (default 0)")
     ce.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     ce.set_defaults(func=_cmd_certify)
 
     tb = sub.add_parser("tube", help="the reach tube of every BVP flown: inside the augmentation or not")
     tb.add_argument("scenario", help=f"a preset ({presets}) or a TOML file")
-    tb.add_argument("--seed", type=int, default=0)
-    tb.add_argument("--bound", type=float, default=None, help="the admissible set |d_i| <= D (default the scenario's)")
+    tb.add_argument("--seed", type=seed, default=0, metavar="S", help="seed of the navigation (default 0)")
+    tb.add_argument("--bound", type=positive, metavar="D", default=None, help="the admissible set |d_i| <= D (default the scenario's)")
     tb.add_argument("--disturbance", default=None, metavar="KIND|maximiser|FILE.json",
                     help="fly under this family (sine, uniform, bandlimited, bangbang, zero, the game's maximiser) "
                          "or replay a file (default the scenario's)")
-    tb.add_argument("--controller", choices=("learner", "zero", "oracle"), default="learner")
-    tb.add_argument("--samples", type=int, default=4, help="sampled disturbances per family and BVP (default 4)")
-    tb.add_argument("--plot", default=None, help="write the tube figure to this PNG")
+    tb.add_argument("--controller", choices=("learner", "zero", "oracle"), default="learner", help="who flies (default the learner)")
+    tb.add_argument("--samples", type=count, metavar="N", default=4, help="sampled disturbances per family and BVP (default 4)")
+    tb.add_argument("--plot", default=None, metavar="FILE.png", help="write the tube figure to this PNG")
     tb.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     tb.set_defaults(func=_cmd_tube)
 
     fa = sub.add_parser("falsify", help="search admissible disturbances for a collision or a missed goal (STL, rtamt)")
     fa.add_argument("scenario", help=f"a preset ({presets}) or a TOML file with [navigation]")
-    fa.add_argument("--bound", type=float, default=None, help="the admissible set |d_i| <= D (default: the scenario's)")
-    fa.add_argument("--budget", type=int, default=200, help="closed-loop simulations at most (default 200)")
-    fa.add_argument("--seed", type=int, default=0, help="the navigation's seed (world, planner, learner) and the search's")
-    fa.add_argument("--hold", type=float, default=2.0, help="seconds each disturbance value holds (default 2)")
-    fa.add_argument("--deadline", type=float, default=None, help="T of 'reach the goal within T' (default: max_time)")
+    fa.add_argument("--bound", type=positive, metavar="D", default=None, help="the admissible set |d_i| <= D (default: the scenario's)")
+    fa.add_argument("--budget", type=count, metavar="N", default=200, help="closed-loop simulations at most (default 200)")
+    fa.add_argument("--seed", type=seed, metavar="S", default=0, help="the navigation's seed (world, planner, learner) and the search's")
+    fa.add_argument("--hold", type=positive, metavar="SECONDS", default=2.0, help="seconds each disturbance value holds (default 2)")
+    fa.add_argument("--deadline", type=positive, metavar="T", default=None, help="T of 'reach the goal within T' (default: max_time)")
     fa.add_argument("--no-augmentation", action="store_true", help="inflate the trees by the robot radius only")
-    fa.add_argument("--out", default=None, help="the counterexample's replay file (default falsify-SCENARIO-seedS.json)")
-    fa.add_argument("--plot", default=None, help="write the robustness over the simulations to this PNG")
+    fa.add_argument("--out", default=None, metavar="FILE.json", help="the counterexample's replay file (default falsify-SCENARIO-seedS.json)")
+    fa.add_argument("--plot", default=None, metavar="FILE.png", help="write the robustness over the simulations to this PNG")
     fa.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     fa.set_defaults(func=_cmd_falsify)
 
     pr = sub.add_parser("proofs", help="run every registered numerical check of the paper's lemmas and theorems")
-    pr.add_argument("--scenario", default=None, help="the game to check on (default paper-vi-b-game)")
-    pr.add_argument("--seed", type=int, default=0)
+    pr.add_argument("--scenario", default=None, metavar="SCENARIO", help="the game to check on (default paper-vi-b-game)")
+    pr.add_argument("--seed", type=seed, default=0, metavar="S", help="seed of the random instances the checks draw (default 0)")
     pr.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     pr.set_defaults(func=_cmd_proofs)
 
@@ -557,11 +595,11 @@ def build_parser() -> OneLineParser:
     mode = rep.add_mutually_exclusive_group()
     mode.add_argument("--quick", action="store_true", help="the quick report (default)")
     mode.add_argument("--full", action="store_true", help="everything, including long experiments")
-    rep.add_argument("--out", default="reports/latest", help="output directory (default: reports/latest)")
-    rep.add_argument("--junit", default=None, help="JUnit XML file (default: OUT/junit.xml)")
-    rep.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
-    rep.add_argument("--scenario", action="append", help="limit to these scenarios (repeatable)")
-    rep.add_argument("--sections", default=None, help="run only these sections (comma-separated): " + ", ".join(
+    rep.add_argument("--out", default="reports/latest", metavar="DIR", help="output directory (default: reports/latest)")
+    rep.add_argument("--junit", default=None, metavar="FILE.xml", help="JUnit XML file (default: OUT/junit.xml)")
+    rep.add_argument("--seed", type=seed, default=0, metavar="S", help="seed of every random choice (default 0)")
+    rep.add_argument("--scenario", action="append", metavar="SCENARIO", help="limit to these scenarios (repeatable)")
+    rep.add_argument("--sections", default=None, metavar="NAME[,NAME...]", help="run only these sections (comma-separated): " + ", ".join(
         s.name + (f" ({s.note})" if s.note else "") for s in SECTIONS))
     rep.set_defaults(func=_cmd_report)
     return p

@@ -8,6 +8,9 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, settings
 
+# every figure a test draws is checked for axis labels and legends (rrtqx.figures); subprocesses inherit it
+os.environ.setdefault("RRTQX_FIGURE_CHECK", "strict")
+
 settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("dev", deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -19,7 +19,7 @@ from rrtqx_verify.tune.output import dump_toml, scenario_snippet, tuned_scenario
 from rrtqx_verify.tune.space import SearchSpace, with_constants
 
 #: a search small enough for the test suite (serial: monkeypatched mutants reach the runs)
-SMALL = {"trials": 4, "seeds": 1, "held_out": 2, "horizons": 2, "batch": 4, "executor": "serial"}
+SMALL = {"candidates": 4, "seeds": 1, "held_out": 2, "horizons": 2, "batch": 4, "executor": "serial"}
 
 
 def _sample(space: SearchSpace, k: int, seed: int = 0) -> list[dict]:
@@ -91,7 +91,7 @@ def small_rover():
 
 def test_small_tune_scores_and_reproduces(small_rover):
     out = small_rover
-    assert out["trials"] == 4 and out["search_seeds"] == [0]
+    assert out["drawn"] == 4 and out["search_seeds"] == [0]
     assert out["held_out_seeds"] == [HELD_OUT_OFFSET, HELD_OUT_OFFSET + 1]
     assert out["defaults"]["score"]["seeds"] == 1
     for c in out["candidates"]:
@@ -144,7 +144,7 @@ def _cli(capsys, *argv):
 
 
 @pytest.mark.parametrize("argv, field", [
-    (["rover-di-game", "--trials", "0"], "--trials"),
+    (["rover-di-game", "--candidates", "0"], "--candidates"),
     (["rover-di-game", "--held-out", "-1"], "--held-out"),
     (["rover-di-game", "--min-share", "1.5"], "--min-share"),
     (["rover-di-game", "--objective", "speed"], "--objective"),
@@ -159,7 +159,7 @@ def test_bad_input_exits_2_with_one_line(capsys, argv, field):
 
 def test_paper_learner_nothing_converges_is_a_finding(capsys, tmp_path):
     png = tmp_path / "p.png"
-    rc, out, err = _cli(capsys, "paper-vi-b-game", "--learner", "paper", "--trials", "2", "--seeds", "1",
+    rc, out, err = _cli(capsys, "paper-vi-b-game", "--learner", "paper", "--candidates", "2", "--seeds", "1",
                         "--held-out", "1", "--horizons", "1", "--executor", "serial", "--json", "--plot", str(png))
     d = json.loads(out)
     assert rc == 1 and d["chosen"] is None and not d["verdict"]["holds"]
@@ -170,7 +170,7 @@ def test_paper_learner_nothing_converges_is_a_finding(capsys, tmp_path):
 
 def test_cli_writes_a_scenario_that_gains_and_learn_accept(capsys, tmp_path):
     toml = tmp_path / "tuned.toml"
-    rc, out, _ = _cli(capsys, "rover-di-game", "--trials", "2", "--seeds", "1", "--held-out", "1", "--horizons",
+    rc, out, _ = _cli(capsys, "rover-di-game", "--candidates", "2", "--seeds", "1", "--held-out", "1", "--horizons",
                       "2", "--batch", "2", "--executor", "serial", "--out-toml", str(toml))
     assert rc in (0, 1) and "paste into the scenario" in out
     assert main(["gains", str(toml)]) == 0
@@ -186,7 +186,7 @@ def _section(presets=("rover-di-game", "paper-vi-b-game"), paper=True, trials=6)
     from rrtqx_verify.report.sections.parameter_selection import run
 
     rep = Report(mode="full", seed=0)
-    run(rep, Context(mode="full", seed=0), budget=dict(SMALL, trials=trials, batch=trials),
+    run(rep, Context(mode="full", seed=0), budget=dict(SMALL, candidates=trials, batch=trials),
         presets=presets, paper=paper)
     return rep
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import sys
 
-from rrtqx._cli import EXIT_FINDING, EXIT_OK, print_json
+from rrtqx._cli import EXIT_FINDING, EXIT_OK, count, natural, positive, print_json, progress_bar, seed
 from rrtqx.errors import ParameterError
 from rrtqx.experiments.executors import EXECUTORS
 from rrtqx.scenario import load_scenario
@@ -28,11 +28,8 @@ from rrtqx.sim.disturbance import KINDS, with_disturbance
 __all__ = ["register"]
 
 
-def _bar(total, unit, desc):
-    from tqdm import tqdm
-
-    return tqdm(total=total, unit=unit, desc=desc, file=sys.stderr, leave=False, dynamic_ncols=True,
-                disable=None)
+def _bar(total, unit, desc, args):
+    return progress_bar(total, unit, desc, enabled=not args.json)
 
 
 def _pos_int(name, v):
@@ -50,7 +47,7 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("navigate", help="one navigation of Algorithm 1 (Figure 3)",
                               description="Run RRT-Q-infinity-X once in a seeded random forest.")
     p.add_argument("scenario", metavar="SCENARIO", help="preset name or TOML file")
-    p.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    p.add_argument("--seed", type=seed, default=0, metavar="S", help="root seed of the world, planner, learner and disturbance (default 0)")
     p.add_argument("--dynamics", choices=("error", "absolute"), default=None,
                    help="plant across BVPs (default: the scenario's, 'error')")
     p.add_argument("--dynamic", choices=("static", "vanish", "move"), default=None,
@@ -60,53 +57,60 @@ def register(subparsers) -> None:
     p.add_argument("--disturbance", default=None, metavar="KIND|FILE.json",
                    help="override [disturbance] kind (sine, uniform, bandlimited, bangbang, zero) or replay a "
                         "recorded signal")
-    p.add_argument("--bound", type=float, default=None, metavar="D",
+    p.add_argument("--bound", type=positive, default=None, metavar="D",
                    help="the admissible set |d_i| <= D, and the family's amplitude")
-    p.add_argument("--max-time", type=float, default=None, metavar="T",
+    p.add_argument("--max-time", type=positive, default=None, metavar="T",
                    help="override [navigation] max_time (simulated seconds; a falsifier's deadline)")
     p.add_argument("--no-augmentation", action="store_true",
                    help="[planner] augmentation = false: inflate the trees by the robot radius only")
-    p.add_argument("--plot", metavar="FIG3.png", help="write the Figure 3 plot")
-    p.add_argument("--robots", type=int, default=None, metavar="K",
+    p.add_argument("--plot", metavar="FILE.png", help="write the Figure 3 plot to this PNG")
+    p.add_argument("--robots", type=count, default=None, metavar="K",
                    help="fly K vehicles (2-8) through one city, each with its own planner and learner (uam-city)")
+    p.add_argument("--trial", type=natural, default=None, metavar="K",
+                   help="fly trial K of a Monte-Carlo run with this --seed (rrtqx montecarlo, rrtqx-verify navigate "
+                        "--trials N) alone: its world and drawn endpoints (default: the root seed, the scenario's endpoints)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=run_navigate)
 
     m = subparsers.add_parser("montecarlo", help="Monte-Carlo navigation trials (Figure 4)",
                               description="N navigations in different forests with different start/goal pairs.")
-    m.add_argument("scenario", metavar="SCENARIO")
-    m.add_argument("--trials", type=int, required=True, metavar="N")
-    m.add_argument("--workers", type=int, default=2, metavar="K")
-    m.add_argument("--executor", choices=EXECUTORS, default="process")
+    m.add_argument("scenario", metavar="SCENARIO", help="preset name or TOML file")
+    m.add_argument("--trials", type=count, required=True, metavar="N",
+                   help="navigations, each in its own world with its own start and goal (trial k: child seed k of --seed)")
+    m.add_argument("--workers", type=count, default=2, metavar="W", help="worker processes (default 2)")
+    m.add_argument("--executor", choices=EXECUTORS, default="process", help="where the trials run (default process)")
     m.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler (default: a LocalCluster)")
     m.add_argument("--dynamic", choices=("static", "vanish", "move"), default=None, help="override [world] dynamic")
-    m.add_argument("--seed", type=int, default=0)
-    m.add_argument("--controller", choices=("learner", "zero"), default="learner")
+    m.add_argument("--seed", type=seed, default=0, metavar="S", help="root seed; trial k uses its child seed k (default 0)")
+    m.add_argument("--controller", choices=("learner", "zero"), default="learner",
+                   help="the scenario's learner (default) or zero control")
     m.add_argument("--disturbance", default=None, metavar="KIND[,KIND...]",
                    help="disturbance families drawn in turn, trial i under the (i mod k)-th")
-    m.add_argument("--bound", type=float, default=None, metavar="D",
+    m.add_argument("--bound", type=positive, default=None, metavar="D",
                    help="the admissible set |d_i| <= D, and the families' amplitude")
-    m.add_argument("--plot", metavar="FIG4.png", help="write the Figure 4 plot")
-    m.add_argument("--robots", type=int, default=None, metavar="K", help="fleet trials of K vehicles (uam-city)")
-    m.add_argument("--json", action="store_true")
+    m.add_argument("--plot", metavar="FILE.png", help="write the Figure 4 plot to this PNG")
+    m.add_argument("--robots", type=count, default=None, metavar="K", help="fleet trials of K vehicles (uam-city)")
+    m.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     m.set_defaults(func=run_montecarlo_cmd)
 
     s = subparsers.add_parser("sweep", help="the Figure 5 sweep of D_rob^kin over (theta, beta)",
                               description="Single-BVP runs over orientation and bandwidth (Section VI-C).")
-    s.add_argument("which", choices=("fig5",), metavar="fig5")
+    s.add_argument("which", choices=("fig5",), metavar="fig5", help="the figure to sweep (fig5)")
     s.add_argument("--scenario", default="paper-vi-b", help="scenario for the constants (default paper-vi-b)")
-    s.add_argument("--theta-steps", type=int, default=72)
-    s.add_argument("--beta-steps", type=int, default=40)
-    s.add_argument("--chunks", type=int, default=8, help="batched chunks (the result depends on it)")
-    s.add_argument("--weights", choices=("per-run", "common"), default="per-run")
-    s.add_argument("--until", choices=("window", "horizon"), default="window")
-    s.add_argument("--dt", type=float, default=None)
-    s.add_argument("--workers", type=int, default=2)
-    s.add_argument("--executor", choices=EXECUTORS, default="process")
-    s.add_argument("--scheduler", default=None)
-    s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--plot", metavar="FIG5.png")
-    s.add_argument("--json", action="store_true")
+    s.add_argument("--theta-steps", type=count, default=72, metavar="N", help="orientations theta over [0, 2 pi) (default 72)")
+    s.add_argument("--beta-steps", type=count, default=40, metavar="N", help="bandwidths beta over [0, 0.975] (default 40)")
+    s.add_argument("--chunks", type=count, default=8, metavar="N", help="batched chunks of runs (default 8; the result depends on it)")
+    s.add_argument("--weights", choices=("per-run", "common"), default="per-run",
+                   help="initial weights: drawn per run (per-run, default) or one draw shared by every run (common)")
+    s.add_argument("--until", choices=("window", "horizon"), default="window",
+                   help="each BVP ends at the first sample with D <= rho D_0 (window, default, as Algorithm 1) or at T (horizon)")
+    s.add_argument("--dt", type=positive, default=None, metavar="DT", help="sampling step in seconds (default the scenario's)")
+    s.add_argument("--workers", type=count, default=2, metavar="W", help="worker processes (default 2)")
+    s.add_argument("--executor", choices=EXECUTORS, default="process", help="where the chunks run (default process)")
+    s.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler (default: a LocalCluster)")
+    s.add_argument("--seed", type=seed, default=0, metavar="S", help="root seed (default 0)")
+    s.add_argument("--plot", metavar="FILE.png", help="write the Figure 5 plot to this PNG")
+    s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     s.set_defaults(func=run_sweep_cmd)
 
 
@@ -129,21 +133,22 @@ def _check_seed(seed):
 
 def run_navigate(args) -> int:
     """``rrtqx navigate``."""
-    from rrtqx.experiments.montecarlo import with_dynamic, with_navigation_overrides
+    from rrtqx.experiments.montecarlo import trial_seed, with_dynamic, with_navigation_overrides
     from rrtqx.navigation import navigate
 
     _check_seed(args.seed)
+    where = args.seed if args.trial is None else trial_seed(args.seed, args.trial)
     sc = with_disturbance(with_dynamic(load_scenario(args.scenario), args.dynamic), args.disturbance, args.bound)
     sc = with_navigation_overrides(sc, max_time=args.max_time, augmentation=False if args.no_augmentation else None)
     if args.robots is not None:
-        return _run_fleet(args, sc)
-    bar = _bar(None, "sim s", "navigate")
+        return _run_fleet(args, sc, where)
+    bar = _bar(None, "sim s", "navigate", args)
     try:
-        r = navigate(sc, args.seed, dynamics=args.dynamics, record=bool(args.plot), progress=bar.update,
-                     controller=args.controller)
+        r = navigate(sc, where, dynamics=args.dynamics, record=bool(args.plot), progress=bar.update,
+                     controller=args.controller, vary_endpoints=args.trial is not None)
     finally:
         bar.close()
-    out = {"scenario": sc.name, "seed": args.seed}
+    out = {"scenario": sc.name, "seed": args.seed, "trial": args.trial}
     out.update(r.summary())
     if args.plot:
         from rrtqx.experiments.plots import save_figure3
@@ -191,7 +196,7 @@ def run_montecarlo_cmd(args) -> int:
         if families and len(families) > 1:
             raise ParameterError(f"--disturbance: fleet trials take one family; found {args.disturbance!r}")
         return _run_fleet_montecarlo(args, sc)
-    bar = _bar(args.trials, "trial", "montecarlo")
+    bar = _bar(args.trials, "trial", "montecarlo", args)
     try:
         out = run_montecarlo(sc, args.trials, args.seed, executor=args.executor, workers=args.workers,
                              scheduler=args.scheduler, keep_history=bool(args.plot), progress=bar.update,
@@ -202,7 +207,8 @@ def run_montecarlo_cmd(args) -> int:
     if args.plot:
         from rrtqx.experiments.plots import save_figure4
 
-        save_figure4(hist, args.plot, title=f"{sc.name}: {args.trials} trials ({sc.world.dynamic})")
+        save_figure4(hist, args.plot, out["totals"]["min_clearance"],
+                     title=f"{sc.name}: {args.trials} trials ({sc.world.dynamic})")
     if args.json:
         print_json(out)
     else:
@@ -217,12 +223,12 @@ def run_montecarlo_cmd(args) -> int:
     return EXIT_OK
 
 
-def _run_fleet(args, sc) -> int:
-    """``rrtqx navigate SCENARIO --robots K``."""
+def _run_fleet(args, sc, where) -> int:
+    """``rrtqx navigate SCENARIO --robots K`` (``where``: the root seed, or trial K's seed)."""
     from rrtqx.navigation.fleet import navigate_fleet
 
-    r = navigate_fleet(sc, args.seed, args.robots, controller=args.controller, record=bool(args.plot))
-    out = {"scenario": sc.name, "seed": args.seed}
+    r = navigate_fleet(sc, where, args.robots, controller=args.controller, record=bool(args.plot))
+    out = {"scenario": sc.name, "seed": args.seed, "trial": args.trial}
     out.update(r.summary())
     if args.plot:
         from rrtqx.experiments.plots import save_fleet_figure
@@ -250,7 +256,7 @@ def _run_fleet_montecarlo(args, sc) -> int:
     """``rrtqx montecarlo SCENARIO --robots K --trials N``."""
     from rrtqx.experiments.montecarlo import run_fleet_montecarlo
 
-    bar = _bar(args.trials, "trial", "montecarlo")
+    bar = _bar(args.trials, "trial", "montecarlo", args)
     try:
         out = run_fleet_montecarlo(sc, args.trials, args.robots, args.seed, executor=args.executor,
                                    workers=args.workers, scheduler=args.scheduler, progress=bar.update,
@@ -281,7 +287,7 @@ def run_sweep_cmd(args) -> int:
     for name in ("theta_steps", "beta_steps", "chunks", "workers"):
         _pos_int("--" + name.replace("_", "-"), getattr(args, name))
     sc = load_scenario(args.scenario)
-    bar = _bar(min(args.chunks, args.theta_steps * args.beta_steps), "chunk", "sweep")
+    bar = _bar(min(args.chunks, args.theta_steps * args.beta_steps), "chunk", "sweep", args)
     try:
         out = run_sweep(sc, args.theta_steps, args.beta_steps, args.seed, executor=args.executor,
                         workers=args.workers, scheduler=args.scheduler, chunks=args.chunks, dt=args.dt,

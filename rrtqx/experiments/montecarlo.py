@@ -63,6 +63,15 @@ def with_navigation_overrides(scenario, *, max_time=None, augmentation=None):
     return scenario
 
 
+def trial_seed(seed: int, k: int) -> np.random.SeedSequence:
+    """The seed of trial ``k`` of every Monte-Carlo run with root ``seed``: the k-th child of
+    ``SeedSequence(seed)`` (the same whatever the number of trials), with the endpoints drawn from it.
+    ``rrtqx navigate --seed S --trial K`` and ``rrtqx-verify navigate --seed S --trial K`` fly it alone."""
+    if isinstance(k, bool) or not isinstance(k, int) or k < 0:
+        raise ParameterError(f"--trial: expected an integer >= 0; found {k!r}")
+    return np.random.SeedSequence(seed).spawn(k + 1)[k]
+
+
 def _trial_seeds(trials, seed) -> list:
     """The trials' seed sequences, ``SeedSequence(seed).spawn(trials)`` (ParameterError on bad input)."""
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:

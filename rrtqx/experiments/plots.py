@@ -44,8 +44,11 @@ def save_figure3(result, path) -> None:
     from rrtqx.navigation import augment
     from rrtqx.planning.plot import plot_planner
 
-    fig, ax = plt.subplots(figsize=(8, 8), dpi=110)
-    plot_planner(result.planner, ax=ax, title="")
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    fig, ax = plt.subplots(figsize=(8.5, 10), dpi=110)
+    plot_planner(result.planner, ax=ax, title="", robot=False)
     for p in list(ax.patches):  # the planner draws its (augmented) obstacles: redraw them ourselves
         p.remove()
     h = result.history
@@ -56,20 +59,33 @@ def save_figure3(result, path) -> None:
         a = augment(o, r_aug, p_kin)
         ax.add_patch(MPolygon(a.vertices, closed=True, fill=False, edgecolor="magenta", linewidth=1.0, zorder=2))
     for _, pth in h["paths"][1:]:
-        ax.plot(pth[:, 0], pth[:, 1], color="white", alpha=0.25, linewidth=0.8, zorder=3)
+        ax.plot(pth[:, 0], pth[:, 1], color="darkorange", alpha=0.3, linewidth=0.8, zorder=3)
     if h.get("initial_path") is not None:
         ip = h["initial_path"]
-        ax.plot(ip[:, 0], ip[:, 1], color="white", linewidth=1.6, zorder=3, label="RRT^X path (start)")
-    ax.plot(h["x"], h["y"], color="red", linewidth=1.8, zorder=4, label="driven trajectory")
+        ax.plot(ip[:, 0], ip[:, 1], color="darkorange", linestyle="--", linewidth=1.6, zorder=3)
+    ax.plot(h["x"], h["y"], color="red", linewidth=1.8, zorder=4)
     if len(h["x"]):
+        ax.plot(h["x"][0], h["y"][0], marker="o", color="limegreen", markeredgecolor="black", markersize=9,
+                zorder=6, linestyle="none")
         ax.add_patch(MCircle((h["x"][-1], h["y"][-1]), h["perception_radius"], fill=False, edgecolor="red",
                              linestyle="--", linewidth=1.2, zorder=4))
+    handles = [Patch(facecolor="#1f3b8c", edgecolor="#0b1740", label="obstacle (true)"),
+               Patch(fill=False, edgecolor="magenta", label=f"known obstacle as the planner avoids it (grown by "
+                                                            f"{r_aug:.2f}: robot radius + D_rob^kin, {p_kin}-gon)"),
+               Line2D([], [], color="0.35", lw=0.8, label="RRT^X tree at the end"),
+               Line2D([], [], color="darkorange", ls="--", lw=1.6, label="RRT^X path at the start"),
+               Line2D([], [], color="darkorange", alpha=0.3, lw=0.8, label="replanned paths"),
+               Line2D([], [], color="red", lw=1.8, label="driven trajectory"),
+               Line2D([], [], marker="o", color="limegreen", markeredgecolor="black", ls="none", label="start"),
+               Line2D([], [], marker="*", color="gold", markeredgecolor="black", markersize=12, ls="none", label="goal"),
+               Line2D([], [], color="red", ls="--", lw=1.2, label="perception radius at the end")]
     s = result.summary()
     ax.set_title(f"RRT-Q-inf-X: reached={s['reached_goal']} collisions={s['collisions']} "
-                 f"min clearance={s['min_clearance']:.2f}\nD_rob^kin={s['max_kinodynamic_distance']:.2f} "
+                 f"least clearance={s['min_clearance']:.2f}\nD_rob^kin={s['max_kinodynamic_distance']:.2f} "
                  f"(augmentation {r_aug:.2f}, {p_kin}-gon), t={s['sim_time']:.1f}s, replans={s['replans']}",
                  fontsize=9)
-    ax.legend(loc="lower left", fontsize=8)
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, fontsize=7, frameon=False)
+    fig.subplots_adjust(bottom=0.22, top=0.93)
     save_png(fig, path)
 
 
@@ -91,8 +107,8 @@ def _city_axes(fig, boxes, bounds, alpha: float):
                                          alpha=alpha))
     b = np.asarray(bounds, float)
     ax.set_xlim(b[0]); ax.set_ylim(b[1]); ax.set_zlim(b[2])
-    ax.set_box_aspect(tuple(b[:, 1] - b[:, 0]))
-    ax.set_xlabel("x"); ax.set_ylabel("y"); ax.set_zlabel("z")
+    ax.set_box_aspect(tuple(b[:, 1] - b[:, 0]), zoom=0.85)  # room for the z label beside the next panel
+    ax.set_xlabel("x [m]"); ax.set_ylabel("y [m]"); ax.set_zlabel("z [m]")
     return ax
 
 
@@ -124,10 +140,10 @@ def save_figure3_space(result, path) -> None:
     save_png(fig, path)
 
 
-def save_fleet_figure(fleet, path) -> None:
+def save_fleet_figure(fleet, path, label: str = "") -> None:
     """A fleet run (:class:`rrtqx.navigation.fleet.FleetResult`, recorded): the buildings and every vehicle's
     flown trajectory in 3-D; beside it each vehicle's clearance to the buildings and the least
-    vehicle-vehicle separation over time."""
+    vehicle-vehicle separation over time. ``label`` says which flight it is (its numbers are this flight's)."""
     plt = _plt()
     v0 = fleet.vehicles[0]
     fig = plt.figure(figsize=(13, 6), dpi=110)
@@ -142,43 +158,65 @@ def save_fleet_figure(fleet, path) -> None:
                  label=f"vehicle {j}: clearance to buildings")
     ax2.plot(fleet.history["t"], fleet.history["separation"], color="black", linewidth=1.0,
              label="least vehicle-vehicle separation")
-    ax2.axhline(0.0, color="red", linewidth=0.8)
-    ax.legend(loc="upper left", fontsize=7)
+    ax2.axhline(0.0, color="red", linewidth=0.8, label="contact")
+    from matplotlib.lines import Line2D
+
+    marks = [Line2D([], [], marker="o", color="0.3", ls="none", label="start"),
+             Line2D([], [], marker="*", color="0.3", markersize=10, ls="none", label="end")]
+    ax.legend(handles=ax.get_legend_handles_labels()[0] + marks, loc="upper left", fontsize=7)
     s = fleet.summary()
-    ax.set_title(f"{s['robots']} vehicles: reached {s['reached']}, building collisions {s['building_collisions']}, "
-                 f"vehicle collisions {s['fleet_collisions']}", fontsize=9)
+    ax.set_title((f"{label}\n" if label else "") + f"{s['robots']} vehicles: reached {s['reached']}, building collisions "
+                 f"{s['building_collisions']}, vehicle collisions {s['fleet_collisions']}", fontsize=9)
     ax2.set_xlabel("time [s]")
     ax2.set_ylabel("distance minus the radii")
     ax2.set_yscale("symlog", linthresh=1.0)
+    lows = [float(np.min(v.history["clearance"])) for v in fleet.vehicles if len(v.history["clearance"])]
+    lows += [float(np.min(fleet.history["separation"]))] if len(fleet.history["separation"]) else []
+    ax2.set_ylim(bottom=min(lows + [0.0]) * 1.5 - 0.05)  # no negative decade unless a distance went negative
     ax2.legend(fontsize=7)
-    ax2.set_title(f"min clearance {s['min_clearance']:.2f}, min separation {s['min_separation']:.2f}", fontsize=9)
+    ax2.set_title(f"this flight: least clearance {s['min_clearance']:.3f}, least separation {s['min_separation']:.3f}",
+                  fontsize=9)
     save_png(fig, path)
 
 
-def save_figure4(histories, path, title: str = "") -> None:
+def save_figure4(histories, path, minimum: float, title: str = "") -> None:
     """Figure 4: clearance over time of every trial.
 
     Parameters
     ----------
     histories : list of dict
-        Per trial ``{"t": [...], "clearance": [...]}``.
+        Per trial ``{"t": [...], "clearance": [...]}`` (sub-sampled for drawing).
     path : str or path-like
+    minimum : float
+        The least clearance over every sample of every trial, as the run reports it (the title shows this
+        number, the same one as the text: the drawn curves are sub-sampled and can miss the lowest sample).
     title : str
     """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
-    lo = np.inf
-    for h in histories:
+    lo = float(minimum)
+    for k, h in enumerate(histories):
         c = np.asarray(h["clearance"], float)
-        ax.plot(h["t"], c, linewidth=0.7)
+        ax.plot(h["t"], c, linewidth=0.7, label=f"trial {k}" if len(histories) <= 10 else None)
         if c.size:
             lo = min(lo, float(c.min()))
-    ax.axhline(0.0, color="black", linewidth=0.8)
+    ax.axhline(0.0, color="black", linewidth=0.8, label="contact")
+    ax.axhline(float(minimum), color="red", linewidth=0.8, linestyle=":", label=f"least clearance {minimum:.3f}")
     ax.set_xlabel("time [s]")
-    ax.set_ylabel("distance to the nearest obstacle")
-    ax.set_title(f"{title}; minimum {lo:.3f}", fontsize=9)
+    ax.set_ylabel("distance to the nearest obstacle [m]")
+    ax.set_title(f"{title}; least clearance over every sample {minimum:.3f}", fontsize=9)
     ax.set_ylim(bottom=min(0.0, lo) - 0.2)
+    ax.legend(fontsize=7, loc="upper right", ncol=2)
     save_png(fig, path)
+
+
+def _cell_edges(v: np.ndarray, step: float) -> np.ndarray:
+    """Cell edges of grid points ``v``: midpoints inside, the end points outside (the cells cover exactly the
+    swept range [v_0, v_-1], so the axis never shows values that were not swept)."""
+    v = np.asarray(v, float)
+    if v.size == 1:
+        return np.array([v[0] - step / 2, v[0] + step / 2])
+    return np.concatenate([[v[0]], 0.5 * (v[1:] + v[:-1]), [v[-1]]])
 
 
 def save_figure5(sweep, path) -> None:
@@ -188,10 +226,7 @@ def save_figure5(sweep, path) -> None:
     be = np.asarray(sweep["beta"])
     D = np.asarray(sweep["max_kinodynamic_distance"], float)
     fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
-    dth = th[1] - th[0] if len(th) > 1 else 5.0
-    dbe = be[1] - be[0] if len(be) > 1 else 0.025
-    im = ax.imshow(D, origin="lower", aspect="auto", cmap="viridis",
-                   extent=(th[0] - dth / 2, th[-1] + dth / 2, be[0] - dbe / 2, be[-1] + dbe / 2))
+    im = ax.pcolormesh(_cell_edges(th, 5.0), _cell_edges(be, 0.025), D, cmap="viridis", shading="flat")
     fig.colorbar(im, ax=ax, label="D_rob^kin")
     ax.set_xlabel("theta [deg]")
     ax.set_ylabel("beta")

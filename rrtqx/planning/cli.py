@@ -11,11 +11,10 @@ from __future__ import annotations
 import math
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-from rrtqx._cli import EXIT_FINDING, EXIT_OK, print_json
+from rrtqx._cli import EXIT_FINDING, EXIT_OK, finite, natural, nonnegative, positive, print_json, seed
 from rrtqx.errors import ScenarioError
 from rrtqx.io import atomic_write_text, dumps_json
 from rrtqx.planning.rrtx import RRTX
@@ -37,16 +36,16 @@ def register(subparsers) -> None:
         description="Grow an RRT^X shortest-path tree rooted at the goal in a WORLD (JSON), apply "
                     "obstacle EVENTS while it grows, and print the path from the start to the goal.")
     p.add_argument("world", metavar="WORLD", help="world JSON: bounds and obstacles")
-    p.add_argument("--start", nargs="+", type=float, metavar="X", required=True,
+    p.add_argument("--start", nargs="+", type=finite, metavar="X", required=True,
                    help="start position: X Y in a planar world, X Y Z in a 3-D one")
-    p.add_argument("--goal", nargs="+", type=float, metavar="X", required=True,
+    p.add_argument("--goal", nargs="+", type=finite, metavar="X", required=True,
                    help="goal position (tree root): X Y, or X Y Z")
-    p.add_argument("--samples", type=int, required=True, metavar="N", help="number of random samples")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the sample sequence (default 0)")
-    p.add_argument("--epsilon", type=float, default=0.5, metavar="E", help="consistency threshold (default 0.5)")
-    p.add_argument("--delta", type=float, default=None, metavar="D",
+    p.add_argument("--samples", type=natural, required=True, metavar="N", help="number of random samples")
+    p.add_argument("--seed", type=seed, default=0, metavar="S", help="seed of the sample sequence (default 0)")
+    p.add_argument("--epsilon", type=nonnegative, default=0.5, metavar="E", help="consistency threshold (default 0.5)")
+    p.add_argument("--delta", type=positive, default=None, metavar="D",
                    help="saturation distance (default: shortest side of the bounds / 20)")
-    p.add_argument("--robot-radius", type=float, default=0.0, metavar="R",
+    p.add_argument("--robot-radius", type=nonnegative, default=0.0, metavar="R",
                    help="radius of a disc robot: obstacles grow by R (discs exactly, polygons by a circumscribed "
                         "16-gon), and start and goal must be R clear (default 0, a point)")
     p.add_argument("--events", metavar="EVENTS.json", help="obstacle additions/removals applied while growing")
@@ -54,15 +53,6 @@ def register(subparsers) -> None:
     p.add_argument("--plot", metavar="FILE.png", help="write a PNG of the tree, path and obstacles")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=run_plan)
-
-
-def _check_output(opt: str, target: str) -> None:
-    """Raise ScenarioError unless ``target`` can be written: its folder exists and it is not a folder."""
-    path = Path(target)
-    if path.is_dir():
-        raise ScenarioError(f"{opt}: {target} is a directory, expected a file name")
-    if not path.parent.is_dir():
-        raise ScenarioError(f"{opt}: folder {str(path.parent)!r} does not exist")
 
 
 def run_plan(args) -> int:
@@ -84,9 +74,6 @@ def run_plan(args) -> int:
         raise ScenarioError(f"--robot-radius: expected a finite number >= 0; found {args.robot_radius}")
     if args.seed < 0:
         raise ScenarioError(f"--seed: expected an integer >= 0; found {args.seed}")
-    for opt, target in (("--export", args.export), ("--plot", args.plot)):
-        if target:
-            _check_output(opt, target)
     world = load_world(args.world)
     world = World(world.bounds, [grown(o, args.robot_radius) for o in world.obstacles], world.source)
     check_endpoint(world, args.start, "--start")
@@ -137,9 +124,6 @@ def run_plan(args) -> int:
         else:
             print(f"path of {len(path)} waypoints, cost {cost:.4f}: {planner.n} nodes, "
                   f"{applied} events applied, {wall:.2f} s")
-        for extra, what in ((args.export, "graph"), (args.plot, "plot")):
-            if extra:
-                print(f"{what} written to {extra}")
     sys.stdout.flush()
     if path is None:  # a finding: the planner found no path with these samples
         print(f"rrtqx plan: no path after {args.samples} samples ({planner.n} nodes)", file=sys.stderr)

@@ -1,6 +1,7 @@
 """Plot of the RRT^X tree, the path and the obstacles (after the paper's Figure 3).
 
-The tree is drawn in black, the path in white, on a tinted background; obstacles are filled.
+The tree is drawn in grey, the path in red, on a light background (free space); obstacles are filled dark
+blue; the goal (the tree's root) is a gold star and the start a green dot; every figure has a legend.
 The PNG is rendered into memory and written atomically.
 """
 
@@ -13,10 +14,10 @@ from rrtqx.io import save_png
 
 __all__ = ["plot_planner", "plot_planner_3d", "save_plot"]
 
-_OBSTACLE, _EDGE = "#1f3b8c", "#0b1740"
+_OBSTACLE, _EDGE, _FREE = "#1f3b8c", "#0b1740", "#eef2f5"
 
 
-def plot_planner(planner, ax=None, *, title: str | None = None):
+def plot_planner(planner, ax=None, *, title: str | None = None, robot: bool = True):
     """Draw ``planner`` (an :class:`rrtqx.planning.rrtx.RRTX`) on a matplotlib axes.
 
     Parameters
@@ -25,6 +26,8 @@ def plot_planner(planner, ax=None, *, title: str | None = None):
     ax : matplotlib.axes.Axes, optional
         Axes to draw on (a new figure when omitted).
     title : str, optional
+    robot : bool
+        Mark the robot's position (or the path's first point) as the start (default).
 
     Returns
     -------
@@ -42,30 +45,47 @@ def plot_planner(planner, ax=None, *, title: str | None = None):
     from rrtqx.planning.geometry import Ball
 
     if ax is None:
-        fig, ax = plt.subplots(figsize=(7, 7), dpi=120)
+        fig, ax = plt.subplots(figsize=(7, 7.8), dpi=120)
+        fig.subplots_adjust(bottom=0.16)
     else:
         fig = ax.figure
-    ax.set_facecolor("#6f8fa8")
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    ax.set_facecolor(_FREE)
     X = planner.coords
     par = planner.parent
     kids = np.flatnonzero(par >= 0)
     if len(kids):
         segs = np.stack([X[kids], X[par[kids]]], axis=1)
-        ax.add_collection(LineCollection(segs, colors="black", linewidths=0.4, zorder=1))
+        ax.add_collection(LineCollection(segs, colors="0.35", linewidths=0.4, zorder=1))
     for o in planner.obstacles:
         if isinstance(o, Ball):
-            ax.add_patch(MCircle(o.center, o.radius, facecolor="#1f3b8c", edgecolor="#0b1740", zorder=2))
+            ax.add_patch(MCircle(o.center, o.radius, facecolor=_OBSTACLE, edgecolor=_EDGE, zorder=2))
         else:
-            ax.add_patch(MPolygon(o.vertices, closed=True, facecolor="#1f3b8c", edgecolor="#0b1740", zorder=2))
+            ax.add_patch(MPolygon(o.vertices, closed=True, facecolor=_OBSTACLE, edgecolor=_EDGE, zorder=2))
     path = planner.path()
     if path is not None:
-        ax.plot(path[:, 0], path[:, 1], color="white", linewidth=2.2, zorder=3)
+        ax.plot(path[:, 0], path[:, 1], color="crimson", linewidth=2.2, zorder=3)
     g = planner.xy(planner.goal)
-    ax.plot(*g, marker="*", color="gold", markersize=14, zorder=4, linestyle="none")
-    if planner.robot_xy is not None:
-        ax.plot(*planner.robot_xy, marker="o", color="red", markersize=8, zorder=4, linestyle="none")
+    ax.plot(*g, marker="*", color="gold", markeredgecolor="black", markersize=15, zorder=5, linestyle="none")
+    start = planner.robot_xy if planner.robot_xy is not None else (path[0] if path is not None else None)
+    start = start if robot else None
+    if start is not None:
+        ax.plot(*start, marker="o", color="limegreen", markeredgecolor="black", markersize=9, zorder=5, linestyle="none")
     b = planner.bounds
     ax.set_xlim(b[0]); ax.set_ylim(b[1]); ax.set_aspect("equal")
+    ax.set_xlabel("x"); ax.set_ylabel("y")
+    handles = [Line2D([], [], color="0.35", linewidth=0.8, label="tree (edges to the parent)"),
+               Patch(facecolor=_OBSTACLE, edgecolor=_EDGE, label="obstacle"),
+               Patch(facecolor=_FREE, edgecolor="0.6", label="free space"),
+               Line2D([], [], color="crimson", linewidth=2.2, label="path")]
+    handles.append(Line2D([], [], marker="*", color="gold", markeredgecolor="black", markersize=12, linestyle="none",
+                          label="goal (the tree's root)"))
+    if start is not None:
+        handles.append(Line2D([], [], marker="o", color="limegreen", markeredgecolor="black", markersize=8,
+                              linestyle="none", label="start (robot)"))
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.07), ncol=3, fontsize=7, frameon=False)
     ax.set_title(_title(planner, title))
     return fig
 
@@ -121,8 +141,17 @@ def plot_planner_3d(planner, *, title: str | None = None, max_edges: int = 20000
         ax.scatter(*planner.robot_xy, marker="o", color="red", s=40, depthshade=False)
     b = planner.bounds
     ax.set_xlim(b[0]); ax.set_ylim(b[1]); ax.set_zlim(b[2])
-    ax.set_box_aspect(tuple(b[:, 1] - b[:, 0]))
-    ax.set_xlabel("x"); ax.set_ylabel("y"); ax.set_zlabel("z")
+    ax.set_box_aspect(tuple(b[:, 1] - b[:, 0]), zoom=0.9)
+    ax.set_xlabel("x"); ax.set_ylabel("y"); ax.set_zlabel("z", labelpad=2)
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = [Line2D([], [], color="0.25", linewidth=0.8, label="tree"), Patch(facecolor=_OBSTACLE, label="obstacle"),
+               Line2D([], [], color="crimson", linewidth=2.2, label="path"),
+               Line2D([], [], marker="*", color="gold", markersize=12, linestyle="none", label="goal (the tree's root)")]
+    if planner.robot_xy is not None:
+        handles.append(Line2D([], [], marker="o", color="red", markersize=7, linestyle="none", label="robot"))
+    ax.legend(handles=handles, loc="upper left", fontsize=7)
     ax.set_title(_title(planner, title))
     return fig
 

@@ -93,6 +93,14 @@ from rrtqx.planning.rrtx_core import GOAL, INF, TreeCore, bounds_scale_problem
 from rrtqx.planning.rrtx_events import ObstacleEvents
 from rrtqx.planning.rrtx_robot import Robot
 
+
+def _announce_compile() -> None:
+    """Say once, on a terminal, that the planner's kernels compile now (the first run on a machine)."""
+    from rrtqx._jit import announce_first_compile
+    from rrtqx.planning import _kernel_grid, _kernel_queue, _kernel_segments, _rrtx_kernel
+
+    announce_first_compile((_kernel_grid, _kernel_queue, _kernel_segments, _rrtx_kernel), "the planner's kernels")
+
 __all__ = ["RRTX", "bounds_scale_problem", "GOAL", "INF"]
 
 
@@ -146,6 +154,7 @@ class RRTX(TreeCore, ObstacleEvents, Robot, ExportAndAudit):
                                  f"min < max; found {bounds!r}")
         self.bounds = b
         self.dim = d = len(b)
+        _announce_compile()
         problem = bounds_scale_problem(b)
         if problem:
             raise ParameterError(f"bounds: {problem}")

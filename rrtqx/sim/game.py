@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -293,7 +294,7 @@ def _run_compiled(kind, lrn, plant, x, Dk, tt, probe, hist: _History | None, str
 
 def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed: int = 0,
              protocol: str = "episodes", weight_stride: float = 0.01, compiled: bool = True,
-             **options: Any) -> GameRun:
+             progress: Callable[[int], None] | None = None, **options: Any) -> GameRun:
     """Run the game of a scenario's ``[game]`` table with a learner, over several horizons.
 
     Parameters
@@ -313,6 +314,8 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
     compiled : bool
         Run the horizons in the compiled closed loop of :mod:`rrtqx.sim.closed_loop` (default; same
         numbers as the Python loop). The consistent learner always runs compiled.
+    progress : callable, optional
+        Called with 1 after every horizon (a progress display).
     **options
         :class:`LearnerConfig` fields to override (``extra`` for learner-specific options).
 
@@ -381,6 +384,8 @@ def run_game(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed
         run["costs"].append(float(lrn.C[0] + 0.5 * x_new[0] @ cfg.P_T @ x_new[0]))
         run["actor"].append(_actor_gain_table(lrn, tw_grid))
         x = x_new
+        if progress is not None:
+            progress(1)
     arr = hist.arrays() if hist is not None else None
     if arr is None or arr["t_w"].size == 0:  # diverged before the last horizon: empty histories
         z = np.zeros((0, p.m, p.n))

@@ -145,6 +145,8 @@ def save_tube_figure(out: dict, path, stride: int = 10) -> None:
     ax.set_title(f"{out['scenario']} seed {out['seed']}: flown path, reach tubes\n(green: inside the augmentation, "
                  f"red: not), trees, augmentation (magenta)", fontsize=8)
     ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
     ax.legend(loc="lower left", fontsize=8)
     bx.set_xlabel("t [s]")
     bx.set_ylabel("kinodynamic distance (7)")

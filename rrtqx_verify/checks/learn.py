@@ -149,7 +149,7 @@ def verdict_line(out: dict[str, Any]) -> str:
 
 def learn_summary(scenario: Scenario, learner: str = "paper", episodes: int = 1, seed: int = 0,
                   plot: str | None = None, protocol: str = "episodes", thresholds: Thresholds | None = None,
-                  **options: Any) -> dict[str, Any]:
+                  progress=None, **options: Any) -> dict[str, Any]:
     """Run the learner on the scenario's game and compare it with the truth.
 
     Parameters
@@ -168,12 +168,15 @@ def learn_summary(scenario: Scenario, learner: str = "paper", episodes: int = 1,
         See :mod:`rrtqx.sim.game`.
     thresholds : Thresholds, optional
         What counts as converged (default :class:`Thresholds`).
+    progress : callable, optional
+        Called with 1 after every horizon.
     **options
         :class:`~rrtqx.learning.config.LearnerConfig` fields to override (``dwell``, ...).
     """
     th = thresholds or Thresholds()
     t0 = time.perf_counter()
-    run = run_game(scenario, learner=learner, episodes=episodes, seed=seed, protocol=protocol, **options)
+    run = run_game(scenario, learner=learner, episodes=episodes, seed=seed, protocol=protocol, progress=progress,
+                   **options)
     t_learn = time.perf_counter() - t0
     cfg = learner_config(scenario)
     out = _run_record(run, scenario, learner, protocol)
@@ -201,7 +204,8 @@ def learn_summary(scenario: Scenario, learner: str = "paper", episodes: int = 1,
 
 
 def plot_figure2(run: GameRun, sol, path: str, title: str = "") -> None:
-    """Figure 2 (a)-(g): states, controls, error gap vs threshold, inter-event times, weights.
+    """Figure 2 (a)-(g), and (h) the critic's gain: states, controls, error gap vs threshold, inter-event
+    times, weights and gains (dashed: the saddle point, when ``sol`` is given).
 
     Samples where the threshold (41) is not positive are drawn as red ticks along the bottom of
     panel (c) (and counted in its legend), never clipped onto the curve.
@@ -222,13 +226,21 @@ def plot_figure2(run: GameRun, sol, path: str, title: str = "") -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from matplotlib.lines import Line2D
+
     fig, ax = plt.subplots(4, 2, figsize=(11, 12))
     ax = ax.ravel()
     t = run.t
-    ax[0].plot(t, run.x)
+    for i in range(run.x.shape[1]):
+        ax[0].plot(t, run.x[:, i], label=f"x_{i + 1} - x_r,{i + 1}")
     ax[0].set_title("(a) states x - x_r")
-    ax[1].plot(t[1:], run.u)
+    ax[0].set_ylabel("state")
+    for j in range(run.u.shape[1]):
+        ax[1].plot(t[1:], run.u[:, j], label=f"u_{j + 1}")
     ax[1].set_title("(b) controls u")
+    ax[1].set_ylabel("input")
+    for a_ in ax[:2]:
+        a_.legend(fontsize=7, ncol=2)
     pos = run.threshold > 0
     gap = np.where(run.gap > 0, run.gap, np.nan)
     ax[2].semilogy(t[1:], gap, label="||e||^2 (2)")
@@ -237,26 +249,36 @@ def plot_figure2(run: GameRun, sol, path: str, title: str = "") -> None:
         lo = np.nanmin(np.concatenate([gap[np.isfinite(gap)], run.threshold[pos], [1.0]]))
         ax[2].plot(t[1:][~pos], np.full(int((~pos).sum()), lo), "|", color="red", ms=8,
                    label=f"threshold <= 0 ({int((~pos).sum())} samples)")
-    ax[2].legend()
+    ax[2].legend(fontsize=7)
     ax[2].set_title("(c) error gap and threshold")
+    ax[2].set_ylabel("||e||^2 and threshold")
     ev = run.event_times
     if ev.size:
         iet = np.diff(np.concatenate([[0.0], ev]))
         ax[3].stem(ev, iet)
     ax[3].set_title(f"(d) inter-event times ({ev.size} events)")
+    ax[3].set_ylabel("time since the last event [s]")
     nw = len(run.t_w)
+    truth = sol is not None and nw > 0
     if nw:
         ax[4].plot(run.t_w, run.Wc.reshape(nw, -1), lw=0.7)
         ax[5].plot(run.t_w, run.K_actor.reshape(nw, -1), lw=0.9)
         ax[6].plot(run.t_w, run.L_actor.reshape(nw, -1), lw=0.9)
         ax[7].plot(run.t_w, run.K_critic.reshape(nw, -1), lw=0.9)
-        if sol is not None:
+        if truth:
             for a_, G in ((ax[5], sol.K_at(run.t_w)), (ax[6], sol.L_at(run.t_w)), (ax[7], sol.K_at(run.t_w))):
                 a_.plot(run.t_w, G.reshape(nw, -1), "k--", lw=0.8)
     ax[4].set_title("(e) critic weights W_c")
-    ax[5].set_title("(f) control actor gain -W_a' mu (dashed: K*)")
-    ax[6].set_title("(g) disturbance actor gain W_d' xi (dashed: L*)")
-    ax[7].set_title("gain read off the critic (dashed: K*)")
+    ax[4].set_ylabel("weight (one line per entry)")
+    for a_, head, star, what in ((ax[5], "(f) control actor gain -W_a' mu", "K*", "learned gain entries"),
+                                  (ax[6], "(g) disturbance actor gain W_d' xi", "L*", "learned gain entries"),
+                                  (ax[7], "(h) control gain read off the critic", "K*", "critic's gain entries")):
+        a_.set_title(head + (f" (dashed: {star})" if truth else ""))
+        a_.set_ylabel("gain entry")
+        handles = [Line2D([], [], color="tab:blue", lw=0.9, label=f"{what} (one colour each)")]
+        if truth:
+            handles.append(Line2D([], [], color="black", ls="--", lw=0.8, label=f"{star}, the saddle point"))
+        a_.legend(handles=handles, fontsize=7)
     for a in ax:
         a.set_xlabel("t [s]")
         a.grid(alpha=0.3)

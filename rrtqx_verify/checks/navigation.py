@@ -146,8 +146,12 @@ def _comparison(res: dict, th: NavigationTargets) -> dict:
 
 def run_navigation_check(scenario: Scenario, controllers=CONTROLLERS, trials: int = 1, seed: int = 0, *,
                          executor: str = "process", workers: int = 2, scheduler: str | None = None,
-                         targets: NavigationTargets | None = None, progress=None) -> dict:
+                         targets: NavigationTargets | None = None, progress=None, trial: int | None = None) -> dict:
     """Navigate ``trials`` seeded worlds with each controller and compare them.
+
+    The seeding rule of every navigation command: one trial flies the root ``seed`` between the scenario's
+    endpoints (as ``rrtqx navigate``); more fly trial k on :func:`~rrtqx.experiments.montecarlo.trial_seed`
+    (k) with drawn endpoints (as ``rrtqx montecarlo``); ``trial = K`` flies that trial K alone.
 
     Parameters
     ----------
@@ -156,7 +160,7 @@ def run_navigation_check(scenario: Scenario, controllers=CONTROLLERS, trials: in
     controllers : sequence of {"learner", "zero", "oracle"}
         Which controllers (each on the same trials).
     trials : int
-        Number of worlds (1: the scenario's endpoints; more: Monte-Carlo with jittered endpoints).
+        Number of worlds (1: the root seed and the scenario's endpoints; more: Monte-Carlo with drawn endpoints).
     seed : int
         Root seed.
     executor, workers, scheduler
@@ -165,6 +169,8 @@ def run_navigation_check(scenario: Scenario, controllers=CONTROLLERS, trials: in
         The verdict's thresholds.
     progress : callable, optional
         Called with 1 per finished navigation.
+    trial : int, optional
+        Fly only this trial of a Monte-Carlo run (``trials`` is then 1).
     """
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
         raise ParameterError(f"--trials: expected a positive integer; found {trials!r}")
@@ -172,11 +178,16 @@ def run_navigation_check(scenario: Scenario, controllers=CONTROLLERS, trials: in
     wall0 = time.perf_counter()
     sol = solve_riccati(scenario.problem, np.linspace(0.0, scenario.problem.T, 2001), backend="auto")
     K_star = sol.K_at(np.linspace(0.0, scenario.problem.T, GAIN_GRID_POINTS))
-    children = np.random.SeedSequence(seed).spawn(trials)
-    vary = trials > 1
-    tasks = [(scenario, c, i, children[i], vary, K_star) for c in controllers for i in range(trials)]
+    from rrtqx.experiments.montecarlo import trial_seed
+
+    if trial is not None:
+        index, vary = [trial], True
+    else:
+        index, vary = list(range(trials)), trials > 1
+    seeds = [trial_seed(seed, k) if vary else np.random.SeedSequence(seed) for k in index]
+    tasks = [(scenario, c, k, ss, vary, K_star) for c in controllers for k, ss in zip(index, seeds)]
     rows = map_tasks(verify_trial, tasks, executor=executor, workers=workers, scheduler=scheduler, progress=progress)
-    res: dict[str, Any] = {"scenario": scenario.name, "seed": seed, "trials": trials}
+    res: dict[str, Any] = {"scenario": scenario.name, "seed": seed, "trials": len(index), "trial_indices": index}
     timing: dict[str, Any] = {}
     for c in controllers:
         mine = [r for t, r in zip(tasks, rows) if t[1] == c]
@@ -231,18 +242,31 @@ def plot_navigation_check(res: dict, path: str) -> None:
         ax[0].legend()
     ax[0].set_title("gain error of the control actor per BVP")
     ax[0].set_xlabel("BVP")
+    ax[0].set_ylabel("relative gain error")
     style = {"learner": dict(marker="o", ms=4, zorder=3), "zero": dict(marker=".", ms=3),
              "oracle": dict(color="k", ls="--", marker="x", ms=4, zorder=4)}
+    vals = []
     for c in CONTROLLERS:
         if res.get(c):
             rows = res[c]["rows"]
-            K = max(len(r["bvp_costs"]) for r in rows)
-            med = [statistics.median([r["bvp_costs"][k] for r in rows if len(r["bvp_costs"]) > k]) for k in range(K)]
-            ax[1].plot(range(1, K + 1), med, label=c, **style[c])
-    ax[1].set_yscale("symlog", linthresh=1.0)
-    ax[1].set_title("game cost per BVP (median over trials)")
-    ax[1].set_xlabel("BVP")
-    ax[1].legend()
+            # cumulative cost along each flight, so that flights of different BVP counts compare by their
+            # totals (the last point of each line is the median total cost)
+            cums = [np.cumsum(r["bvp_costs"]) for r in rows if r["bvp_costs"]]
+            if not cums:
+                continue
+            K = max(len(cu) for cu in cums)
+            med = [statistics.median(cu[min(k, len(cu) - 1)] for cu in cums) for k in range(K)]
+            nb = statistics.median(len(cu) for cu in cums)
+            ax[1].plot(range(1, K + 1), med, label=f"{c} ({nb:g} BVPs, median over trials)", **style[c])
+            vals += med
+    if vals and min(vals) > 0:
+        ax[1].set_yscale("log")
+    elif vals:
+        ax[1].set_yscale("symlog", linthresh=max(1.0, 1e-3 * max(abs(v) for v in vals)))
+    ax[1].set_title("cumulative game cost along the flight")
+    ax[1].set_xlabel("BVP (a flight with fewer BVPs keeps its total)")
+    ax[1].set_ylabel("game cost (3) so far")
+    ax[1].legend(fontsize=8)
     for a in ax:
         a.grid(alpha=0.3)
     fig.suptitle(f"{res['scenario']}: {res['trials']} trial(s)")

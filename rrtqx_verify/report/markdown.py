@@ -3,26 +3,53 @@ table (:mod:`.registry`)."""
 
 from __future__ import annotations
 
+import re
+
 from rrtqx_verify.report import registry
-from rrtqx_verify.report.model import Check, Report, cell, n_findings
+
+from rrtqx_verify.report.model import Check, Report, cell, fmt, n_findings
 
 __all__ = ["render_markdown", "render_markdown_guarded"]
 
 
+_TIMING_REF = re.compile(r"`?timing\.([A-Za-z0-9_.\-]*[A-Za-z0-9_])`?")
+
+
+def with_timings(text: str, timing: dict) -> str:
+    """``text`` with every reference ``timing.KEY`` to a wall-clock figure of this run replaced by its value
+    (report.json keeps the reference, so its data stay the same from run to run; report.md shows the number)."""
+    def sub(m):
+        v = timing.get(m.group(1))
+        return m.group(0) if not isinstance(v, (int, float)) else f"{v:.3g} (wall clock of this run, timing.{m.group(1)})"
+    return _TIMING_REF.sub(sub, text)
+
+
+def _provenance(rep: Report) -> str:
+    p = rep.provenance
+    return (f"rrtqx {p.get('version', '?')}, commit {p.get('commit') or 'unknown'}, written {p.get('date', '?')}, "
+            f"run time {fmt(rep.timing.get('total'))} s")
+
+
 def render_markdown(rep: Report) -> str:
     """The person's view of the report."""
+    return with_timings(_render(rep), rep.timing)
+
+
+def _render(rep: Report) -> str:
     L: list[str] = []
     L.append("# RRT-Q∞^X verification report")
     L.append("")
-    L.append(f"Mode `{rep.mode}`, seed {rep.seed}. Regenerate with "
+    L.append(f"Mode `{rep.mode}`, seed {rep.seed}; {_provenance(rep)}. Regenerate with "
              f"`rrtqx-verify report --{rep.mode} --seed {rep.seed} --out DIR`.")
     L.append("")
     n_fail = len(rep.failed)
-    n_inc = n_findings(rep)
-    L.append(f"**{len(rep.checks)} checks: {sum(c.verdict == 'PASS' for c in rep.checks)} pass, "
-             f"{n_fail} fail, {sum(c.verdict == 'WARN' for c in rep.checks)} warn. "
-             f"{len(rep.claims)} claims of the paper and the proofs checks: {n_inc} findings (not consistent, not "
-             f"(fully) reproduced, or failing).**")
+    bad_claims = sum(c.verdict not in ("CONSISTENT", "REPRODUCED") for c in rep.claims)
+    proofs = [r for r in rep.sections.get("proofs", []) if r["kind"] == "finding"]
+    bad_proofs = sum(r["verdict"] == "FAIL" for r in proofs)
+    L.append(f"**Toolbox: {len(rep.checks)} checks, {sum(c.verdict == 'PASS' for c in rep.checks)} pass, "
+             f"{n_fail} fail, {sum(c.verdict == 'WARN' for c in rep.checks)} warn. Paper: {n_findings(rep)} findings "
+             f"= {bad_claims} of {len(rep.claims)} claims not consistent or not (fully) reproduced, and "
+             f"{bad_proofs} of {len(proofs)} proofs checks of the paper's statements that do not hold as printed.**")
     L.append("")
     L.append("Two kinds of rows: **findings about the paper** (a claim as printed, beside what is reproduced; they never "
              "change the exit code) and **toolbox checks** (a FAIL means this toolbox is wrong; any FAIL makes the "

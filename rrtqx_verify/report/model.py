@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from rrtqx_verify.checks.result import CheckResult as Check
 
 __all__ = ["Check", "Claim", "Report", "Context", "fmt", "cell", "n_findings", "controller_table", "figure_lines"]
@@ -44,6 +46,8 @@ class Report:
     checks: list[Check] = field(default_factory=list)
     sections: dict[str, Any] = field(default_factory=dict)
     timing: dict[str, float] = field(default_factory=dict)
+    #: version, commit and date of the run (the head of report.md and report.json; not data)
+    provenance: dict[str, Any] = field(default_factory=dict)
 
     @property
     def failed(self) -> list[Check]:
@@ -62,13 +66,23 @@ class Context:
 
 
 def fmt(v: Any) -> str:
-    """A value as report text: 6 significant digits for floats, lists element by element, None as a dash."""
+    """A value as report text: 6 significant digits for floats, yes/no for booleans, lists and arrays element
+    by element, mappings as ``key value`` pairs, None as a dash; numpy scalars as the Python values they hold
+    (the report never shows a repr such as ``np.float64(...)``)."""
+    if isinstance(v, np.generic):
+        v = v.item()
     if v is None:
         return "—"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
     if isinstance(v, float):
         return f"{v:.6g}"
-    if isinstance(v, list):
+    if isinstance(v, np.ndarray):
+        v = v.tolist()
+    if isinstance(v, (list, tuple)):
         return "[" + ", ".join(fmt(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "; ".join(f"{k} {fmt(x)}" for k, x in v.items())
     return str(v)
 
 

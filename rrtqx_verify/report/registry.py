@@ -30,12 +30,15 @@ class Section:
         Rank of its part in ``report.md`` (None: no part of its own).
     note : str
         Shown beside the name in ``--help``.
+    modes : tuple of str
+        The report modes it runs in (``--sections`` refuses it in another).
     """
 
     name: str
     per_scenario: bool = False
     page: int | None = None
     note: str = ""
+    modes: tuple[str, ...] = ("quick", "full")
 
 
 #: The sections in the order they run (``--sections`` picks a subset, in this order).
@@ -53,7 +56,7 @@ SECTIONS: tuple[Section, ...] = (
     Section("robustness", page=7),
     Section("reach_tubes", note="its rows go in the robustness part"),
     Section("falsification", note="its rows go in the robustness part"),
-    Section("parameter_selection", page=8, note="full mode only"),
+    Section("parameter_selection", page=8, note="full mode only", modes=("full",)),
 )
 
 #: The presets the per-scenario sections audit, in order.

@@ -8,7 +8,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from rrtqx._cli import EXIT_FINDING, EXIT_OK
+from rrtqx._cli import EXIT_FINDING, EXIT_OK, progress_bar
 from rrtqx.io import atomic_write_text, dumps_json
 from rrtqx.scenario import list_presets, load_scenario
 from rrtqx_verify.report.build import build_report
@@ -37,7 +37,14 @@ def run_report(out_dir: str, junit: str | None = None, seed: int = 0, mode: str 
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
-        rep = build_report(mode=mode, seed=seed, scenarios=scenarios, out_dir=stage, sections=sections)
+        with progress_bar(None, "section", f"report ({mode})") as bar:
+            def show(done, total, name):
+                bar.total = total
+                bar.n = done
+                bar.set_postfix_str(name)
+
+            rep = build_report(mode=mode, seed=seed, scenarios=scenarios, out_dir=stage, sections=sections,
+                               progress=show)
         md = render_markdown_guarded(rep)
         atomic_write_text(stage / "report.json", dumps_json(report_json(rep)) + "\n")
         atomic_write_text(stage / "junit.xml", render_junit(rep))

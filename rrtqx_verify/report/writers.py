@@ -47,4 +47,5 @@ def report_json(rep: Report) -> dict[str, Any]:
         "checks": [asdict(c) for c in rep.checks],
         "sections": rep.sections,
         "timing": rep.timing,
+        "provenance": rep.provenance,
     }

@@ -39,7 +39,12 @@ ALPHA_RATIO = 10.0
 
 @dataclass
 class Condition:
-    """One condition: ``lhs <op> rhs``; margin is ``(rhs - lhs) / |rhs|`` (positive when it holds)."""
+    """One condition as the paper writes it: ``lhs <relation> rhs``.
+
+    ``margin`` is the relative slack of the side that must be larger over the other,
+    ``(larger - smaller) / |larger|`` (positive when the condition holds): for ``a > b`` it is
+    ``(a - b) / |a|``, for ``a < b`` it is ``(b - a) / |b|``.
+    """
 
     id: str
     reference: str
@@ -48,18 +53,23 @@ class Condition:
     rhs: float | None
     margin: float | None
     holds: bool
+    relation: str = "<"
 
     def as_dict(self) -> dict[str, Any]:
         """JSON form."""
         return asdict(self)
 
 
-def _cond(id_, ref, claim, lhs, rhs, strict=True) -> Condition:
-    if lhs is None or rhs is None or not (math.isfinite(lhs) and math.isfinite(rhs)):
-        return Condition(id_, ref, claim, lhs, rhs, None, False)
-    margin = (rhs - lhs) / max(abs(rhs), 1e-300)
-    holds = lhs < rhs if strict else lhs <= rhs
-    return Condition(id_, ref, claim, float(lhs), float(rhs), float(margin), bool(holds))
+def _cond(id_, ref, claim, small, large, strict=True, greater=False) -> Condition:
+    """The condition ``small < large`` (``<=`` unless ``strict``), stored as written: ``greater`` when the
+    claim reads ``large > small`` (then ``lhs`` is the larger side)."""
+    rel = ("<" if strict else "<=") if not greater else (">" if strict else ">=")
+    lhs, rhs = (large, small) if greater else (small, large)
+    if small is None or large is None or not (math.isfinite(small) and math.isfinite(large)):
+        return Condition(id_, ref, claim, lhs, rhs, None, False, rel)
+    margin = (large - small) / max(abs(large), 1e-300)
+    holds = small < large if strict else small <= large
+    return Condition(id_, ref, claim, float(lhs), float(rhs), float(margin), bool(holds), rel)
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,7 +125,8 @@ def check_conditions(scenario: Scenario, eta: float = 1.0, alpha_d_reading: str 
     Parameters
     ----------
     scenario : Scenario
-        Needs ``[learning]`` and ``[trigger]``.
+        Its ``[trigger]`` gives beta (without the table, beta is free) and its ``[learning]`` the
+        alpha_c kept when larger (without it, alpha_c follows from alpha_a alone).
     eta : float
         The unity-order constant of (56).
     alpha_d_reading : {"magnitude", "as_printed"}
@@ -141,7 +152,7 @@ def check_conditions(scenario: Scenario, eta: float = 1.0, alpha_d_reading: str 
     out: list[Condition] = []
     # (42), second part: lmin(M)/lmax(R) > 2 L1^2 / beta^2
     out.append(_cond("eq42.L1", "(42)", "lambda_min(M)/lambda_max(R) > 2 L1^2 / beta^2",
-                     2 * tr.L1**2 / b2 if b2 > 0 else math.inf, lM / lmaxR))
+                     2 * tr.L1**2 / b2 if b2 > 0 else math.inf, lM / lmaxR, greater=True))
     # (42), first part: 0 < alpha_d <= bound
     num = b2 * lM - 2 * lmaxR * tr.L1**2
     qdd_inv = -1.0 / tt.gamma**2
@@ -153,21 +164,23 @@ def check_conditions(scenario: Scenario, eta: float = 1.0, alpha_d_reading: str 
     # (43)
     out.append(_cond("eq43.alpha_a", "(43)", "0 < alpha_a < (8 lmax(R) - 2) / (lmax(R) + 2)",
                      lr.alpha_a, (8 * lmaxR - 2) / (lmaxR + 2)))
-    out.append(_cond("eq43.R", "(43)", "lambda_max(R) > 0.25", 0.25, lmaxR))
+    out.append(_cond("eq43.R", "(43)", "lambda_max(R) > 0.25", 0.25, lmaxR, greater=True))
     out.append(_cond("eq43.alpha_c", "(43)", f"alpha_c >> alpha_a, read as alpha_c >= {ratio:g} alpha_a",
-                     ratio * lr.alpha_a, lr.alpha_c, strict=False))
+                     ratio * lr.alpha_a, lr.alpha_c, strict=False, greater=True))
     # gamma against gamma* and gamma_T
     out.append(_cond("gamma.star", "Section II-A", "gamma >= gamma* (the smallest attenuation that stabilizes (1))",
-                     tt.g_star, tt.gamma, strict=False))
+                     tt.g_star, tt.gamma, strict=False, greater=True))
     out.append(_cond("gamma.horizon", "(11), Theorem 1", "gamma >= gamma_T (no conjugate point of (11) on [0, T])",
-                     tt.g_T, tt.gamma, strict=False))
+                     tt.g_T, tt.gamma, strict=False, greater=True))
     # Fact 1 and the threshold (41) along the optimal trajectory
     if tt.K_norm is None:
-        out.append(Condition("fact1.L", "Fact 1", "L >= max_t ||R^-1 B' P(t)|| over [0, T]", None, tr.L, None, False))
+        out.append(Condition("fact1.L", "Fact 1", "L >= max_t ||R^-1 B' P(t)|| over [0, T]", tr.L, None, None, False,
+                             ">="))
         out.append(Condition("eq41.positive", "(41)", "the threshold of (41) is positive along the optimal trajectory",
-                             None, None, None, False))
+                             None, None, None, False, ">"))
         return out
-    out.append(_cond("fact1.L", "Fact 1", "L >= max_t ||R^-1 B' P(t)||_2 over [0, T]", tt.K_norm, tr.L, strict=False))
+    out.append(_cond("fact1.L", "Fact 1", "L >= max_t ||R^-1 B' P(t)||_2 over [0, T]", tt.K_norm, tr.L, strict=False,
+                     greater=True))
     if tt.xs is not None:
         xx = np.einsum("ij,ij->i", tt.xs, tt.xs)
         num41 = ((1 - b2) * lM * xx + lminR * np.einsum("ij,ij->i", tt.us, tt.us)
@@ -175,7 +188,7 @@ def check_conditions(scenario: Scenario, eta: float = 1.0, alpha_d_reading: str 
         worst = float(np.min(num41 / np.maximum(xx, 1e-300)))
         out.append(_cond("eq41.positive", "(41)",
                          "the threshold of (41) is positive along the saddle-point trajectory (min over t of "
-                         "numerator / ||x||^2)", 0.0, worst))
+                         "numerator / ||x||^2 > 0)", 0.0, worst, greater=True))
     return out
 
 
@@ -197,7 +210,8 @@ def suggest_constants(scenario: Scenario, eta: float = 1.0, ratio: float = ALPHA
     Parameters
     ----------
     scenario : Scenario
-        Needs ``[learning]`` and ``[trigger]``.
+        Its ``[trigger]`` gives beta (without the table, beta is free) and its ``[learning]`` the
+        alpha_c kept when larger (without it, alpha_c follows from alpha_a alone).
     eta : float
         The constant of (56).
     ratio : float
@@ -208,12 +222,24 @@ def suggest_constants(scenario: Scenario, eta: float = 1.0, ratio: float = ALPHA
     Returns
     -------
     dict
-        ``L1``, ``alpha_a``, ``alpha_d``, ``alpha_c``, ``beta``, ``L``, ``margin``.
+        ``L1``, ``alpha_a``, ``alpha_d``, ``alpha_c``, ``beta``, ``L``, ``margin``; each rounded to six
+        significant digits towards the inside of its interval.
+
+    Raises
+    ------
+    NoSaddlePoint
+        The game has no saddle point on [0, T] at the scenario's gamma: no L satisfies Fact 1 and the
+        learner has nothing to converge to.
     """
     import cvxpy as cp
 
     p = scenario.problem
     tr, lr = scenario.trigger, scenario.learning
+    beta_fixed = beta_fixed and tr is not None
+    try:
+        sol = solve_riccati(p, np.linspace(0, p.T, 1001))
+    except NoSaddlePoint as exc:
+        raise NoSaddlePoint(f"scenario {scenario.name}: no constants to suggest: {exc}") from None
     lM = float(np.linalg.eigvalsh(p.M)[0])
     lmaxR = float(np.linalg.eigvalsh(p.R)[-1])
     a_cap = (8 * lmaxR - 2) / (lmaxR + 2)
@@ -246,7 +272,8 @@ def suggest_constants(scenario: Scenario, eta: float = 1.0, ratio: float = ALPHA
     lo, hi = 0.0, 1.0
     best = feasible(0.0)
     if best is None:
-        raise ParameterError(f"scenario {scenario.name}: no constants satisfy (42)-(43) with beta = {tr.beta:g}")
+        raise ParameterError(f"scenario {scenario.name}: no constants satisfy (42)-(43)"
+                             + (f" with beta = {tr.beta:g}" if beta_fixed else ""))
     for _ in range(40):
         mid = 0.5 * (lo + hi)
         r = feasible(mid)
@@ -256,20 +283,25 @@ def suggest_constants(scenario: Scenario, eta: float = 1.0, ratio: float = ALPHA
             lo, best = mid, r
     # center the margins: use the constants found at the best t but pull each strictly inside
     t = lo
-    sol = None
-    try:
-        sol = solve_riccati(p, np.linspace(0, p.T, 1001))
-    except NoSaddlePoint:
-        pass
-    Kn = max(float(np.linalg.norm(sol.K_at(tt), 2)) for tt in sol.t) if sol is not None else tr.L
+    Kn = max(float(np.linalg.norm(sol.K_at(tt), 2)) for tt in sol.t)
     best = {k: float(v) for k, v in best.items()}
-    best["L1"] *= 1 - 1e-6
-    best["alpha_d"] *= 1 - 1e-6
-    best["alpha_a"] *= 1 - 1e-6
-    best["alpha_c"] = max(float(lr.alpha_c), ratio * best["alpha_a"] / (1 - t) * 1.000001)
-    best["L"] = max(1.1 * Kn, 1e-6)
-    best["margin"] = t
-    return best
+    out = {k: _round6(best[k], down=True) for k in ("L1", "alpha_d", "alpha_a")}
+    out["beta"] = float(tr.beta) if beta_fixed else _round6(best["beta"], down=True)
+    floor_c = ratio * out["alpha_a"] / (1 - t)
+    out["alpha_c"] = max(float(lr.alpha_c), _round6(floor_c, down=False)) if lr is not None else _round6(floor_c, False)
+    out["L"] = _round6(max(1.1 * Kn, 1e-6), down=False)
+    out["margin"] = t
+    return out
+
+
+def _round6(v: float, down: bool) -> float:
+    """``v`` to six significant digits, rounded down (``down``) or up: the printed constant stays inside
+    the interval it was placed in (a decimal TOML value reads back as the same float)."""
+    if v == 0 or not math.isfinite(v):
+        return float(v)
+    e = math.floor(math.log10(abs(v))) - 5
+    q = (math.floor if down else math.ceil)(v / 10.0**e * (1 - 1e-12 if down else 1 + 1e-12))
+    return float(f"{q}e{e}")
 
 
 def suggestion_toml(sug: dict[str, float]) -> str:

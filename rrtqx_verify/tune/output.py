@@ -47,9 +47,26 @@ def dump_toml(data: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: What of the model the chosen constants rest on (the JSON's ``model_knowledge``, the TOML's header).
+MODEL_KNOWLEDGE = ("chosen by rrtqx-verify tune with model knowledge: every constant was scored by simulating the "
+                   "model (A, B, F); L is a multiple of the true gain bound max ||R^-1 B'P(t)|| (Fact 1); beta, L1, "
+                   "alpha_d and alpha_a are fractions of the bounds (42)-(43) (M, R and gamma only)")
+
+
+def _header() -> str:
+    words, lines, cur = MODEL_KNOWLEDGE.split(), [], "#"
+    for w_ in words:
+        if len(cur) + len(w_) > 98:
+            lines.append(cur)
+            cur = "#"
+        cur += " " + w_
+    return "\n".join(lines + [cur]) + "\n"
+
+
 def scenario_snippet(constants: dict[str, Any], learner: str) -> str:
-    """The ``[learning]`` and ``[trigger]`` keys of the chosen constants, to paste into a scenario."""
-    return dump_toml(_tables(constants, learner)).lstrip("\n")
+    """The ``[learning]`` and ``[trigger]`` keys of the chosen constants, to paste into a scenario (with a
+    comment saying they were chosen with model knowledge)."""
+    return _header() + dump_toml(_tables(constants, learner)).lstrip("\n")
 
 
 def tuned_scenario_text(spec: str, constants: dict[str, Any], learner: str) -> str:
@@ -61,7 +78,7 @@ def tuned_scenario_text(spec: str, constants: dict[str, Any], learner: str) -> s
         data.setdefault(name, {}).update(table)
     if "name" in data:
         data["name"] = f"{data['name']}-tuned"
-    return dump_toml(data)
+    return _header() + dump_toml(data)
 
 
 def write_tuned_scenario(path: str, spec: str, constants: dict[str, Any], learner: str) -> None:
@@ -149,6 +166,6 @@ def plot_pareto(out: dict[str, Any], path: str) -> None:
         a.set_xlabel("events per horizon (mean over search seeds)")
         a.grid(alpha=0.3)
         a.legend(fontsize=7)
-    fig.suptitle(f"tune {out['scenario']}: {out['learner']} learner, {out['trials']} candidates")
+    fig.suptitle(f"tune {out['scenario']}: {out['learner']} learner, {out['drawn']} candidates")
     fig.tight_layout()
     save_png(fig, path, dpi=90)

@@ -13,8 +13,10 @@ loop; candidates x seeds spread over the executor):
 * gain error after the run's horizons (the worst seed);
 * events per horizon (every horizon of the run, learning included; mean over seeds);
 * the least inter-event time (over seeds and horizons);
-* the last horizon's cost over the saddle value (mean over seeds), beside what the saddle-point
-  policy and zero control achieve under the same disturbance;
+* the cost ratio: the last horizon's cost over the saddle-point policy's cost from the same state under
+  the same disturbance (mean over seeds; in the online protocol the last horizon does not start at x0,
+  so the saddle value at x0 is no reference). Both costs carry the ``- gamma^2 int |d|^2`` term of (3),
+  so the ratio is given only where the saddle-point policy's cost is positive;
 * time to converge: the learning time (seconds since the run began, horizons included) at which the
   control actor's gain error first falls within 0.10, checked 20 times a horizon (the worst seed).
 
@@ -71,17 +73,17 @@ def _score_seed(task: tuple) -> dict[str, Any]:
     scenario, learner, horizons, protocol, seed = task
     out = learn_summary(scenario, learner=learner, episodes=horizons, seed=seed, protocol=protocol)
     ok = out["status"] == "ok"
-    sv = out.get("saddle_value")
     first = out["verdict"].get("time_within_gain_threshold")
     iets = [v for v in out.get("min_inter_event_time_per_episode", []) if v is not None]
     base = out.get("baselines") or {}
+    ref = base.get("saddle_point_cost")
     return {"seed": seed, "converged": bool(out["verdict"]["converged"]), "failures": out["verdict"]["failures"],
             "gain_error": out["gain_error"], "gain_error_integrated": out["gain_error_integrated"],
             "disturbance_gain_error": out["disturbance_gain_error"],
             "events_per_horizon": float(np.mean(out["events_per_episode"])), "events_last_horizon": out["events"],
             "min_inter_event_time": min(iets) if iets else None,
             "cost": out["cost"] if ok else None,
-            "cost_ratio": out["cost"] / sv if ok and sv else None,
+            "cost_ratio": out["cost"] / ref if ok and ref is not None and ref > 0 else None,
             "saddle_point_cost": base.get("saddle_point_cost"), "zero_control_cost": base.get("zero_control_cost"),
             "time_to_converge": first}
 
@@ -167,13 +169,13 @@ def _candidate(index: int, constants: dict, scenario: Scenario, learner: str, tr
             "min_condition_margin": min((c.margin for c in conds if c.margin is not None), default=None)}
 
 
-def _validate(objective: str, trials: int, seeds: int, held_out: int, horizons: int, batch: int,
+def _validate(objective: str, candidates: int, seeds: int, held_out: int, horizons: int, batch: int,
               min_share: float, scenario: Scenario) -> None:
     if scenario.game is None or scenario.learning is None or scenario.trigger is None:
         raise ParameterError(f"{scenario.name}: tune needs the [game], [learning] and [trigger] tables")
     if objective not in OBJECTIVES:
         raise ParameterError(f"--objective: expected one of {', '.join(OBJECTIVES)}; found {objective!r}")
-    for flag, v in (("--trials", trials), ("--seeds", seeds), ("--held-out", held_out), ("--horizons", horizons),
+    for flag, v in (("--candidates", candidates), ("--seeds", seeds), ("--held-out", held_out), ("--horizons", horizons),
                     ("--batch", batch)):
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
             raise ParameterError(f"{flag}: expected a positive integer; found {v!r}")
@@ -181,7 +183,7 @@ def _validate(objective: str, trials: int, seeds: int, held_out: int, horizons: 
         raise ParameterError(f"--min-share: expected a fraction in (0, 1]; found {min_share}")
 
 
-def tune(scenario: Scenario, learner: str = "consistent", objective: str = "events", trials: int = 48,
+def tune(scenario: Scenario, learner: str = "consistent", objective: str = "events", candidates: int = 48,
          seeds: int = 3, held_out: int = 20, horizons: int = 4, protocol: str = "episodes", seed: int = 0,
          executor: str = "process", workers: int = 2, batch: int = 16, min_share: float = 0.95,
          progress: bool = False, scheduler: str | None = None) -> dict[str, Any]:
@@ -194,7 +196,7 @@ def tune(scenario: Scenario, learner: str = "consistent", objective: str = "even
     learner : {"consistent", "paper"}
     objective : {"events", "time", "cost"}
         What the chosen point minimises among the feasible candidates.
-    trials : int
+    candidates : int
         Candidates the optimiser draws.
     seeds, held_out : int
         Seeds per candidate in the search; held-out seeds of the re-measurement.
@@ -217,7 +219,7 @@ def tune(scenario: Scenario, learner: str = "consistent", objective: str = "even
     """
     import optuna
 
-    _validate(objective, trials, seeds, held_out, horizons, batch, min_share, scenario)
+    _validate(objective, candidates, seeds, held_out, horizons, batch, min_share, scenario)
     pool = {"executor": executor, "workers": workers, "scheduler": scheduler}
     t0 = time.perf_counter()
     truth = condition_truth(scenario)
@@ -226,11 +228,11 @@ def tune(scenario: Scenario, learner: str = "consistent", objective: str = "even
     defaults = _candidate(-1, scenario_constants(scenario, learner), scenario, learner, truth)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     sampler = optuna.samplers.TPESampler(seed=seed, multivariate=True, constant_liar=True,
-                                         n_startup_trials=min(batch, trials))
+                                         n_startup_trials=min(batch, candidates))
     study = optuna.create_study(direction="minimize", sampler=sampler)
     cands: list[dict[str, Any]] = []
-    while len(cands) < trials:
-        asked = [study.ask() for _ in range(min(batch, trials - len(cands)))]
+    while len(cands) < candidates:
+        asked = [study.ask() for _ in range(min(batch, candidates - len(cands)))]
         new = [_candidate(len(cands) + j, space.sample(tr), scenario, learner, truth) for j, tr in enumerate(asked)]
         # the defaults (the reference, simulated even outside the conditions) ride with the first batch
         first = [] if cands else [defaults]
@@ -241,31 +243,36 @@ def tune(scenario: Scenario, learner: str = "consistent", objective: str = "even
             study.tell(tr, _objective_value(c["score"], objective) if c["score"] else _PENALTY)
         cands.extend(new)
         if progress:
-            sys.stderr.write(f"tune: {len(cands)}/{trials} candidates, {sum(c['feasible'] for c in cands)} feasible "
+            sys.stderr.write(f"tune: {len(cands)}/{candidates} candidates, {sum(c['feasible'] for c in cands)} feasible "
                              f"({time.perf_counter() - t0:.0f} s)\n")
     t_search = time.perf_counter() - t0
     return _conclude(scenario, learner, objective, cands, defaults, search_seeds, held_out, horizons, protocol,
-                     seed, pool, min_share, t0, t_search)
+                     seed, pool, min_share, t0, t_search, progress)
 
 
 def _conclude(scenario, learner, objective, cands, defaults, search_seeds, held_out, horizons, protocol, seed,
-              pool, min_share, t0, t_search) -> dict[str, Any]:
+              pool, min_share, t0, t_search, progress=False) -> dict[str, Any]:
     """Pareto front, chosen point, held-out re-measurement, verdict."""
-    from rrtqx_verify.tune.output import scenario_snippet
+    from rrtqx_verify.tune.output import MODEL_KNOWLEDGE, scenario_snippet
 
     ranked = cands + ([defaults] if defaults["feasible"] else [])
     front = pareto_front(ranked)
     feas = [c for c in ranked if c["feasible"]]
     out: dict[str, Any] = {
         "scenario": scenario.name, "learner": learner, "objective": objective, "protocol": protocol,
-        "horizons": horizons, "seed": seed, "search_seeds": search_seeds, "trials": len(cands),
-        "conditions_failed": sum(not c["conditions_hold"] for c in cands), "feasible": len(feas),
-        "defaults": defaults, "candidates": cands, "pareto_front": [ranked[i]["index"] for i in front]}
+        "horizons": horizons, "seed": seed, "search_seeds": search_seeds, "drawn": len(cands),
+        "conditions_failed": sum(not c["conditions_hold"] for c in cands),
+        "feasible": sum(c["feasible"] for c in cands), "defaults_feasible": bool(defaults["feasible"]),
+        "defaults": defaults, "candidates": cands, "pareto_front": [ranked[i]["index"] for i in front],
+        "model_knowledge": MODEL_KNOWLEDGE}
     held = [seed + HELD_OUT_OFFSET + i for i in range(held_out)]
     out["held_out_seeds"] = held
     dref = dict(defaults, score=None)
     best = min(feas, key=lambda c: _sort_key(c["score"], objective)) if feas else None
     chosen = dict(best, score=None) if best else None
+    if progress:
+        sys.stderr.write(f"tune: re-measuring {'the chosen constants and ' if chosen else ''}the defaults on "
+                         f"{len(held)} held-out seeds ({len(held) * (2 if chosen else 1)} runs)\n")
     _evaluate([dref] + ([chosen] if chosen else []), scenario, learner, held, horizons, protocol, pool, keep_rows=True)
     out["defaults_held_out"] = dref["score"]
     if not feas:
@@ -333,7 +340,7 @@ def _verdict(held: dict, dflt: dict, objective: str, min_share: float) -> dict[s
 
 def summary_line(out: dict[str, Any]) -> str:
     """One line: what the search chose and whether it holds on the held-out seeds."""
-    head = f"tune {out['scenario']} ({out['learner']} learner, objective {out['objective']}, {out['trials']} candidates)"
+    head = f"tune {out['scenario']} ({out['learner']} learner, objective {out['objective']}, {out['drawn']} candidates)"
     if not out["verdict"]["holds"]:
         return head + ": " + "; ".join(out["verdict"]["failures"])
     h, d = out["chosen"]["held_out"], out["defaults_held_out"]

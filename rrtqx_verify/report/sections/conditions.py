@@ -28,7 +28,7 @@ def run(rep: Report, ctx: Context, name: str) -> None:
         paper=f"alpha_c={sc.learning.alpha_c:g}, alpha_a={sc.learning.alpha_a:g}, alpha_d={sc.learning.alpha_d:g}, L1={sc.trigger.L1:g}",
         reproduced="all hold" if not bad else "fails: " + ", ".join(bad),
         verdict="CONSISTENT" if not bad else "INCONSISTENT",
-        evidence="; ".join(f"{c.id}: lhs {c.lhs:.4g} vs rhs {c.rhs:.4g}" for c in gains if c.lhs is not None and c.rhs is not None)
+        evidence="; ".join(f"{c.id}: {c.lhs:.4g} {c.relation} {c.rhs:.4g}" for c in gains if c.lhs is not None and c.rhs is not None)
         + ("; with the alpha_d bound read as printed (lambda_max of xi Q_dd^-1 < 0) eq42.alpha_d "
            + ("holds" if {c.id: c.holds for c in printed}["eq42.alpha_d"] else "can never hold"))))
 
@@ -37,11 +37,15 @@ def markdown(data: dict) -> list[str]:
     """The table of every condition of every scenario."""
     L = ["## Conditions of Theorems 2 and 3 (`rrtqx-verify gains`)"]
     L.append("")
-    L.append("| scenario | id | reference | lhs | rhs | margin | holds |")
-    L.append("|---|---|---|---|---|---|---|")
+    L.append("Each condition as the paper writes it: left side, relation, right side. The margin is the relative slack of "
+             "the side that must be larger, (larger - smaller) / |larger|: positive when the condition holds.")
+    L.append("")
+    L.append("| scenario | id | reference | left side | relation | right side | margin | holds |")
+    L.append("|---|---|---|---|---|---|---|---|")
     for name, conds in data.items():
         for c in conds:
-            L.append(f"| {name} | `{c['id']}` | {c['reference']} | {fmt(c['lhs'])} | {fmt(c['rhs'])} | "
+            rel = c.get("relation", "<").replace("<", "&lt;").replace(">", "&gt;")
+            L.append(f"| {name} | `{c['id']}` | {c['reference']} | {fmt(c['lhs'])} | {rel} | {fmt(c['rhs'])} | "
                      f"{fmt(c['margin'])} | {'yes' if c['holds'] else '**no**'} |")
     L.append("")
     return L

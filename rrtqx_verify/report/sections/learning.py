@@ -152,7 +152,10 @@ def markdown(lr: dict) -> list[str]:
     """The table of the single-game runs beside the baselines, the trigger's blind spot, the random games."""
     L = ["## Learning a single game (Figure 2)", ""]
     L.append("Beside every learned cost, what the saddle-point policy and zero control achieve from the same state "
-             "under the same disturbance.")
+             "under the same disturbance. A cost is the game's (3) over the last horizon, "
+             "int x'Mx + u'Ru - gamma^2 |d|^2 dt plus the terminal term: the disturbance's term is subtracted, so "
+             "a cost is negative where the disturbance's energy outweighs the state's and the input's (as in an "
+             "online horizon that starts near the reference).")
     L.append("")
     L.append("| run | status | events | threshold (41) <= 0 | cost | saddle-point policy | zero control | "
              "gain error (integrated) | disturbance gain error |")

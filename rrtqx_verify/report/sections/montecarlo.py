@@ -32,7 +32,8 @@ def run(rep: Report, ctx: Context) -> None:
     rep.timing["navigation.montecarlo"] = time.perf_counter() - t0
     hist = mc.pop("histories", None)
     if out_dir is not None and hist is not None:
-        save_figure4(hist, out_dir / "figure4.png", title=f"{trials} Monte-Carlo trials, d = 0.3 sin t")
+        save_figure4(hist, out_dir / "figure4.png", mc["totals"]["min_clearance"],
+                     title=f"{trials} Monte-Carlo trials, d = 0.3 sin t")
         figs.append("figure4.png")
     t0 = time.perf_counter()
     mcv = run_montecarlo(with_dynamic(sc, "vanish"), trials, seed=seed, executor="process", workers=2)
@@ -53,8 +54,8 @@ def run(rep: Report, ctx: Context) -> None:
         id="figure4.collision_free", reference="Section VI-B, Figures 3 and 4",
         claim="all Monte-Carlo trials are collision-free with d = 0.3 sin t (30 of 30)", paper="30 / 30",
         reproduced=(f"{T['collision_free']} / {T['trials']} collision-free, {T['reached_goal']} reached; with vanishing "
-                    f"trees {V['collision_free']} / {V['trials']}, {V['reached_goal']} reached; min clearance "
-                    f"{min(T['min_clearance'], V['min_clearance']):.3g}"),
+                    f"trees {V['collision_free']} / {V['trials']}, {V['reached_goal']} reached; least clearance "
+                    f"{T['min_clearance']:.3f} (static trees, Figure 4), {V['min_clearance']:.3f} (vanishing)"),
         verdict=("REPRODUCED" if T["collision_free"] == T["trials"] == T["reached_goal"] and V["collision_free"] == V["trials"]
                  else "NOT REPRODUCED"),
         evidence=(f"rrtqx montecarlo paper-vi-b --trials {trials} (and --dynamic vanish); the plant runs in the error "

@@ -58,15 +58,28 @@ def clearance_check(nav) -> Check:
                            f"so it may exceed the polyline's by at most the longest step ({seg:.3g})"))
 
 
+def _totals_text(t: dict) -> str:
+    """A Monte-Carlo run's totals as a sentence."""
+    return (f"{t['trials']} trials, {t['collision_free']} collision-free, {t['reached_goal']} reached the goal; least "
+            f"clearance {fmt(t['min_clearance'])} m (mean over trials {fmt(t['mean_min_clearance'])} m); mean time to goal "
+            f"{fmt(t['mean_time_to_goal'])} s; largest D_rob^kin {fmt(t['max_kinodynamic_distance'])}; "
+            f"{t['control_updates']} control updates; {t['bvp_timeouts']} BVP timeouts; {t['world_changes']} world "
+            f"changes; total game cost {fmt(t['total_cost'])}")
+
+
 def markdown(nv: dict) -> list[str]:
     """The single navigation, the Monte-Carlo totals, the sweep and the baselines."""
     L = ["## Navigation (Figures 3, 4, 5)"]
     L.append("")
     if nv.get("single"):
-        L.append(f"- One navigation of `paper-vi-b`: {nv['single']}.")
+        s = nv["single"]
+        L.append(f"- One navigation of `paper-vi-b` (Figure 3): {'reached the goal' if s['reached_goal'] else 'did NOT reach the goal'}"
+                 f" at t = {fmt(s['time_to_goal'])} s, {s['collisions']} collision(s), least clearance "
+                 f"{fmt(s['min_clearance'])} m, {s['replans']} replans, {s['control_updates']} control updates (mean "
+                 f"inter-event time {fmt(s['mean_inter_event_time'])} s), largest D_rob^kin {fmt(s['max_kinodynamic_distance'])}.")
     if "montecarlo" in nv:
-        L.append(f"- Monte-Carlo: {nv['montecarlo']}.")
-        L.append(f"- Monte-Carlo, trees vanish and reappear: {nv['montecarlo_vanish']}.")
+        L.append(f"- Monte-Carlo (Figure 4): {_totals_text(nv['montecarlo'])}.")
+        L.append(f"- Monte-Carlo, trees vanish and reappear: {_totals_text(nv['montecarlo_vanish'])}.")
         a = nv["sweep"]["analysis"]
         L.append(f"- Figure 5 sweep ({nv['sweep']['theta_steps']} x {nv['sweep']['beta_steps']}): Spearman(beta, "
                  f"mean D_kin) {fmt(a.get('spearman_beta_vs_mean'))}, top/bottom quarter "

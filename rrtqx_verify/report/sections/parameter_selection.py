@@ -77,7 +77,7 @@ def _chosen_check(preset: str, out: dict, text: str) -> Check:
                            + ("all hold" if not bad else "fail: " + ", ".join(bad))),
                  threshold=f">= {math.ceil(MIN_SHARE * h['seeds'])}/{h['seeds']}, fewer events, every condition",
                  verdict="PASS" if ok else "FAIL",
-                 evidence=f"rrtqx-verify tune {preset} (seed {out['seed']}, {out['trials']} candidates)")
+                 evidence=f"rrtqx-verify tune {preset} (seed {out['seed']}, {out['drawn']} candidates)")
 
 
 def _paper_claim(preset: str, out: dict):
@@ -90,7 +90,7 @@ def _paper_claim(preset: str, out: dict):
         got = f"converged at {h['converged']}/{h['seeds']} held-out seeds, gain error {h['gain_error']:.3g}"
     else:
         s = b["score"]
-        got = (f"best of {out['trials']} candidates: gain error {s['gain_error']:.3g} (integrated "
+        got = (f"best of {out['drawn']} candidates: gain error {s['gain_error']:.3g} (integrated "
                f"{s['gain_error_integrated']:.3g}), converged at {s['converged']}/{s['seeds']} seeds")
     return Claim(id=f"tune.{preset}.paper_learner", reference="Theorems 2-3; Section IV",
                  claim="with constants inside the conditions (42)-(43), the paper's learner learns the saddle point",
@@ -150,7 +150,7 @@ def markdown(sec: dict) -> list[str]:
             L.append(f"- Consistent learner: nothing feasible. {'; '.join(c['verdict']['failures'])}")
         else:
             h, d = c["chosen"]["held_out"], c["defaults_held_out"]
-            L.append(f"- Consistent learner, {c['trials']} candidates, {c['feasible']} feasible; on {h['seeds']} held-out "
+            L.append(f"- Consistent learner, {c['drawn']} candidates, {c['feasible']} feasible; on {h['seeds']} held-out "
                      f"seeds: chosen {h['converged']}/{h['seeds']} converged, {fmt(h['events_per_horizon'])} events per "
                      f"horizon, gain error {fmt(h['gain_error'])}, cost {fmt(h['learner_cost'])}; the preset's constants "
                      f"{d['converged']}/{d['seeds']}, {fmt(d['events_per_horizon'])} events, cost "

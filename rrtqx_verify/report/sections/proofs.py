@@ -23,16 +23,25 @@ def run(rep: Report, ctx: Context) -> None:
                                     threshold=r.threshold, verdict=r.verdict, evidence=r.evidence))
 
 
+def _result(r: dict) -> str:
+    """A toolbox row's verdict; a finding's as what it says of the paper."""
+    if r["kind"] != "finding":
+        return r["verdict"]
+    return {"PASS": "holds as printed", "FAIL": "does not hold as printed", "WARN": "holds with a caveat"}.get(
+        r["verdict"], r["verdict"])
+
+
 def markdown(data: list) -> list[str]:
     """One row per proofs check, with its kind."""
     L = ["## Numerical checks of the paper's lemmas and theorems"]
     L.append("")
-    L.append("Each row says its kind: a *finding* FAIL is the claim as printed not holding (it does not gate); a "
-             "*toolbox* row can only fail when our code is wrong, and it is listed among the toolbox checks above.")
+    L.append("Each row says its kind. A *finding* is about the paper: the statement as printed holds, or it does not "
+             "(a finding; it does not gate). A *toolbox* row can only fail when our code is wrong: PASS or FAIL, listed "
+             "among the toolbox checks above.")
     L.append("")
-    L.append("| id | reference | verdict | kind | evidence |")
+    L.append("| id | reference | result | kind | evidence |")
     L.append("|---|---|---|---|---|")
     for r in data:
-        L.append(f"| `{r['id']}` | {cell(r['reference'])} | **{r['verdict']}** | {r['kind']} | {cell(r['evidence'])} |")
+        L.append(f"| `{r['id']}` | {cell(r['reference'])} | **{_result(r)}** | {r['kind']} | {cell(r['evidence'])} |")
     L.append("")
     return L

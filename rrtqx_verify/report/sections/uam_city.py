@@ -91,11 +91,13 @@ def _fleet_check(sc, trials: int, seed: int, out_dir: Path | None) -> tuple[Chec
         fails.append(f"a vehicle reaches its goal in {min(tt['vehicle_reach_share']):.3f} of the trials (< {FLEET_REACH})")
     fig = None
     if out_dir is not None:
+        from rrtqx.experiments.montecarlo import trial_seed
         from rrtqx.experiments.plots import save_fleet_figure
         from rrtqx.navigation.fleet import navigate_fleet
 
-        fig = "uam-city-fleet.png"
-        save_fleet_figure(navigate_fleet(sc, seed, FLEET_ROBOTS, record=True), str(out_dir / fig))
+        fig = "uam-city-fleet.png"  # trial 0 of the counted run, flown again with its history recorded
+        save_fleet_figure(navigate_fleet(sc, trial_seed(seed, 0), FLEET_ROBOTS, record=True), str(out_dir / fig),
+                          label=f"trial 0 of {trials} (rrtqx navigate uam-city --robots {FLEET_ROBOTS} --seed {seed} --trial 0)")
     check = Check(id="navigation.uam-city.fleet", reference="Algorithm 1 in space, several vehicles",
                   claim=(f"{FLEET_ROBOTS} vehicles, each with its own RRT^X and online learner, never touch a building "
                          f"or each other, and each reaches its goal in >= 98 % of the trials"),
@@ -148,9 +150,10 @@ def markdown(sec: dict) -> list[str]:
         L.append("- **Zero control does as well as the learner.**")
     f = sec["fleet"]
     L.append(f"- Fleets of {f['robots']} vehicles, {f['trials']} trials: {f['collision_free']} collision-free, every "
-             f"vehicle reached in {f['all_reached']}, per-vehicle reach {[round(s, 3) for s in f['vehicle_reach_share']]}, "
-             f"least separation {fmt(f['min_separation'])}, least clearance {fmt(f['min_clearance'])} (their "
-             f"real-time factor: `timing.uam_city.fleet_min_real_time_factor`).")
+             f"vehicle reached in {f['all_reached']}, per-vehicle reach {fmt([round(s, 3) for s in f['vehicle_reach_share']])}, "
+             f"least separation over all trials {fmt(f['min_separation'])}, least clearance {fmt(f['min_clearance'])} "
+             f"(their real-time factor: `timing.uam_city.fleet_min_real_time_factor`). The fleet figure is trial 0 of "
+             f"these, with that flight's own least separation in its title.")
     L.append("")
     L.extend(figure_lines(sec.get("figures", [])))
     return L
