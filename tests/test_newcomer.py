@@ -4,6 +4,7 @@ without numpy reprs, figures with labels and legends."""
 
 from __future__ import annotations
 
+import functools
 import json
 
 import matplotlib
@@ -18,30 +19,23 @@ from rrtqx_verify.cli import main as verify_main
 matplotlib.use("Agg")
 
 
-def test_trial_k_of_a_montecarlo_run_replays_alone_identically(tmp_path, capsys):
+def test_one_seeding_rule_any_trial_replays_alone(tmp_path, capsys):
+    """Row k of a Monte-Carlo run is ``rrtqx navigate --trial k``; a single flight (the root seed) is the same
+    in ``rrtqx navigate`` and ``rrtqx-verify navigate --trials 1``; trial k's seed does not depend on N."""
     _, f = small_scenario(tmp_path)
-    assert main(["montecarlo", str(f), "--trials", "3", "--seed", "4", "--executor", "serial", "--json"]) == 0
+    assert main(["montecarlo", str(f), "--trials", "2", "--seed", "4", "--executor", "serial", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)["trials"]
-    assert main(["navigate", str(f), "--seed", "4", "--trial", "2", "--json"]) == 0
+    assert main(["navigate", str(f), "--seed", "4", "--trial", "1", "--json"]) == 0
     alone = json.loads(capsys.readouterr().out)
-    assert alone["trial"] == 2
-    assert {k: alone[k] for k in ROW_FIELDS} == {k: rows[2][k] for k in ROW_FIELDS}
-    # the trial is not the root seed's flight, and its seed does not depend on the number of trials
+    assert alone["trial"] == 1
+    assert {k: alone[k] for k in ROW_FIELDS} == {k: rows[1][k] for k in ROW_FIELDS}
     assert main(["navigate", str(f), "--seed", "4", "--json"]) == 0
     root = json.loads(capsys.readouterr().out)
     assert root["min_clearance"] != alone["min_clearance"]
-    assert trial_seed(4, 2).spawn_key == np.random.SeedSequence(4).spawn(7)[2].spawn_key
-
-
-def test_one_flight_is_the_same_in_both_commands(tmp_path, capsys):
-    """rrtqx navigate (root seed) and rrtqx-verify navigate --trials 1 fly the same world."""
-    _, f = small_scenario(tmp_path)
-    assert main(["navigate", str(f), "--seed", "3", "--json"]) == 0
-    one = json.loads(capsys.readouterr().out)
-    verify_main(["navigate", str(f), "--seed", "3", "--controller", "learner", "--executor", "serial", "--json"])
-    res = json.loads(capsys.readouterr().out)
-    row = res["learner"]["rows"][0]
-    assert row["min_clearance"] == one["min_clearance"] and row["time_to_goal"] == one["time_to_goal"]
+    verify_main(["navigate", str(f), "--seed", "4", "--controller", "learner", "--executor", "serial", "--json"])
+    row = json.loads(capsys.readouterr().out)["learner"]["rows"][0]
+    assert row["min_clearance"] == root["min_clearance"] and row["time_to_goal"] == root["time_to_goal"]
+    assert trial_seed(4, 1).spawn_key == np.random.SeedSequence(4).spawn(7)[1].spawn_key
 
 
 def test_figure4_shows_the_number_the_text_prints(tmp_path):
@@ -60,15 +54,22 @@ def test_figure4_shows_the_number_the_text_prints(tmp_path):
     assert "0.313" in seen["title"] and "0.500" not in seen["title"]
 
 
+@functools.lru_cache(maxsize=1)
+def _rover_conditions() -> dict:
+    from rrtqx.scenario import load_scenario
+    from rrtqx_verify.truth.conditions import check_conditions
+
+    return {c.id: c for c in check_conditions(load_scenario("rover-di-game"))}
+
+
 @pytest.mark.parametrize("cid, left, rel", [("gamma.star", "gamma", ">="), ("eq42.L1", "lmin", ">"),
                                             ("eq43.alpha_c", "alpha_c", ">="), ("fact1.L", "L", ">="),
                                             ("eq43.alpha_a", "alpha_a", "<")])
 def test_each_condition_is_printed_as_the_paper_writes_it(cid, left, rel):
     from rrtqx.scenario import load_scenario
-    from rrtqx_verify.truth.conditions import check_conditions
 
     sc = load_scenario("rover-di-game")
-    c = {c.id: c for c in check_conditions(sc)}[cid]
+    c = _rover_conditions()[cid]
     assert c.relation == rel
     value = {"gamma": sc.problem.gamma, "alpha_c": sc.learning.alpha_c, "L": sc.trigger.L,
              "alpha_a": sc.learning.alpha_a}.get(left)

@@ -121,6 +121,14 @@ def test_report_writes_and_is_deterministic(tmp_path):
     # besides the figures, the falsifier's counterexample (a replay file) when it found one
     assert ja["sections"]["robustness"]["falsification"]["augmentation_off"]["replay_file"] == "counterexample.json"
     assert all(n.endswith(".png") for n in set(names) - {"junit.xml", "report.json", "report.md", "counterexample.json"})
+    # every figure the report drew passed the figure check (labels, legends: strict in the suite) and opens
+    from test_figures import opened
+
+    pngs = [n for n in names if n.endswith(".png")]
+    assert {"figure3.png", "figure4.png", "figure5.png", "rover-di.png", "tubes.png", "uam-city-fleet.png",
+            "uam-city-flight.png"} <= set(pngs) and any(n.startswith("figure2_") for n in pngs)
+    for n in pngs:
+        opened(a / n)
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging directory left
 
 

@@ -20,7 +20,7 @@ def with_timings(text: str, timing: dict) -> str:
     (report.json keeps the reference, so its data stay the same from run to run; report.md shows the number)."""
     def sub(m):
         v = timing.get(m.group(1))
-        return m.group(0) if not isinstance(v, (int, float)) else f"{v:.3g} (wall clock of this run, timing.{m.group(1)})"
+        return m.group(0) if not isinstance(v, (int, float)) else f"{v:.3g} (this run's wall clock: timing.{m.group(1)})"
     return _TIMING_REF.sub(sub, text)
 
 

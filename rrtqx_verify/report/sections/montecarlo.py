@@ -86,7 +86,7 @@ def run(rep: Report, ctx: Context) -> None:
         claim="RRT-Q∞^X: approximate energy optimality, real-time, intermittent feedback, model-free, bounded "
               "disturbances, dynamic environments, relaxed PE",
         paper="all", reproduced=(f"model-free by construction (import wall tested); intermittent ({_single(nav_sec, 'control_updates')} "
-                                 f"updates in {_single(nav_sec, 'sim_time')} s); real time: see timing.navigation.real_time_factor; "
+                                 f"updates in {_single(nav_sec, 'sim_time')} s); real time: real-time factor timing.navigation.real_time_factor; "
                                  f"collision-free under d = 0.3 sin t "
                                  f"and vanishing trees; relaxed PE: see remark5; optimality: see figure2.convergence"),
         verdict="INCONSISTENT" if any(c.id == "figure2.convergence" and c.verdict == "NOT REPRODUCED" for c in rep.claims)

@@ -151,8 +151,8 @@ def markdown(sec: dict) -> list[str]:
     f = sec["fleet"]
     L.append(f"- Fleets of {f['robots']} vehicles, {f['trials']} trials: {f['collision_free']} collision-free, every "
              f"vehicle reached in {f['all_reached']}, per-vehicle reach {fmt([round(s, 3) for s in f['vehicle_reach_share']])}, "
-             f"least separation over all trials {fmt(f['min_separation'])}, least clearance {fmt(f['min_clearance'])} "
-             f"(their real-time factor: `timing.uam_city.fleet_min_real_time_factor`). The fleet figure is trial 0 of "
+             f"least separation over all trials {fmt(f['min_separation'])}, least clearance {fmt(f['min_clearance'])}; "
+             f"least real-time factor timing.uam_city.fleet_min_real_time_factor. The fleet figure is trial 0 of "
              f"these, with that flight's own least separation in its title.")
     L.append("")
     L.extend(figure_lines(sec.get("figures", [])))
