@@ -101,7 +101,7 @@ def progress_bar(total, unit: str, desc: str, enabled: bool = True):
 
 #: The options that name a file a command writes, with the suffix each must have: one rule for every
 #: command (the folder must exist, the name must not be a folder and must end in the suffix; refused before
-#: anything runs, with exit 2), and each file written is announced on stdout (not under --json).
+#: anything runs, with exit 2), and each file written is announced on stderr (not under --json).
 OUTPUT_FILES = {"plot": ".png", "export": ".json", "out_toml": ".toml", "junit": ".xml"}
 
 
@@ -123,8 +123,9 @@ def check_outputs(args: argparse.Namespace) -> None:
 
 
 def announce_outputs(args: argparse.Namespace, since: float) -> None:
-    """One line on stdout per output file the command wrote (modified after ``since``, a ``time.time()``);
-    nothing under ``--json``, whose stdout is one JSON object (and whose stderr is the verdict alone)."""
+    """One line on stderr per output file the command wrote (modified after ``since``, a ``time.time()``);
+    nothing under ``--json`` (whose stderr is the verdict alone). stdout keeps the command's own text, its
+    verdict last."""
     from pathlib import Path
 
     if getattr(args, "json", False):
@@ -132,7 +133,7 @@ def announce_outputs(args: argparse.Namespace, since: float) -> None:
     for dest in OUTPUT_FILES:
         target = getattr(args, dest, None)
         if target and dest != "junit" and Path(target).is_file() and Path(target).stat().st_mtime >= since - 1:
-            print(f"--{dest.replace('_', '-')} written to {target}")
+            print(f"--{dest.replace('_', '-')} written to {target}", file=sys.stderr)
 
 
 class OneLineParser(argparse.ArgumentParser):
