@@ -21,12 +21,3 @@ settings.load_profile("ci" if os.environ.get("CI") else "dev")
 def rng() -> np.random.Generator:
     return np.random.default_rng(12345)
 
-
-#: Test files that take minutes on one worker: handed out first, so that with ``--dist loadfile`` they do
-#: not run alone at the end of the suite while the other worker idles.
-FIRST = ("test_verify_cli.py", "test_mutants.py", "test_mutants_more.py")
-
-
-def pytest_collection_modifyitems(config, items):
-    rank = {name: i for i, name in enumerate(FIRST)}
-    items.sort(key=lambda it: rank.get(it.path.name, len(FIRST)))

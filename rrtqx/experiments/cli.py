@@ -32,11 +32,6 @@ def _bar(total, unit, desc, args):
     return progress_bar(total, unit, desc, enabled=not args.json)
 
 
-def _pos_int(name, v):
-    if v < 1:
-        raise ParameterError(f"{name}: expected a positive integer; found {v}")
-
-
 def register(subparsers) -> None:
     """Add ``navigate``, ``montecarlo`` and ``sweep`` to the ``rrtqx`` parser.
 
@@ -126,17 +121,11 @@ def _families(spec: str | None) -> tuple[str, ...] | None:
     return fam
 
 
-def _check_seed(seed):
-    if seed < 0:
-        raise ParameterError(f"--seed: expected a non-negative integer; found {seed}")
-
-
 def run_navigate(args) -> int:
     """``rrtqx navigate``."""
     from rrtqx.experiments.montecarlo import trial_seed, with_dynamic, with_navigation_overrides
     from rrtqx.navigation import navigate
 
-    _check_seed(args.seed)
     where = args.seed if args.trial is None else trial_seed(args.seed, args.trial)
     sc = with_disturbance(with_dynamic(load_scenario(args.scenario), args.dynamic), args.disturbance, args.bound)
     sc = with_navigation_overrides(sc, max_time=args.max_time, augmentation=False if args.no_augmentation else None)
@@ -186,9 +175,6 @@ def run_montecarlo_cmd(args) -> int:
     """``rrtqx montecarlo``."""
     from rrtqx.experiments.montecarlo import run_montecarlo, with_dynamic
 
-    _check_seed(args.seed)
-    _pos_int("--trials", args.trials)
-    _pos_int("--workers", args.workers)
     sc = with_dynamic(load_scenario(args.scenario), args.dynamic)
     families = _families(args.disturbance)
     sc = with_disturbance(sc, families[0] if families and len(families) == 1 else None, args.bound)
@@ -283,9 +269,6 @@ def run_sweep_cmd(args) -> int:
     """``rrtqx sweep fig5``."""
     from rrtqx.experiments.sweep import run_sweep
 
-    _check_seed(args.seed)
-    for name in ("theta_steps", "beta_steps", "chunks", "workers"):
-        _pos_int("--" + name.replace("_", "-"), getattr(args, name))
     sc = load_scenario(args.scenario)
     bar = _bar(min(args.chunks, args.theta_steps * args.beta_steps), "chunk", "sweep", args)
     try:

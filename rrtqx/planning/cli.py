@@ -8,7 +8,6 @@
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 
@@ -61,19 +60,9 @@ def run_plan(args) -> int:
     Raises
     ------
     ScenarioError
-        Invalid world or events file, start/goal outside the bounds or in an obstacle,
-        bad numeric options.
+        Invalid world or events file, start/goal outside the bounds or in an obstacle (the numeric
+        options are validated by their argument types).
     """
-    if args.samples < 0:
-        raise ScenarioError(f"--samples: expected an integer >= 0; found {args.samples}")
-    if not (math.isfinite(args.epsilon) and args.epsilon >= 0):
-        raise ScenarioError(f"--epsilon: expected a finite number >= 0; found {args.epsilon}")
-    if args.delta is not None and not (math.isfinite(args.delta) and args.delta > 0):
-        raise ScenarioError(f"--delta: expected a finite number > 0; found {args.delta}")
-    if not (math.isfinite(args.robot_radius) and args.robot_radius >= 0):
-        raise ScenarioError(f"--robot-radius: expected a finite number >= 0; found {args.robot_radius}")
-    if args.seed < 0:
-        raise ScenarioError(f"--seed: expected an integer >= 0; found {args.seed}")
     world = load_world(args.world)
     world = World(world.bounds, [grown(o, args.robot_radius) for o in world.obstacles], world.source)
     check_endpoint(world, args.start, "--start")
