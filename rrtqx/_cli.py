@@ -102,7 +102,7 @@ def progress_bar(total, unit: str, desc: str, enabled: bool = True):
 #: The options that name a file a command writes, with the suffix each must have: one rule for every
 #: command (the folder must exist, the name must not be a folder and must end in the suffix; refused before
 #: anything runs, with exit 2), and each file written is announced on stderr (not under --json).
-OUTPUT_FILES = {"plot": ".png", "export": ".json", "out_toml": ".toml", "junit": ".xml"}
+OUTPUT_FILES = {"plot": ".png", "export": ".json", "out_toml": ".toml", "junit": ".xml", "results": ".jsonl"}
 
 
 def check_outputs(args: argparse.Namespace) -> None:

@@ -12,6 +12,7 @@ sections exits 0, so a failure is the mutant's doing, not the copying's.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -105,12 +106,47 @@ def _kept(path: Path) -> bool:
 
 
 def _copy(tmp: Path) -> Path:
+    """A fresh copy of the packages under ``tmp/pkg`` (sources with their stamps, no compiled files), and the
+    checkout's compiled kernels seeded into the copy's numba cache (:func:`_seed_cache`)."""
     dst = tmp / "pkg"
     if dst.exists():
         shutil.rmtree(dst)
     for name in PACKAGES:
         shutil.copytree(ROOT / name, dst / name, ignore=shutil.ignore_patterns(*IGNORED))
+    _seed_cache(dst, tmp / "numba-cache")
     return dst
+
+
+def _numba_cache_dir(src_dir: Path, cache_root: Path | None) -> Path:
+    """Where numba keeps the cache of the source files in ``src_dir``: ``__pycache__`` beside them, or, under
+    NUMBA_CACHE_DIR, its folder named after the source folder (numba's ``get_suitable_cache_subpath``)."""
+    if cache_root is None:
+        return src_dir / "__pycache__"
+    path = os.path.abspath(src_dir)
+    return cache_root / f"{os.path.basename(path)}_{hashlib.sha1(path.encode()).hexdigest()}"
+
+
+def _seed_cache(pkg: Path, cache_root: Path, packages: tuple[str, ...] = PACKAGES) -> None:
+    """Copy the checkout's numba cache (index and data files) into the copy's cache, over what is there.
+
+    numba reuses an index only when its source stamp (the source file's mtime and size, and for
+    ``cached_njit`` the dependencies' fingerprint) matches the file it loads: the copy keeps the checkout's
+    stamps, so the kernels of every file a mutant leaves alone load compiled, while the mutated file and its
+    dependants are stale and compiled afresh. A kernel the checkout has not compiled yet is compiled in the
+    copy once and reused by the later copies (same path, same cache)."""
+    env_root = os.environ.get("NUMBA_CACHE_DIR")
+    checkout_root = Path(env_root) if env_root else None
+    for name in packages:
+        for src_dir in [ROOT / name, *(d for d in (ROOT / name).rglob("*") if d.is_dir() and _kept(d))]:
+            have = _numba_cache_dir(src_dir, checkout_root)
+            if not have.is_dir():
+                continue
+            files = [f for f in have.iterdir() if f.suffix in (".nbi", ".nbc")]
+            if files:
+                into = _numba_cache_dir(pkg / src_dir.relative_to(ROOT), cache_root)
+                into.mkdir(parents=True, exist_ok=True)
+                for f in files:
+                    shutil.copy2(f, into / f.name)
 
 
 def _report(tmp: Path, pkg: Path, sections: str) -> tuple[int, dict, str]:

@@ -8,6 +8,8 @@ import sys
 import textwrap
 import time
 
+from mutants import _seed_cache
+
 KERNEL = """
 from numba import njit
 
@@ -91,6 +93,8 @@ def test_an_edited_kernel_in_a_copy_of_the_package_is_recompiled(tmp_path):
     pkg = tmp_path / "pkg"
     shutil.copytree(os.path.join(root, "rrtqx"), pkg / "rrtqx",
                     ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    # the checkout's compiled kernels, where it has them: a warm cache, as a user's is before an edit
+    _seed_cache(pkg, tmp_path / "cache", ("rrtqx",))
     env = {**os.environ, "PYTHONPATH": str(pkg), "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
 
     def events() -> int:

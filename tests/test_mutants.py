@@ -26,8 +26,9 @@ def shared(tmp_path_factory) -> Path:
 
 @pytest.mark.slow
 def test_the_unmutated_copy_passes(shared):
-    """A copy is the checkout's packages byte for byte (so it can differ only by where it lives), and the
-    report's subprocess pipeline on it (PYTHONPATH, the shared numba cache) passes the sections of the
+    """A copy is the checkout's packages byte for byte (so it can differ only by where it lives; its numba
+    cache starts from the checkout's compiled kernels, which numba reuses only where the source stamps
+    match), and the report's subprocess pipeline on it (PYTHONPATH, the shared numba cache) passes the sections of the
     compiled learner and planner kernels. That every section passes on the checkout itself, and gives the
     same data from another path and process, is tests/test_verify_cli.py's determinism test."""
     pkg = _copy(shared)

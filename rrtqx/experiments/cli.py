@@ -85,6 +85,9 @@ def register(subparsers) -> None:
                    help="the admissible set |d_i| <= D, and the families' amplitude")
     m.add_argument("--plot", metavar="FILE.png", help="write the Figure 4 plot to this PNG")
     m.add_argument("--robots", type=count, default=None, metavar="K", help="fleet trials of K vehicles (uam-city)")
+    m.add_argument("--results", metavar="FILE.jsonl", default=None,
+                   help="append every trial's row to this file as it finishes; started again on the same file, the run "
+                        "resumes where it stopped (the rows there are kept, only the missing trials run)")
     m.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     m.set_defaults(func=run_montecarlo_cmd)
 
@@ -186,7 +189,8 @@ def run_montecarlo_cmd(args) -> int:
     try:
         out = run_montecarlo(sc, args.trials, args.seed, executor=args.executor, workers=args.workers,
                              scheduler=args.scheduler, keep_history=bool(args.plot), progress=bar.update,
-                             controller=args.controller, families=families if families and len(families) > 1 else None)
+                             controller=args.controller, families=families if families and len(families) > 1 else None,
+                             results=args.results)
     finally:
         bar.close()
     hist = out.pop("histories", None)
@@ -246,7 +250,7 @@ def _run_fleet_montecarlo(args, sc) -> int:
     try:
         out = run_fleet_montecarlo(sc, args.trials, args.robots, args.seed, executor=args.executor,
                                    workers=args.workers, scheduler=args.scheduler, progress=bar.update,
-                                   controller=args.controller)
+                                   controller=args.controller, results=args.results)
     finally:
         bar.close()
     tt = out["totals"]

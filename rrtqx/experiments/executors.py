@@ -36,7 +36,8 @@ EXECUTORS = ("serial", "process", "dask")
 
 
 def map_tasks(fn: Callable[[Any], Any], tasks: Sequence[Any], *, executor: str = "process", workers: int = 2,
-              scheduler: str | None = None, progress: Callable[[int], None] | None = None) -> list:
+              scheduler: str | None = None, progress: Callable[[int], None] | None = None,
+              done: dict[int, Any] | None = None, on_result: Callable[[int, Any], None] | None = None) -> list:
     """``[fn(t) for t in tasks]`` on the chosen executor, in task order.
 
     Parameters
@@ -51,7 +52,12 @@ def map_tasks(fn: Callable[[Any], Any], tasks: Sequence[Any], *, executor: str =
     scheduler : str, optional
         Address of a running Dask scheduler (``tcp://host:8786``); only with ``"dask"``.
     progress : callable, optional
-        Called with 1 every time a task finishes.
+        Called with 1 every time a task finishes (and once at the start with the number of ``done``).
+    done : dict, optional
+        Results already known, by task index (a resumed run): those tasks are not run again.
+    on_result : callable, optional
+        Called with ``(index, result)`` the moment each task that runs finishes, in the order they finish
+        (before ``progress``).
 
     Returns
     -------
@@ -70,34 +76,50 @@ def map_tasks(fn: Callable[[Any], Any], tasks: Sequence[Any], *, executor: str =
     if scheduler is not None and executor != "dask":
         raise ParameterError("--scheduler: only with --executor dask")
     tasks = list(tasks)
-    tick = progress if progress is not None else (lambda _n: None)
-    if executor == "serial" or (executor == "process" and (workers == 1 or len(tasks) <= 1)):
-        out = []
-        for t in tasks:
-            out.append(fn(t))
-            tick(1)
-        return out
-    if executor == "process":
-        results: list = [None] * len(tasks)
-        ctx = multiprocessing.get_context("spawn")
-        n = min(workers, len(tasks))
-        pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx)
-        try:
-            with _blas_threads(n):  # the workers are spawned at submit time and keep this environment
-                futs = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
-            for f in as_completed(futs):
-                results[futs[f]] = f.result()
-                tick(1)
-        except BaseException:
-            # interrupted (a time limit, Ctrl-C) or a task failed: stop the workers now, do not wait
-            procs = list(getattr(pool, "_processes", {}).values())
-            pool.shutdown(wait=False, cancel_futures=True)
-            for pr in procs:
-                pr.terminate()
-            raise
-        pool.shutdown(wait=True)
+    results: list = [None] * len(tasks)
+    known = dict(done or {})
+    for i, r in known.items():
+        results[i] = r
+    todo = [i for i in range(len(tasks)) if i not in known]
+    if known and progress is not None:
+        progress(len(known))
+
+    def finished(i: int, r: Any) -> None:
+        results[i] = r
+        if on_result is not None:
+            on_result(i, r)
+        if progress is not None:
+            progress(1)
+
+    if not todo:
         return results
-    return _map_dask(fn, tasks, workers, scheduler, tick)
+    if executor == "serial" or (executor == "process" and (workers == 1 or len(todo) <= 1)):
+        for i in todo:
+            finished(i, fn(tasks[i]))
+    elif executor == "process":
+        _map_process(fn, tasks, todo, workers, finished)
+    else:
+        _map_dask(fn, tasks, todo, workers, scheduler, finished)
+    return results
+
+
+def _map_process(fn, tasks, todo, workers, finished) -> None:
+    ctx = multiprocessing.get_context("spawn")
+    n = min(workers, len(todo))
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx)
+    try:
+        with _blas_threads(n):  # the workers are spawned at submit time and keep this environment
+            futs = {pool.submit(fn, tasks[i]): i for i in todo}
+        for f in as_completed(futs):
+            finished(futs[f], f.result())
+    except BaseException:
+        # interrupted (a time limit, Ctrl-C) or a task failed: stop the workers now, do not wait
+        procs = list(getattr(pool, "_processes", {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for pr in procs:
+            pr.terminate()
+        raise
+    pool.shutdown(wait=True)
 
 
 #: the thread-count variables of the BLAS libraries numpy and scipy may load
@@ -119,7 +141,7 @@ def _blas_threads(workers: int):
             os.environ.pop(v, None)
 
 
-def _map_dask(fn, tasks, workers, scheduler, tick) -> list:
+def _map_dask(fn, tasks, todo, workers, scheduler, finished) -> None:
     try:
         from dask.distributed import Client, LocalCluster, as_completed as d_as_completed
     except ImportError:  # pragma: no cover - the extra is installed in the dev venv
@@ -135,13 +157,12 @@ def _map_dask(fn, tasks, workers, scheduler, tick) -> list:
         except (OSError, TimeoutError, ValueError) as exc:
             raise ParameterError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
     try:
-        futs = client.map(fn, tasks, pure=False)
-        index = {f.key: i for i, f in enumerate(futs)}
-        results: list = [None] * len(tasks)
+        # a worker that dies takes its running tasks with it: the scheduler runs them again on another worker,
+        # and each future still completes once (nothing lost, nothing twice)
+        futs = client.map(fn, [tasks[i] for i in todo], pure=False)
+        index = {f.key: i for i, f in zip(todo, futs)}
         for f in d_as_completed(futs):
-            results[index[f.key]] = f.result()
-            tick(1)
-        return results
+            finished(index[f.key], f.result())
     finally:
         client.close()
         if cluster is not None:

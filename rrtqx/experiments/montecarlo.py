@@ -113,7 +113,7 @@ def run_trial(task: tuple) -> dict:
 def run_montecarlo(scenario: Scenario, trials: int, seed: int = 0, *, executor: str = "process", workers: int = 2,
                    scheduler: str | None = None, keep_history: bool = False,
                    progress: Callable[[int], None] | None = None, controller="learner",
-                   families: tuple[str, ...] | None = None) -> dict:
+                   families: tuple[str, ...] | None = None, results=None) -> dict:
     """Run ``trials`` navigations and gather per-trial rows and totals.
 
     Parameters
@@ -136,6 +136,9 @@ def run_montecarlo(scenario: Scenario, trials: int, seed: int = 0, *, executor: 
         inside the scenario's bound (default: the scenario's). Each is a kind of
         :data:`rrtqx.sim.disturbance.KINDS` or a picklable disturbance factory with a ``name`` (the
         verification wing's maximiser, :mod:`rrtqx_verify.truth.adversary`).
+    results : str or Path, optional
+        A ``.jsonl`` file that receives every trial's row as it finishes, and from which a run started
+        again resumes (:mod:`rrtqx.experiments.results`).
 
     Returns
     -------
@@ -149,7 +152,10 @@ def run_montecarlo(scenario: Scenario, trials: int, seed: int = 0, *, executor: 
     fam = tuple(families) if families else (None,)
     tasks = [_family_task(scenario, fam[i % len(fam)], i, children[i], keep_history, controller)
              for i in range(trials)]
-    rows = map_tasks(run_trial, tasks, executor=executor, workers=workers, scheduler=scheduler, progress=progress)
+    header = {"command": "montecarlo", **_run_header(scenario, trials, seed, controller),
+              "families": [family_name(f) for f in fam if f is not None], "keep_history": bool(keep_history)}
+    rows = _streamed(run_trial, tasks, results, header, executor=executor, workers=workers, scheduler=scheduler,
+                     progress=progress)
     trial_timing = [r.pop("timing") for r in rows]
     histories = [r.pop("history") for r in rows] if keep_history else None
     totals = _totals(rows)
@@ -168,6 +174,31 @@ def run_montecarlo(scenario: Scenario, trials: int, seed: int = 0, *, executor: 
     if histories is not None:
         out["histories"] = histories
     return out
+
+
+def _run_header(scenario: Scenario, trials: int, seed: int, controller) -> dict:
+    """What identifies a run in its results file (:class:`~rrtqx.experiments.results.ResultsFile`)."""
+    from rrtqx.experiments.results import scenario_digest
+
+    name = controller if isinstance(controller, str) else getattr(controller, "name", type(controller).__name__)
+    return {"scenario": scenario.name, "scenario_sha256": scenario_digest(scenario), "seed": int(seed),
+            "trials": int(trials), "controller": str(name)}
+
+
+def _streamed(fn, tasks: list, results, header: dict, **run) -> list:
+    """:func:`map_tasks`, each row appended to the ``results`` file as it finishes and the rows already
+    there kept (a resumed run); without a file, :func:`map_tasks` alone."""
+    if results is None:
+        return map_tasks(fn, tasks, **run)
+    from rrtqx.experiments.results import ResultsFile
+
+    store = ResultsFile(results, header)
+    done = store.load()
+    store.open()
+    try:
+        return map_tasks(fn, tasks, done=done, on_result=store.append, **run)
+    finally:
+        store.close()
 
 
 def _family_task(scenario: Scenario, family, index: int, ss, keep: bool, controller) -> tuple:
@@ -217,8 +248,9 @@ def run_fleet_trial(task: tuple) -> dict:
 
 def run_fleet_montecarlo(scenario: Scenario, trials: int, robots: int, seed: int = 0, *, executor: str = "process",
                          workers: int = 2, scheduler: str | None = None,
-                         progress: Callable[[int], None] | None = None, controller="learner") -> dict:
-    """``trials`` fleet runs (:func:`rrtqx.navigation.fleet.navigate_fleet`), trial i on the i-th child seed.
+                         progress: Callable[[int], None] | None = None, controller="learner", results=None) -> dict:
+    """``trials`` fleet runs (:func:`rrtqx.navigation.fleet.navigate_fleet`), trial i on the i-th child seed;
+    ``results`` streams the rows to a file and resumes from it (see :func:`run_montecarlo`).
 
     Returns
     -------
@@ -232,7 +264,8 @@ def run_fleet_montecarlo(scenario: Scenario, trials: int, robots: int, seed: int
     children = _trial_seeds(trials, seed)
     wall0 = time.perf_counter()
     tasks = [(scenario, i, children[i], robots, controller) for i in range(trials)]
-    rows = map_tasks(run_fleet_trial, tasks, executor=executor, workers=workers, scheduler=scheduler,
+    header = {"command": "montecarlo-fleet", **_run_header(scenario, trials, seed, controller), "robots": int(robots)}
+    rows = _streamed(run_fleet_trial, tasks, results, header, executor=executor, workers=workers, scheduler=scheduler,
                      progress=progress)
     timing = [r.pop("timing") for r in rows]
     totals = {

@@ -362,16 +362,16 @@ def _integrate(Lmap: np.ndarray, layout: RegressionLayout, feat: QuadraticFeatur
     scale = float(np.linalg.norm(P_T) + np.linalg.norm(M) * T + 1.0)
 
     calls = [0]
+    M_v = np.asarray(M, float)[iu, ju]
 
-    def rhs(_tau, v):
+    def rhs(_tau, v):  # (11) in the upper-triangle coordinates: H(P)'s own are Lx v, with no unvech and back
         calls[0] += 1
         if calls[0] > MAX_RHS_CALLS:
             raise _TooStiff
-        Hm = _unvech(Lx @ v, feat, n)
         Gu = (Lu @ v).reshape(n, m)
         Gd = (Ld @ v).reshape(n, q)
-        F = Hm + M + (Gd @ Gd.T) / gamma2 - Gu @ R_inv @ Gu.T
-        return F[iu, ju]
+        S = (Gd @ Gd.T) / gamma2 - (Gu @ R_inv) @ Gu.T
+        return Lx @ v + M_v + S[iu, ju]
 
     def escape(_tau, v):
         big = float(np.max(np.abs(v)))

@@ -27,8 +27,8 @@ Appearance rule
 Clearance
     Signed distance from a point to the union of the present trees: the Euclidean distance to
     the nearest edge outside every tree, and minus the penetration depth ``min_l max_i
-    (n_i . x - b_i)`` inside one. Vectorised over all edges of all present trees at once (numpy,
-    no loop over trees); checked against shapely in the tests.
+    (n_i . x - b_i)`` inside one. Compiled loops over the edges of all present trees (one point,
+    as every simulation step asks, costs a microsecond); checked against shapely in the tests.
 """
 
 from __future__ import annotations
@@ -37,6 +37,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from rrtqx.errors import ParameterError
 from rrtqx.planning.geometry import ConvexPolygon
@@ -97,17 +98,52 @@ class EdgeSet:
 
     def signed_distances(self, xy) -> np.ndarray:
         """Signed distance from each point (P, 2) to each polygon: (P, count); negative inside."""
-        pts = np.atleast_2d(np.asarray(xy, float))
+        pts = np.ascontiguousarray(np.atleast_2d(np.asarray(xy, float)))
         if self.count == 0:
             return np.full((pts.shape[0], 0), np.inf)
-        rel = pts[:, None, :] - self.a[None]                       # (P, E, 2)
-        t = np.clip(np.einsum("pej,ej->pe", rel, self.ab) * self.inv, 0.0, 1.0)
-        dv = rel - t[..., None] * self.ab[None]
-        de = np.sqrt(np.einsum("pej,pej->pe", dv, dv))              # (P, E)
-        dist = np.minimum.reduceat(de, self.starts, axis=1)         # (P, count)
-        side = pts @ self.normals.T - self.offsets[None]            # (P, E)
-        depth = np.maximum.reduceat(side, self.starts, axis=1)      # <= 0 inside
-        return np.where(depth <= 0.0, depth, dist)
+        return _signed_distances(pts, self.a, self.ab, self.inv, self.starts, self.normals, self.offsets)
+
+    def nearest(self, xy) -> float:
+        """Signed distance from one point to the union of the polygons (inf without any)."""
+        if self.count == 0:
+            return math.inf
+        return _nearest(float(xy[0]), float(xy[1]), self.a, self.ab, self.inv, self.starts, self.normals,
+                        self.offsets)
+
+
+@njit(cache=True)
+def _polygon_distance(px, py, e0, e1, a, ab, inv, normals, offsets):
+    """Signed distance from (px, py) to the convex polygon of edges e0..e1-1: the nearest edge's distance
+    outside, minus the penetration depth ``min_l max_i (n_i . x - b_i)`` inside."""
+    dist, depth = np.inf, -np.inf
+    for e in range(e0, e1):
+        rx, ry = px - a[e, 0], py - a[e, 1]
+        t = min(max((rx * ab[e, 0] + ry * ab[e, 1]) * inv[e], 0.0), 1.0)
+        dx, dy = rx - t * ab[e, 0], ry - t * ab[e, 1]
+        dist = min(dist, math.sqrt(dx * dx + dy * dy))
+        depth = max(depth, px * normals[e, 0] + py * normals[e, 1] - offsets[e])
+    return depth if depth <= 0.0 else dist
+
+
+@njit(cache=True)
+def _signed_distances(pts, a, ab, inv, starts, normals, offsets):
+    count, E = starts.shape[0], a.shape[0]
+    out = np.empty((pts.shape[0], count))
+    for p in range(pts.shape[0]):
+        for c in range(count):
+            e1 = starts[c + 1] if c + 1 < count else E
+            out[p, c] = _polygon_distance(pts[p, 0], pts[p, 1], starts[c], e1, a, ab, inv, normals, offsets)
+    return out
+
+
+@njit(cache=True)
+def _nearest(px, py, a, ab, inv, starts, normals, offsets):
+    count, E = starts.shape[0], a.shape[0]
+    best = np.inf
+    for c in range(count):
+        e1 = starts[c + 1] if c + 1 < count else E
+        best = min(best, _polygon_distance(px, py, starts[c], e1, a, ab, inv, normals, offsets))
+    return best
 
 
 @dataclass
@@ -192,8 +228,7 @@ class World:
     # --------------------------------------------------------------------------------
     def clearance(self, xy) -> float:
         """Signed distance from the point ``xy`` to the nearest present tree (negative inside)."""
-        d = self._edges.signed_distances(xy)
-        return float(d.min()) if d.size else math.inf
+        return self._edges.nearest(xy)
 
     def clearances(self, xy) -> np.ndarray:
         """Signed distance of every point (P, 2) to the union of present trees (P,)."""

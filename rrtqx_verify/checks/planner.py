@@ -46,43 +46,36 @@ def churn_world(kind: str, rng: np.random.Generator):
     return obs, ops
 
 
-def _shapely_blocks(obstacles):
-    from shapely.geometry import Point, Polygon
-
-    shapes = []
-    for o in obstacles:
-        shapes.append(Point(*o.center).buffer(o.radius, 256) if o.kind == "circle" else Polygon(o.vertices))
-    return shapes
-
-
 def _independent_costs(graph: dict, obstacles) -> tuple[np.ndarray, int, int]:
-    """Edge costs from coordinates (None where shapely says blocked); counts of disagreements."""
-    from shapely.geometry import LineString, Point
+    """Edge costs from coordinates (None where shapely says blocked); counts of disagreements.
+
+    Every edge is a shapely segment (a point when its ends coincide); a disc blocks it when their distance
+    is at most the radius, a polygon when they intersect (shapely's vectorised predicates, all edges at once).
+    """
+    import shapely
 
     xy = np.array([v["xy"] for v in graph["nodes"]], float)
-    disagree, checked = 0, 0
-    src, dst, w = [], [], []
-    for e in graph["edges"]:
-        a, b = xy[e["from"]], xy[e["to"]]
-        line = LineString([a, b]) if np.any(a != b) else Point(a)
-        blocked = False
-        for o in obstacles:
-            if o.kind == "circle":
-                blocked |= line.distance(Point(*o.center)) <= o.radius
-            else:
-                from shapely.geometry import Polygon
-
-                blocked |= line.intersects(Polygon(o.vertices))
-            if blocked:
-                break
-        checked += 1
-        disagree += int(blocked != (e["cost"] is None))
-        if not blocked:
-            src.append(e["from"]); dst.append(e["to"]); w.append(float(np.hypot(*(b - a))))
+    edges = graph["edges"]
     n = len(graph["nodes"])
-    G = coo_matrix((np.maximum(np.array(w, float), 1e-300), (np.array(dst, int), np.array(src, int))),
-                   shape=(n, n)).tocsr()
-    return dijkstra(G, indices=graph["goal"]), disagree, checked
+    if not edges:
+        return dijkstra(coo_matrix((n, n)).tocsr(), indices=graph["goal"]), 0, 0
+    src = np.array([e["from"] for e in edges], int)
+    dst = np.array([e["to"] for e in edges], int)
+    a, b = xy[src], xy[dst]
+    lines = shapely.linestrings(np.stack([a, b], axis=1))
+    same = np.all(a == b, axis=1)
+    lines[same] = shapely.points(a[same])
+    blocked = np.zeros(len(edges), bool)
+    for o in obstacles:
+        if o.kind == "circle":
+            blocked |= shapely.distance(lines, shapely.Point(*o.center)) <= o.radius
+        else:
+            blocked |= shapely.intersects(lines, shapely.Polygon(o.vertices))
+    planner_blocked = np.array([e["cost"] is None for e in edges])
+    free = ~blocked
+    w = np.hypot(*(b[free] - a[free]).T)
+    G = coo_matrix((np.maximum(w, 1e-300), (dst[free], src[free])), shape=(n, n)).tocsr()
+    return dijkstra(G, indices=graph["goal"]), int(np.sum(blocked != planner_blocked)), len(edges)
 
 
 def _audit(P) -> dict:

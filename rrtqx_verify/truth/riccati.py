@@ -33,6 +33,7 @@ so P escapes where ``det X(tau)`` first vanishes.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -40,6 +41,7 @@ from functools import lru_cache
 import numpy as np
 import scipy.linalg as sla
 from scipy.integrate import solve_ivp
+from numba import njit
 from scipy.optimize import brentq
 
 from rrtqx.errors import NoSaddlePoint, ParameterError, SolverFailure
@@ -158,43 +160,53 @@ def conjugate_point(problem: GameProblem, *, resolution: float = 1.0) -> float |
     n_steps = max(200, int(math.ceil(T * hnorm / resolution)))
     h = T / n_steps
     Phi = sla.expm(H * h)
-    P = np.array(problem.P_T, dtype=float)
-    for k in range(n_steps):
-        Z = Phi[:, :n] + Phi[:, n:] @ P
-        X, Y = Z[:n], Z[n:]
-        detX = np.linalg.det(X)
-        ok = detX > 0
-        if ok:
-            Pn = np.linalg.solve(X.T, Y.T).T
-            Pn = 0.5 * (Pn + Pn.T)
-            if not np.all(np.isfinite(Pn)):
-                ok = False
-            else:
-                ok = np.linalg.eigvalsh(Pn)[0] > 0
-        if not ok:
-            P0 = P.copy()
+    k, P = _davison_maki(np.ascontiguousarray(Phi[:, :n]), np.ascontiguousarray(Phi[:, n:]),
+                         np.array(problem.P_T, dtype=float), n_steps)
+    if k >= 0:
+        P0 = P.copy()
 
-            def det_at(s: float) -> float:
-                Z = sla.expm(H * s)
-                Zs = Z[:, :n] + Z[:, n:] @ P0
-                return float(np.linalg.det(Zs[:n]))
+        def det_at(s: float) -> float:
+            Z = sla.expm(H * s)
+            Zs = Z[:, :n] + Z[:, n:] @ P0
+            return float(np.linalg.det(Zs[:n]))
 
-            if det_at(h) < 0:
-                s_star = brentq(det_at, 0.0, h, xtol=1e-14 * max(1.0, T), rtol=1e-14)
-            else:
-                # det X touched zero without changing sign, or P lost definiteness: scan the step.
-                ss = np.linspace(0.0, h, 65)
-                vals = np.array([det_at(s) for s in ss])
-                idx = int(np.argmin(vals))
-                s_star = float(ss[idx])
-                neg = np.nonzero(vals <= 0)[0]
-                if neg.size:
-                    j = int(neg[0])
-                    s_star = brentq(det_at, float(ss[j - 1]), float(ss[j]), xtol=1e-14 * max(1.0, T))
-            tau = k * h + s_star
-            return float(max(0.0, T - tau))
-        P = Pn
+        if det_at(h) < 0:
+            s_star = brentq(det_at, 0.0, h, xtol=1e-14 * max(1.0, T), rtol=1e-14)
+        else:
+            # det X touched zero without changing sign, or P lost definiteness: scan the step.
+            ss = np.linspace(0.0, h, 65)
+            vals = np.array([det_at(s) for s in ss])
+            idx = int(np.argmin(vals))
+            s_star = float(ss[idx])
+            neg = np.nonzero(vals <= 0)[0]
+            if neg.size:
+                j = int(neg[0])
+                s_star = brentq(det_at, float(ss[j - 1]), float(ss[j]), xtol=1e-14 * max(1.0, T))
+        tau = k * h + s_star
+        return float(max(0.0, T - tau))
     return None
+
+
+@njit(cache=True)
+def _davison_maki(Phi_I, Phi_P, P, n_steps):
+    """The steps of :func:`conjugate_point`: ``[X; Y] = Phi_I + Phi_P P_k`` and ``P_{k+1} = Y X^-1`` while
+    ``det X > 0`` and ``P_{k+1}`` is finite and positive definite; returns the first step k that fails with
+    ``P_k`` (or -1 and the last P when none does)."""
+    n = P.shape[0]
+    for k in range(n_steps):
+        Z = Phi_I + Phi_P @ P
+        X = np.ascontiguousarray(Z[:n])
+        Y = np.ascontiguousarray(Z[n:])
+        if not np.linalg.det(X) > 0:
+            return k, P
+        Pn = np.linalg.solve(X.T, Y.T).T
+        Pn = 0.5 * (Pn + Pn.T)
+        if not np.all(np.isfinite(Pn)):
+            return k, P
+        if not np.linalg.eigvalsh(Pn)[0] > 0:
+            return k, P
+        P = Pn
+    return -1, P
 
 
 # --------------------------------------------------------------------------------------
@@ -226,6 +238,9 @@ class RiccatiSolution:
     def __post_init__(self) -> None:
         if self.Pdot is None:
             object.__setattr__(self, "Pdot", -riccati_rhs(self.P, self.problem))
+        # the gains' constant factors and the grid as floats, for the one-time path of P_at (a controller's step)
+        object.__setattr__(self, "_RinvBt", np.linalg.solve(self.problem.R, self.problem.B.T))
+        object.__setattr__(self, "_grid", [float(v) for v in self.t])
 
     # dense access: cubic Hermite on each grid cell using dP/dt from the ODE itself
     def _locate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -241,6 +256,8 @@ class RiccatiSolution:
 
     def P_at(self, t: float | np.ndarray) -> np.ndarray:
         """P(t) by cubic Hermite interpolation (derivatives from (11)); shape (..., n, n)."""
+        if np.ndim(t) == 0:
+            return self._P_at_one(float(t))
         k, s, h = self._locate(t)
         s = s[..., None, None]
         h = h[..., None, None]
@@ -250,13 +267,28 @@ class RiccatiSolution:
         h11 = s**3 - s**2
         return (h00 * self.P[k] + h10 * h * self.Pdot[k] + h01 * self.P[k + 1] + h11 * h * self.Pdot[k + 1])
 
+    def _P_at_one(self, t: float) -> np.ndarray:
+        """:meth:`P_at` at one time, the same arithmetic on floats (no arrays to build per call)."""
+        T, grid = self.problem.T, self._grid
+        if t < -1e-12 * max(1.0, T) or t > T * (1 + 1e-12) + 1e-12:
+            raise ParameterError(f"t: expected times in [0, {T:g}]; found [{t:g}, {t:g}]")
+        tc = min(max(t, 0.0), T)
+        k = min(max(bisect.bisect_right(grid, tc) - 1, 0), len(grid) - 2)
+        h = grid[k + 1] - grid[k]
+        s = (tc - grid[k]) / h
+        h00 = 2 * s**3 - 3 * s**2 + 1
+        h10 = s**3 - 2 * s**2 + s
+        h01 = -2 * s**3 + 3 * s**2
+        h11 = s**3 - s**2
+        return h00 * self.P[k] + (h10 * h) * self.Pdot[k] + h01 * self.P[k + 1] + (h11 * h) * self.Pdot[k + 1]
+
     def Pdot_at(self, t: float | np.ndarray) -> np.ndarray:
         """dP/dt at ``t``, evaluated from (11) at the interpolated P."""
         return -riccati_rhs(self.P_at(t), self.problem)
 
     def K_at(self, t: float | np.ndarray) -> np.ndarray:
         """Control gain ``K*(t) = R^-1 B' P(t)`` of (12): ``u* = -K* x``."""
-        return np.linalg.solve(self.problem.R, self.problem.B.T) @ self.P_at(t)
+        return self._RinvBt @ self.P_at(t)
 
     def L_at(self, t: float | np.ndarray) -> np.ndarray:
         """Disturbance gain ``L*(t) = gamma^-2 F' P(t)`` of (13): ``d* = L* x``."""
