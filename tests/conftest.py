@@ -4,9 +4,17 @@ from __future__ import annotations
 
 import os
 
-import numpy as np
-import pytest
-from hypothesis import HealthCheck, settings
+# One BLAS thread per process, in the test workers and every process they start (unless the user chose):
+# the suite runs two workers on two cores, and each worker's reports, pools and clusters start more
+# processes; a BLAS that starts a thread per core in each oversubscribes the machine (measured: two quick
+# reports of three sections side by side took 82 s with the default threads, 52 s with one each). Set
+# before numpy loads its BLAS; both runs of a determinism test see the same setting.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from hypothesis import HealthCheck, settings  # noqa: E402
 
 # every figure a test draws is checked for axis labels and legends (rrtqx.figures); subprocesses inherit it
 os.environ.setdefault("RRTQX_FIGURE_CHECK", "strict")
@@ -21,3 +29,16 @@ settings.load_profile("ci" if os.environ.get("CI") else "dev")
 def rng() -> np.random.Generator:
     return np.random.default_rng(12345)
 
+
+
+#: The files whose tests take minutes, longest first (measured on 2 cores: the report's determinism test
+#: 11 min, each half of the mutant catalogue 8-9 min, the Dask cluster 3 min, the tuner 4 min). The workers
+#: take files in collection order (``--dist loadfile --no-loadscope-reorder``): these go first, so that no
+#: long file starts last and runs alone while the other worker waits.
+LONG_FILES = ("test_verify_cli.py", "test_mutants_more.py", "test_mutants.py", "test_tune.py", "test_dask_cluster.py",
+              "test_falsify.py", "test_fleet.py", "test_experiments.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {name: i for i, name in enumerate(LONG_FILES)}
+    items.sort(key=lambda it: rank.get(it.path.name, len(LONG_FILES)))  # stable: each file keeps its order

@@ -4,7 +4,7 @@ A scheduler and two workers are started here as the ``dask`` command starts them
 nanny, so that a killed worker stays dead). ``rrtqx montecarlo --executor dask --scheduler ...``
 streams its rows to a results file. Killing a worker mid-run loses no trial and counts none twice;
 killing the command itself mid-run and starting it again on the same file resumes it. Each gives the
-process pool's JSON on the same seeds, outside ``timing``.
+JSON of the same trials run in one process (which the process pool gives too), outside ``timing``.
 """
 
 from __future__ import annotations
@@ -58,13 +58,15 @@ def _without_timing(out: dict) -> dict:
 
 
 @pytest.fixture(scope="module")
-def reference(tmp_path_factory) -> dict:
-    """The process pool's run of the same trials (no results file)."""
-    cmd = [sys.executable, "-m", "rrtqx.cli", "montecarlo", SCENARIO, "--trials", str(TRIALS), "--seed", str(SEED),
-           "--json"]
-    r = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path_factory.mktemp("ref"))
-    assert r.returncode == 0, r.stderr[-2000:]
-    return _without_timing(json.loads(r.stdout))
+def reference() -> dict:
+    """The same trials run one after the other in this process (no results file), as the command prints them
+    (the process pool gives the same: tests/test_experiments.py)."""
+    from rrtqx.experiments.montecarlo import run_montecarlo
+    from rrtqx.io import dumps_json
+    from rrtqx.scenario import load_scenario
+
+    out = run_montecarlo(load_scenario(SCENARIO), TRIALS, SEED, executor="serial")
+    return _without_timing(json.loads(dumps_json(out)))
 
 
 @pytest.fixture

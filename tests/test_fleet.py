@@ -9,7 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from rrtqx.navigation.fleet import MIN_TRIP, SPHERE_QUANTUM, Fleet, FleetView, fleet_endpoints, navigate_fleet
+from rrtqx.navigation.fleet import (CONFLICT_SEPARATION, MAX_ROBOTS, MIN_TRIP, SEPARATION_FACTOR, SPHERE_QUANTUM,
+                                   Fleet, FleetView, fleet_endpoints, navigate_fleet, separations)
 from rrtqx.scenario import load_scenario
 from rrtqx.sim.city import City
 
@@ -70,6 +71,7 @@ def test_a_blind_vehicle_flies_into_one_hovering_on_its_route(sc, monkeypatch):
     """The check can fail: without the others' spheres the same flight collides."""
     ends = _parked_on_the_route(sc, monkeypatch)
     monkeypatch.setattr(Fleet, "spheres", lambda self, i: {})
+    monkeypatch.setattr(Fleet, "near", lambda self, i, xyz, radius: {})
     r = navigate_fleet(sc, 0, 2, endpoints=ends).summary()
     assert r["fleet_collisions"] > 0 and r["min_separation"] <= 0.0
 
@@ -84,7 +86,7 @@ def test_a_fleet_run_is_deterministic_per_seed(sc):
 
 @pytest.mark.parametrize("argv, field", [(["navigate", "uam-city", "--robots", "1"], "--robots"),
                                          (["navigate", "rover-di", "--robots", "2"], "--robots"),
-                                         (["montecarlo", "uam-city", "--robots", "9", "--trials", "1"], "--robots")])
+                                         (["montecarlo", "uam-city", "--robots", "65", "--trials", "1"], "--robots")])
 def test_bad_fleet_requests_are_usage_errors(argv, field):
     r = subprocess.run([sys.executable, "-m", "rrtqx.cli", *argv], capture_output=True, text=True)
     assert r.returncode == 2 and field in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
@@ -105,3 +107,51 @@ def test_fleet_trials_are_the_same_on_every_executor(sc):
     for r in runs[1:]:
         assert _strip_timing(r) == want
     assert want["totals"]["collision_free"] == 2
+
+
+@pytest.mark.parametrize("k", [9, 32, MAX_ROBOTS])
+def test_a_dense_sky_stacks_its_endpoints_over_the_crossings(sc, k):
+    """More endpoints than the 16 crossings of uam-city: stacked, each pair still the separation apart,
+    below the ceiling, every trip long enough, no endpoint shared."""
+    ends = fleet_endpoints(sc, k, np.random.default_rng(k))
+    pts = np.array([p[:3] for pair in ends for p in pair])
+    assert len(ends) == k and len({tuple(p) for p in pts}) == 2 * k
+    d = np.linalg.norm(pts[:, None] - pts[None], axis=2) + np.eye(2 * k) * 1e9
+    assert d.min() >= SEPARATION_FACTOR * sc.navigation.robot_radius * (1 - 1e-12)
+    assert pts[:, 2].max() <= sc.world.bounds[2][1] - SEPARATION_FACTOR * sc.navigation.robot_radius
+    assert all(np.linalg.norm(a[:2] - b[:2]) >= MIN_TRIP for a, b in ends)
+
+
+def test_separations_count_each_pair_once_per_conflict():
+    r = 0.5
+    inc = np.zeros((3, 3), np.bool_)
+    far = np.array([[0.0, 0, 0], [10, 0, 0], [20, 0, 0]])
+    near01 = np.array([[0.0, 0, 0], [2 * r + 1.0, 0, 0], [20, 0, 0]])  # 1.0 apart: closer than 2
+    touch = np.array([[0.0, 0, 0], [2 * r, 0, 0], [20, 0, 0]])
+    least, new, touching = separations(far, r, CONFLICT_SEPARATION, inc)
+    assert np.isclose(least, 10 - 2 * r) and new == 0 and touching == 0
+    assert separations(near01, r, CONFLICT_SEPARATION, inc)[1] == 1  # the pair (0, 1) comes within 2
+    assert separations(near01, r, CONFLICT_SEPARATION, inc)[1] == 0  # still in it: not counted again
+    least, new, touching = separations(touch, r, CONFLICT_SEPARATION, inc)
+    assert least <= 0 and new == 0 and touching == 1
+    separations(far, r, CONFLICT_SEPARATION, inc)
+    assert separations(near01, r, CONFLICT_SEPARATION, inc)[1] == 1  # a new episode counts again
+    assert separations(far[:1], r, CONFLICT_SEPARATION, np.zeros((1, 1), np.bool_))[0] == np.inf
+
+
+def test_vehicles_not_flying_are_nobodys_obstacle(sc):
+    fleet = Fleet(3, [np.zeros(6), np.array([5.0, 0, 10, 0, 0, 0]), np.array([8.0, 0, 10, 0, 0, 0])], 0.5, 0.1,
+                  active=[0, 2])
+    assert set(FleetView(City(sc.world.bounds, {}), fleet, 0).perceive(np.zeros(3), 20.0)) == {"vehicle2"}
+    assert set(fleet.spheres(0)) == {"vehicle2"} and np.isclose(fleet.min_separation(), np.hypot(8.0, 10.0) - 1.0)
+
+
+@pytest.mark.slow
+def test_a_vehicle_flown_alone_is_the_fleets_vehicle_in_the_same_city(sc):
+    fleet = navigate_fleet(sc, 11, 3)
+    solo = navigate_fleet(sc, 11, 3, alone=1)
+    assert len(solo.vehicles) == 1 and solo.vehicles[0].start == fleet.vehicles[1].start
+    assert solo.vehicles[0].goal == fleet.vehicles[1].goal and solo.vehicles[0].reached_goal
+    assert solo.summary()["conflicts"] == 0 and solo.min_separation == np.inf
+    with pytest.raises(Exception, match="alone"):
+        navigate_fleet(sc, 11, 3, alone=3)

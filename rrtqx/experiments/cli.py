@@ -60,7 +60,10 @@ def register(subparsers) -> None:
                    help="[planner] augmentation = false: inflate the trees by the robot radius only")
     p.add_argument("--plot", metavar="FILE.png", help="write the Figure 3 plot to this PNG")
     p.add_argument("--robots", type=count, default=None, metavar="K",
-                   help="fly K vehicles (2-8) through one city, each with its own planner and learner (uam-city)")
+                   help="fly K vehicles (2-64) through one city, each with its own planner and learner (uam-city)")
+    p.add_argument("--delays", action="store_true",
+                   help="with --robots: also fly every vehicle alone in the same city (K more flights) and report its "
+                        "delay, the fleet's time to goal minus its own")
     p.add_argument("--trial", type=natural, default=None, metavar="K",
                    help="fly trial K of a Monte-Carlo run with this --seed (rrtqx montecarlo, rrtqx-verify navigate "
                         "--trials N) alone: its world and drawn endpoints (default: the root seed, the scenario's endpoints)")
@@ -134,6 +137,8 @@ def run_navigate(args) -> int:
     sc = with_navigation_overrides(sc, max_time=args.max_time, augmentation=False if args.no_augmentation else None)
     if args.robots is not None:
         return _run_fleet(args, sc, where)
+    if args.delays:
+        raise ParameterError("--delays: only with --robots (a vehicle's delay is against its fleet)")
     bar = _bar(None, "sim s", "navigate", args)
     try:
         r = navigate(sc, where, dynamics=args.dynamics, record=bool(args.plot), progress=bar.update,
@@ -215,11 +220,13 @@ def run_montecarlo_cmd(args) -> int:
 
 def _run_fleet(args, sc, where) -> int:
     """``rrtqx navigate SCENARIO --robots K`` (``where``: the root seed, or trial K's seed)."""
-    from rrtqx.navigation.fleet import navigate_fleet
+    from rrtqx.navigation.fleet import fleet_delays, navigate_fleet
 
     r = navigate_fleet(sc, where, args.robots, controller=args.controller, record=bool(args.plot))
     out = {"scenario": sc.name, "seed": args.seed, "trial": args.trial}
     out.update(r.summary())
+    if args.delays:
+        out["delays"] = fleet_delays(sc, where, args.robots, r, controller=args.controller)
     if args.plot:
         from rrtqx.experiments.plots import save_fleet_figure
 
@@ -230,8 +237,11 @@ def _run_fleet(args, sc, where) -> int:
         print(f"{sc.name} seed {args.seed}, {out['robots']} vehicles ({args.controller}): reached {out['reached']}/"
               f"{out['robots']} building_collisions={out['building_collisions']} fleet_collisions="
               f"{out['fleet_collisions']} min_clearance={out['min_clearance']:.3f} min_separation="
-              f"{out['min_separation']:.3f} sim={out['sim_time']:.1f}s wall={out['timing']['wall_time_s']:.2f}s "
+              f"{out['min_separation']:.3f} conflicts={out['conflicts']} (closer than {out['conflict_separation']:g}) "
+              f"sim={out['sim_time']:.1f}s wall={out['timing']['wall_time_s']:.2f}s "
               f"real_time_factor={out['timing']['real_time_factor']:.1f}")
+        if args.delays:
+            print("delays against flying alone (s): " + ", ".join("-" if d is None else f"{d:.2f}" for d in out["delays"]))
     bad = [f"vehicle {j}: {m}" for j, v in enumerate(out["vehicles"]) if (m := _navigation_finding(v))]
     if out["fleet_collisions"]:
         bad.insert(0, f"{out['fleet_collisions']} vehicle-vehicle collision(s), minimum separation "

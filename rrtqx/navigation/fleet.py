@@ -5,7 +5,8 @@ Endpoints (:func:`fleet_endpoints`)
     The street crossings of the city (the corners of its blocks, the border ones excluded) at a
     cruising height drawn per vehicle from ``FLEET_ALTITUDE``; vehicle i flies from one crossing to
     another at least ``MIN_TRIP`` apart horizontally, no two vehicles share a start or a goal, and
-    starts and goals are ``SEPARATION_FACTOR`` robot radii apart or more.
+    starts and goals are ``SEPARATION_FACTOR`` robot radii apart or more. A fleet with more endpoints
+    than crossings (up to ``MAX_ROBOTS`` vehicles) stacks them over the crossings, that far apart.
 Perception of the others (:class:`FleetView`)
     Every vehicle's world is a view of the one city: the buildings as they are, and each other
     vehicle j within the perception radius as a sphere around its current position of radius
@@ -15,10 +16,13 @@ Perception of the others (:class:`FleetView`)
     vehicle's own planner adds its radius and D_rob^kin (the augmentation (8)) on top.  Spheres of
     vehicles that left the perception radius are dropped as the navigation drops vanished obstacles
     it can see are gone; a vehicle that reached its goal hovers there and stays an obstacle.
-Truth
+Truth and traffic
     The buildings' clearance as in the single run, and every step the distance between every
-    two vehicles' centres minus both radii: a step with a non-positive separation is a
-    vehicle-vehicle collision, counted (``fleet_collisions``), never hidden.
+    two vehicles' centres minus both radii (one compiled pass over the pairs, :func:`separations`):
+    a step with a non-positive separation is a vehicle-vehicle collision, counted
+    (``fleet_collisions``), never hidden. For density studies, ``conflicts`` counts the times a pair
+    comes closer than ``CONFLICT_SEPARATION``, and :func:`fleet_delays` each vehicle's delay against
+    flying alone in the same city.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from rrtqx.errors import ParameterError
 from rrtqx.navigation.navigator import Navigator
@@ -37,7 +42,8 @@ from rrtqx.planning.geometry import Sphere
 from rrtqx.scenario import Scenario
 from rrtqx.sim.city import City, random_city
 
-__all__ = ["FleetView", "FleetResult", "fleet_endpoints", "navigate_fleet"]
+__all__ = ["FleetView", "FleetResult", "fleet_endpoints", "navigate_fleet", "fleet_delays", "separations",
+           "CONFLICT_SEPARATION", "MAX_ROBOTS"]
 
 #: cruising heights of the endpoints, drawn per vehicle
 FLEET_ALTITUDE = (6.0, 14.0)
@@ -47,47 +53,69 @@ MIN_TRIP = 40.0
 SEPARATION_FACTOR = 6.0
 #: the quantum of the others' sphere centres
 SPHERE_QUANTUM = 0.25
+#: a conflict: two vehicles whose surfaces come closer than this (metres; the loss of separation a traffic
+#: study counts, four robot radii of uam-city), counted once per pair each time it begins
+CONFLICT_SEPARATION = 2.0
+#: the most vehicles of one fleet
+MAX_ROBOTS = 64
 
 
 def fleet_endpoints(scenario: Scenario, k: int, rng: np.random.Generator) -> list[tuple[np.ndarray, np.ndarray]]:
-    """k (start, goal) states at street crossings (see the module docstring)."""
+    """k (start, goal) states at street crossings (see the module docstring).
+
+    While the crossings outnumber the endpoints (2k), every endpoint has a crossing of its own at a height
+    drawn from ``FLEET_ALTITUDE``. A denser sky stacks ``L = ceil(2k / crossings)`` endpoints over each
+    crossing, at heights ``FLEET_ALTITUDE[0] + l s`` (l < L, s the endpoints' separation), below the
+    ceiling by ``s`` at least.
+    """
     w, n = scenario.world, scenario.problem.n
     b = np.asarray(w.bounds, float)
     cell = (b[:2, 1] - b[:2, 0]) / w.blocks
     xs = [b[0, 0] + i * cell[0] for i in range(1, w.blocks)]
     ys = [b[1, 0] + j * cell[1] for j in range(1, w.blocks)]
     crossings = np.array([(x, y) for x in xs for y in ys])
-    if len(crossings) < 2 * k:
-        raise ParameterError(f"--robots: {k} vehicles need {2 * k} street crossings; the city has {len(crossings)}")
     sep = SEPARATION_FACTOR * scenario.navigation.robot_radius
-    for _ in range(1000):
-        order = rng.permutation(len(crossings))
-        starts, goals, used = [], [], set()
-        for i in order:
-            if len(starts) == k:
-                break
-            far = [j for j in order if j not in used and j != i
-                   and np.linalg.norm(crossings[j] - crossings[i]) >= MIN_TRIP]
-            if i in used or not far:
-                continue
-            j = far[0]
-            used.update((i, j))
-            starts.append(i); goals.append(j)
-        if len(starts) == k:
-            break
-    else:  # pragma: no cover - the crossings of a 5 x 5 city always allow 4 trips
-        raise ParameterError(f"--robots: no {k} trips of at least {MIN_TRIP:g} between distinct street crossings")
+    layers = max(1, math.ceil(2 * k / max(1, len(crossings))))
+    heights = FLEET_ALTITUDE[0] + sep * np.arange(layers)
+    if len(crossings) < 2 or (layers > 1 and heights[-1] > b[2, 1] - sep):
+        raise ParameterError(f"--robots: {k} vehicles need {2 * k} endpoints; the city's {len(crossings)} street "
+                             f"crossings hold {len(crossings) * int((b[2, 1] - sep - FLEET_ALTITUDE[0]) // sep + 1)} "
+                             f"stacked {sep:g} apart below its ceiling")
+    sites = np.repeat(crossings, layers, axis=0)  # site a: crossing a // layers, layer a % layers
+    pairs = _trips(sites, k, rng)
     out = []
-    for i, j in zip(starts, goals):
+    for i, j in pairs:
         x0, x1 = np.zeros(n), np.zeros(n)
-        x0[:2], x1[:2] = crossings[i], crossings[j]
-        x0[2], x1[2] = rng.uniform(*FLEET_ALTITUDE, size=2)
+        x0[:2], x1[:2] = sites[i], sites[j]
+        if layers == 1:
+            x0[2], x1[2] = rng.uniform(*FLEET_ALTITUDE, size=2)
+        else:
+            x0[2], x1[2] = heights[i % layers], heights[j % layers]
         out.append((x0, x1))
     pts = np.array([p[:3] for pair in out for p in pair])
     d = np.linalg.norm(pts[:, None] - pts[None], axis=2) + np.eye(len(pts)) * 1e9
-    if d.min() < sep:  # pragma: no cover - distinct crossings are a block apart
+    if d.min() < sep * (1 - 1e-12):  # pragma: no cover - distinct crossings are a block apart, layers s apart
         raise ParameterError("--robots: two endpoints closer than the vehicles' separation")
     return out
+
+
+def _trips(sites: np.ndarray, k: int, rng: np.random.Generator) -> list[tuple[int, int]]:
+    """k (start, goal) pairs of distinct sites at least ``MIN_TRIP`` apart horizontally."""
+    for _ in range(1000):
+        order = rng.permutation(len(sites))
+        pairs, used = [], set()
+        for i in order:
+            if len(pairs) == k:
+                break
+            far = [j for j in order if j not in used and j != i
+                   and np.linalg.norm(sites[j] - sites[i]) >= MIN_TRIP]
+            if i in used or not far:
+                continue
+            used.update((i, far[0]))
+            pairs.append((i, far[0]))
+        if len(pairs) == k:
+            return pairs
+    raise ParameterError(f"--robots: no {k} trips of at least {MIN_TRIP:g} between distinct street crossings")
 
 
 class FleetView:
@@ -99,7 +127,7 @@ class FleetView:
         self.trees = city.trees
         self.deferred = 0
         self.changes = 0
-        self.schedules = {f"vehicle{j}": () for j in range(fleet.k) if j != i}  # they move: never "static"
+        self.schedules = {f"vehicle{j}": () for j in np.flatnonzero(fleet.active) if j != i}  # they move: never "static"
 
     @property
     def present(self) -> dict:
@@ -118,9 +146,7 @@ class FleetView:
 
     def perceive(self, xyz, radius: float) -> dict:
         seen = self.city.perceive(xyz, radius)
-        for oid, s in self.fleet.spheres(self.i).items():
-            if float(s.distance(np.asarray(xyz, float)[None])[0]) <= radius:
-                seen[oid] = s
+        seen.update(self.fleet.near(self.i, xyz, radius))
         return seen
 
     def to_json(self) -> dict:
@@ -128,46 +154,93 @@ class FleetView:
 
 
 class Fleet:
-    """The vehicles' positions and the spheres the others see (updated by the quantum)."""
+    """The vehicles' positions and the spheres the others see (updated by the quantum).
 
-    def __init__(self, k: int, starts: list[np.ndarray], radius: float, period: float):
+    A sphere is renewed when another vehicle looks at it and only then (as before: lazily), once its
+    vehicle has moved ``SPHERE_QUANTUM`` from its centre or outgrown its radius; the test runs over all
+    vehicles at once, and :meth:`near` finds the spheres within a distance of a point in one vectorised
+    pass over the centres (no Python loop over the fleet). Vehicles not ``active`` (a vehicle flying
+    alone in its fleet's city) are nobody's obstacle.
+    """
+
+    def __init__(self, k: int, starts: list[np.ndarray], radius: float, period: float, active=None):
         self.k, self.radius, self.period = k, radius, period
-        self.pos = [np.asarray(s, float)[:3].copy() for s in starts]
-        self.vel = [np.zeros(3) for _ in range(k)]
+        self.pos = np.array([np.asarray(s, float)[:3] for s in starts])
+        self.vel = np.zeros((k, 3))
+        self.active = np.ones(k, bool) if active is None else np.isin(np.arange(k), list(active))
+        self.centre = self.pos.copy()
+        self.reach = np.full(k, -np.inf)  # no sphere yet
         self._sphere: list = [None] * k
-        self._centre = [None] * k
 
-    def move(self, j: int, x: np.ndarray) -> None:
-        self.pos[j] = np.asarray(x[:3], float).copy()
-        self.vel[j] = np.asarray(x[3:6], float).copy() if len(x) >= 6 else np.zeros(3)
+    def move(self, j: int, x: np.ndarray, hover: bool = False) -> None:
+        """Vehicle j is at state ``x`` (position, then velocity when it has one); ``hover``: it stopped there
+        (velocity zero, and it stays an obstacle)."""
+        self.pos[j] = np.asarray(x[:3], float)
+        self.vel[j] = np.asarray(x[3:6], float) if len(x) >= 6 and not hover else 0.0
 
-    def sphere(self, j: int) -> Sphere:
-        c, s = self._centre[j], self._sphere[j]
-        reach = self.radius + float(np.linalg.norm(self.vel[j])) * self.period + SPHERE_QUANTUM
-        if s is None or np.linalg.norm(self.pos[j] - c) >= SPHERE_QUANTUM or reach > s.radius:
-            self._centre[j] = self.pos[j].copy()
-            self._sphere[j] = s = Sphere(f"vehicle{j}", self.pos[j], reach)
-        return s
+    def _refresh(self, i: int) -> None:
+        """Renew the spheres of the active vehicles other than ``i`` that moved by the quantum or outgrew theirs."""
+        reach = self.radius + np.sqrt(np.einsum("ij,ij->i", self.vel, self.vel)) * self.period + SPHERE_QUANTUM
+        dc = self.pos - self.centre
+        need = (np.sqrt(np.einsum("ij,ij->i", dc, dc)) >= SPHERE_QUANTUM) | (reach > self.reach)
+        need &= self.active
+        need[i] = False
+        for j in np.flatnonzero(need):
+            self.centre[j] = self.pos[j]
+            self.reach[j] = reach[j]
+            self._sphere[j] = Sphere(f"vehicle{j}", self.pos[j].copy(), float(reach[j]))
 
     def spheres(self, i: int) -> dict:
-        return {f"vehicle{j}": self.sphere(j) for j in range(self.k) if j != i}
+        """Every other active vehicle's sphere, by obstacle id."""
+        self._refresh(i)
+        return {f"vehicle{j}": self._sphere[j] for j in np.flatnonzero(self.active) if j != i}
+
+    def near(self, i: int, xyz, radius: float) -> dict:
+        """The other active vehicles' spheres within ``radius`` of the point (surface distance)."""
+        self._refresh(i)
+        dc = self.centre - np.asarray(xyz, float)[:3]
+        hit = (np.sqrt(np.einsum("ij,ij->i", dc, dc)) - self.reach <= radius) & self.active
+        hit[i] = False
+        return {f"vehicle{j}": self._sphere[j] for j in np.flatnonzero(hit)}
 
     def min_separation(self) -> float:
-        P = np.array(self.pos)
-        d = np.linalg.norm(P[:, None] - P[None], axis=2)
-        np.fill_diagonal(d, math.inf)
-        return float(d.min()) - 2.0 * self.radius
+        """The least surface distance between two active vehicles (inf with fewer than two)."""
+        return separations(self.pos[self.active], self.radius, CONFLICT_SEPARATION, np.zeros((0, 0), np.bool_))[0]
+
+
+@njit(cache=True)
+def separations(pos, radius, conflict, in_conflict):
+    """The least surface distance ``|p_i - p_j| - 2 r`` over all pairs, and the pairs that have just come
+    closer than ``conflict`` (``in_conflict`` (k, k) holds each pair's state and is updated; an empty one
+    counts nothing). Returns (least separation, new conflicts, pairs closer than zero)."""
+    k = pos.shape[0]
+    least, new, touching = np.inf, 0, 0
+    track = in_conflict.shape[0] == k
+    for i in range(k):
+        for j in range(i + 1, k):
+            dx, dy, dz = pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1], pos[i, 2] - pos[j, 2]
+            sep = math.sqrt(dx * dx + dy * dy + dz * dz) - 2.0 * radius
+            least = min(least, sep)
+            touching += sep <= 0.0
+            if track:
+                now = sep < conflict
+                new += now and not in_conflict[i, j]
+                in_conflict[i, j] = now
+    return least, new, touching
 
 
 @dataclass
 class FleetResult:
     """Outcome of one fleet run: one :class:`~rrtqx.navigation.NavigationResult` per vehicle and the
-    vehicle-vehicle separation."""
+    vehicle-vehicle traffic: the least separation, contacts (``fleet_collisions``: steps at which two
+    vehicles touch begin an episode) and conflicts (a pair closer than ``CONFLICT_SEPARATION``, once per
+    pair per episode)."""
 
     vehicles: list
     fleet_collisions: int
     min_separation: float
     sim_time: float
+    conflicts: int = 0
     timing: dict = field(default_factory=dict)
     history: dict = field(default_factory=dict)
 
@@ -177,29 +250,34 @@ class FleetResult:
                 "reached": sum(r["reached_goal"] for r in rows),
                 "building_collisions": sum(r["collisions"] for r in rows),
                 "fleet_collisions": self.fleet_collisions, "min_separation": self.min_separation,
+                "conflicts": self.conflicts, "conflict_separation": CONFLICT_SEPARATION,
                 "min_clearance": min(r["min_clearance"] for r in rows), "sim_time": self.sim_time,
                 "vehicles": rows, "timing": self.timing}
 
 
 def navigate_fleet(scenario: Scenario, seed=0, robots: int = 4, *, controller="learner",
-                   record: bool = False, endpoints=None) -> FleetResult:
+                   record: bool = False, endpoints=None, alone: int | None = None) -> FleetResult:
     """Fly ``robots`` vehicles of the scenario through one random city (see the module docstring).
 
     Every vehicle has its own seed (a child of the run's), RRT^X and learner; all step together with
     the scenario's ``dt`` until every one has reached its goal, failed, or ``max_time`` passed.
-    ``endpoints`` (a list of (start, goal) states, one per vehicle) replaces the drawn ones.
+    ``endpoints`` (a list of (start, goal) states, one per vehicle) replaces the drawn ones. ``alone = j``
+    flies vehicle j of this fleet by itself: the same city, endpoints and seeds, the others absent (the
+    reference of its delay, :func:`fleet_delays`); the result then holds that one vehicle.
 
     Raises
     ------
     ParameterError
-        A scenario that is not a city, fewer than 2 or more than 8 vehicles.
+        A scenario that is not a city, fewer than 2 or more than ``MAX_ROBOTS`` vehicles.
     """
     wall0 = time.perf_counter()
     if scenario.world.kind != "city" or scenario.navigation is None:
         raise ParameterError(f"--robots: expected a city scenario with [navigation] (uam-city); found {scenario.name}")
-    if not 2 <= int(robots) <= 8:
-        raise ParameterError(f"--robots: expected 2 to 8 vehicles; found {robots}")
+    if not 2 <= int(robots) <= MAX_ROBOTS:
+        raise ParameterError(f"--robots: expected 2 to {MAX_ROBOTS} vehicles; found {robots}")
     k, nav = int(robots), scenario.navigation
+    if alone is not None and not 0 <= int(alone) < k:
+        raise ParameterError(f"alone: expected a vehicle of the fleet (0 to {k - 1}); found {alone}")
     ss = as_seedseq(seed)
     s_world, s_ends, *s_veh = ss.spawn(2 + k)
     ends = fleet_endpoints(scenario, k, np.random.default_rng(s_ends)) if endpoints is None else \
@@ -208,47 +286,68 @@ def navigate_fleet(scenario: Scenario, seed=0, robots: int = 4, *, controller="l
         raise ParameterError(f"endpoints: expected {k} (start, goal) pairs; found {len(ends)}")
     city = _clear_endpoints(random_city(scenario.world, ends[0][0][:3], ends[0][1][:3], np.random.default_rng(s_world)),
                             ends, scenario.world.clear_radius)
-    fleet = Fleet(k, [e[0] for e in ends], nav.robot_radius, nav.perception_period)
-    navs = []
-    for j in range(k):
+    flying = list(range(k)) if alone is None else [int(alone)]
+    fleet = Fleet(k, [e[0] for e in ends], nav.robot_radius, nav.perception_period, active=flying)
+    navs = {}
+    for j in flying:
         parts = build_parts(scenario, s_veh[j], start=ends[j][0], goal=ends[j][1], world=FleetView(city, fleet, j),
                             controller=controller)
-        navs.append(Navigator(parts, dynamics=nav.dynamics, record=record, record_gains=False))
-    done = [False] * k
-    reached_t = [None] * k
-    t, collisions, in_coll, min_sep = 0.0, 0, False, fleet.min_separation()
+        navs[j] = Navigator(parts, dynamics=nav.dynamics, record=record, record_gains=False)
+    reached_t, traffic = _fly(navs, fleet, nav, record)
+    wall = time.perf_counter() - wall0
+    results = []
+    for j, nv in navs.items():
+        if nv.bvp is not None:
+            nv.close_bvp("failed" if nv.failure else "max_time")
+        results.append(collect_result(nv, reached_t[j] is not None, reached_t[j], wall))
+    t = traffic.pop("t")
+    return FleetResult(vehicles=results, sim_time=t, **traffic,
+                       timing={"wall_time_s": wall, "real_time_factor": t / wall if wall > 0 else None})
+
+
+def _fly(navs: dict, fleet: Fleet, nav, record: bool) -> tuple[dict, dict]:
+    """Step every vehicle together until all are done; returns the times they reached their goals and the
+    traffic (least separation, contacts, conflicts, the separation history when recording)."""
+    done = {j: False for j in navs}
+    reached_t = {j: None for j in navs}
+    in_conflict = np.zeros((int(np.sum(fleet.active)),) * 2, np.bool_)
+    min_sep, _, _ = separations(fleet.pos[fleet.active], fleet.radius, CONFLICT_SEPARATION, in_conflict)
+    t, collisions, conflicts, in_coll = 0.0, 0, 0, False
     hist: dict = {"t": [], "separation": []}
     stride = max(1, int(round(0.05 / nav.dt)))
     for _ in range(int(math.ceil(nav.max_time / nav.dt))):
-        for j, nv in enumerate(navs):
+        for j, nv in navs.items():
             if done[j]:
                 continue
             if nv.step():
                 done[j], reached_t[j] = True, nv.t
             elif nv.failure is not None:
                 done[j] = True
-            fleet.move(j, nv.x)
-            if done[j]:
-                fleet.vel[j][:] = 0.0  # it hovers where it stopped
+            fleet.move(j, nv.x, hover=done[j])
         t += nav.dt
-        sep = fleet.min_separation()
+        sep, new, touching = separations(fleet.pos[fleet.active], fleet.radius, CONFLICT_SEPARATION, in_conflict)
         min_sep = min(min_sep, sep)
-        collisions += 1 if sep <= 0.0 and not in_coll else 0
-        in_coll = sep <= 0.0
+        conflicts += new
+        collisions += 1 if touching and not in_coll else 0
+        in_coll = touching > 0
         if record and len(hist["t"]) * stride <= int(round(t / nav.dt)) - stride:
             hist["t"].append(t)
             hist["separation"].append(sep)
-        if all(done):
+        if all(done.values()):
             break
-    wall = time.perf_counter() - wall0
-    results = []
-    for j, nv in enumerate(navs):
-        if nv.bvp is not None:
-            nv.close_bvp("failed" if nv.failure else "max_time")
-        results.append(collect_result(nv, reached_t[j] is not None, reached_t[j], wall))
-    return FleetResult(vehicles=results, fleet_collisions=collisions, min_separation=min_sep, sim_time=t,
-                       timing={"wall_time_s": wall, "real_time_factor": t / wall if wall > 0 else None},
-                       history=hist if record else {})
+    return reached_t, {"t": t, "min_separation": float(min_sep), "fleet_collisions": collisions,
+                       "conflicts": int(conflicts), "history": hist if record else {}}
+
+
+def fleet_delays(scenario: Scenario, seed, robots: int, result: FleetResult, controller="learner") -> list:
+    """Each vehicle's delay: its time to goal in the fleet minus its time flying alone in the same city
+    (same endpoints and seeds, :func:`navigate_fleet` with ``alone``); None where either did not reach."""
+    out = []
+    for j, v in enumerate(result.vehicles):
+        solo = navigate_fleet(scenario, seed, robots, controller=controller, alone=j).vehicles[0]
+        out.append(v.time_to_goal - solo.time_to_goal
+                   if v.time_to_goal is not None and solo.time_to_goal is not None else None)
+    return out
 
 
 def _clear_endpoints(city: City, ends, clear_radius: float) -> City:
