@@ -34,7 +34,13 @@ def _plot(ks: list[int], rtf: list[float], path: str) -> None:
     ax.plot([16, 32], [4, 2], "rv", label="targets (16: 4x, 32: 2x)")
     ax.set_xlabel("vehicles K")
     ax.set_ylabel("real-time factor (simulated s / wall s)")
+    from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
+
     ax.set_xticks(ks, [str(k) for k in ks])
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    ax.yaxis.set_major_formatter(ScalarFormatter())
+    ax.yaxis.set_minor_formatter(NullFormatter())
     ax.set_title("uam-city fleets: real-time factor against K")
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)

@@ -31,12 +31,14 @@ def rng() -> np.random.Generator:
 
 
 
-#: The files whose tests take minutes, longest first (measured on 2 cores: the report's determinism test
-#: 11 min, each half of the mutant catalogue 8-9 min, the Dask cluster 3 min, the tuner 4 min). The workers
-#: take files in collection order (``--dist loadfile --no-loadscope-reorder``): these go first, so that no
-#: long file starts last and runs alone while the other worker waits.
-LONG_FILES = ("test_verify_cli.py", "test_mutants_more.py", "test_mutants.py", "test_tune.py", "test_dask_cluster.py",
-              "test_falsify.py", "test_fleet.py", "test_experiments.py")
+#: The files whose tests take minutes, in the order the workers take them (``--dist loadfile
+#: --no-loadscope-reorder`` hands files out in collection order). First the report's determinism test
+#: (11 min on 2 cores), whose first run compiles every kernel of the checkout; on the other worker the files
+#: that fly navigations, fleets, the falsifier and the tuner (1-4 min each), which compile theirs; then the
+#: mutant catalogue, whose copies start from the checkout's compiled kernels (tests/mutants.py) and so
+#: only compile the mutated file's. No long file starts last and runs alone while the other worker waits.
+LONG_FILES = ("test_verify_cli.py", "test_experiments.py", "test_fleet.py", "test_falsify.py", "test_tune.py",
+              "test_dask_cluster.py", "test_mutants_more.py", "test_mutants.py")
 
 
 def pytest_collection_modifyitems(config, items):

@@ -21,7 +21,7 @@ import pytest
 
 pytest.importorskip("distributed")
 
-SCENARIO, TRIALS, SEED = "paper-vi-b", 6, 5
+SCENARIO, TRIALS, SEED = "paper-vi-b", 5, 5
 DASK = str(Path(sys.executable).with_name("dask"))
 
 

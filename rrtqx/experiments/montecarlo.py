@@ -23,7 +23,7 @@ from rrtqx.scenario import Scenario
 from rrtqx.sim.disturbance import with_disturbance
 
 __all__ = ["run_trial", "run_montecarlo", "run_fleet_trial", "run_fleet_montecarlo", "with_dynamic",
-           "family_name", "with_navigation_overrides"]
+           "family_name", "with_navigation_overrides", "fleet_row"]
 
 #: Fields of a navigation summary kept in a trial row.
 ROW_FIELDS = ("reached_goal", "collisions", "collision_steps", "min_clearance", "time_to_goal", "replans",
@@ -185,18 +185,18 @@ def _run_header(scenario: Scenario, trials: int, seed: int, controller) -> dict:
             "trials": int(trials), "controller": str(name)}
 
 
-def _streamed(fn, tasks: list, results, header: dict, **run) -> list:
+def _streamed(fn, tasks: list, results, header: dict, done: dict | None = None, **run) -> list:
     """:func:`map_tasks`, each row appended to the ``results`` file as it finishes and the rows already
-    there kept (a resumed run); without a file, :func:`map_tasks` alone."""
+    there kept (a resumed run); without a file, :func:`map_tasks` alone (with the rows ``done``)."""
     if results is None:
-        return map_tasks(fn, tasks, **run)
+        return map_tasks(fn, tasks, done=done, **run)
     from rrtqx.experiments.results import ResultsFile
 
     store = ResultsFile(results, header)
-    done = store.load()
+    known = {**(done or {}), **store.load()}
     store.open()
     try:
-        return map_tasks(fn, tasks, done=done, on_result=store.append, **run)
+        return map_tasks(fn, tasks, done=known, on_result=store.append, **run)
     finally:
         store.close()
 
@@ -238,7 +238,12 @@ def run_fleet_trial(task: tuple) -> dict:
     from rrtqx.navigation.fleet import navigate_fleet
 
     scenario, index, ss, robots, controller = task
-    s = navigate_fleet(scenario, ss, robots, controller=controller).summary()
+    return fleet_row(index, navigate_fleet(scenario, ss, robots, controller=controller))
+
+
+def fleet_row(index: int, result) -> dict:
+    """The row of fleet trial ``index`` from its :class:`~rrtqx.navigation.fleet.FleetResult`."""
+    s = result.summary()
     row: dict[str, Any] = {"trial": index}
     row.update({k: s[k] for k in FLEET_FIELDS})
     row["vehicles"] = [{k: v[k] for k in ROW_FIELDS} for v in s["vehicles"]]
@@ -248,9 +253,11 @@ def run_fleet_trial(task: tuple) -> dict:
 
 def run_fleet_montecarlo(scenario: Scenario, trials: int, robots: int, seed: int = 0, *, executor: str = "process",
                          workers: int = 2, scheduler: str | None = None,
-                         progress: Callable[[int], None] | None = None, controller="learner", results=None) -> dict:
+                         progress: Callable[[int], None] | None = None, controller="learner", results=None,
+                         done: dict | None = None) -> dict:
     """``trials`` fleet runs (:func:`rrtqx.navigation.fleet.navigate_fleet`), trial i on the i-th child seed;
-    ``results`` streams the rows to a file and resumes from it (see :func:`run_montecarlo`).
+    ``results`` streams the rows to a file and resumes from it (see :func:`run_montecarlo`); ``done`` holds
+    rows already flown (:func:`fleet_row`, by trial index), which are kept and not flown again.
 
     Returns
     -------
@@ -266,7 +273,7 @@ def run_fleet_montecarlo(scenario: Scenario, trials: int, robots: int, seed: int
     tasks = [(scenario, i, children[i], robots, controller) for i in range(trials)]
     header = {"command": "montecarlo-fleet", **_run_header(scenario, trials, seed, controller), "robots": int(robots)}
     rows = _streamed(run_fleet_trial, tasks, results, header, executor=executor, workers=workers, scheduler=scheduler,
-                     progress=progress)
+                     progress=progress, done=done)
     timing = [r.pop("timing") for r in rows]
     totals = {
         "trials": trials, "robots": robots,

@@ -81,7 +81,18 @@ def _clearance_check(sc, seed: int, out_dir: Path | None) -> tuple[Check, str | 
 def _fleet_check(sc, trials: int, seed: int, out_dir: Path | None) -> tuple[Check, dict, float, str | None]:
     from rrtqx.experiments.montecarlo import run_fleet_montecarlo
 
-    out = run_fleet_montecarlo(sc, trials, FLEET_ROBOTS, seed, executor="process", workers=2)
+    done, fig = None, None
+    if out_dir is not None:  # trial 0 flown here with its history recorded (the figure), and counted as flown
+        from rrtqx.experiments.montecarlo import fleet_row, trial_seed
+        from rrtqx.experiments.plots import save_fleet_figure
+        from rrtqx.navigation.fleet import navigate_fleet
+
+        fig = "uam-city-fleet.png"
+        first = navigate_fleet(sc, trial_seed(seed, 0), FLEET_ROBOTS, record=True)
+        save_fleet_figure(first, str(out_dir / fig),
+                          label=f"trial 0 of {trials} (rrtqx navigate uam-city --robots {FLEET_ROBOTS} --seed {seed} --trial 0)")
+        done = {0: fleet_row(0, first)}
+    out = run_fleet_montecarlo(sc, trials, FLEET_ROBOTS, seed, executor="process", workers=2, done=done)
     tt = out["totals"]
     fails = []
     if tt["collision_free"] < trials:
@@ -89,15 +100,6 @@ def _fleet_check(sc, trials: int, seed: int, out_dir: Path | None) -> tuple[Chec
                      f"{tt['building_collisions']}, vehicles {tt['fleet_collisions']})")
     if min(tt["vehicle_reach_share"]) < FLEET_REACH:
         fails.append(f"a vehicle reaches its goal in {min(tt['vehicle_reach_share']):.3f} of the trials (< {FLEET_REACH})")
-    fig = None
-    if out_dir is not None:
-        from rrtqx.experiments.montecarlo import trial_seed
-        from rrtqx.experiments.plots import save_fleet_figure
-        from rrtqx.navigation.fleet import navigate_fleet
-
-        fig = "uam-city-fleet.png"  # trial 0 of the counted run, flown again with its history recorded
-        save_fleet_figure(navigate_fleet(sc, trial_seed(seed, 0), FLEET_ROBOTS, record=True), str(out_dir / fig),
-                          label=f"trial 0 of {trials} (rrtqx navigate uam-city --robots {FLEET_ROBOTS} --seed {seed} --trial 0)")
     check = Check(id="navigation.uam-city.fleet", reference="Algorithm 1 in space, several vehicles",
                   claim=(f"{FLEET_ROBOTS} vehicles, each with its own RRT^X and online learner, never touch a building "
                          f"or each other, and each reaches its goal in >= 98 % of the trials"),
