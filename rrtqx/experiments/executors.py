@@ -9,7 +9,8 @@ a ``timing`` key).
     A plain loop in this process.
 ``process`` (default)
     :class:`concurrent.futures.ProcessPoolExecutor` with the ``spawn`` start method (no fork of
-    a process that holds threads or compiled state).  Each worker's BLAS gets ``cores // workers``
+    a process that holds threads or compiled state), kept for the process's later calls of the same
+    size (a worker's imports and compiled kernels load once).  Each worker's BLAS gets ``cores // workers``
     threads (``OMP_NUM_THREADS``, ``OPENBLAS_NUM_THREADS``, ``MKL_NUM_THREADS``, unless the user set
     them): two workers whose BLAS each start a thread per core oversubscribe the machine (measured:
     fleet trials of uam-city ran 4.2-5.2x real time that way, 11.7-12.2x with one thread each).
@@ -104,22 +105,43 @@ def map_tasks(fn: Callable[[Any], Any], tasks: Sequence[Any], *, executor: str =
 
 
 def _map_process(fn, tasks, todo, workers, finished) -> None:
-    ctx = multiprocessing.get_context("spawn")
     n = min(workers, len(todo))
-    pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx)
-    try:
-        with _blas_threads(n):  # the workers are spawned at submit time and keep this environment
+    with _blas_threads(n):  # the workers are spawned at submit time and keep this environment
+        key = (n, *(os.environ.get(v) for v in _BLAS_VARS))
+        pool = _pool(key)
+        try:
             futs = {pool.submit(fn, tasks[i]): i for i in todo}
+        except BaseException:
+            _drop(key, pool)
+            raise
+    try:
         for f in as_completed(futs):
             finished(futs[f], f.result())
     except BaseException:
-        # interrupted (a time limit, Ctrl-C) or a task failed: stop the workers now, do not wait
-        procs = list(getattr(pool, "_processes", {}).values())
-        pool.shutdown(wait=False, cancel_futures=True)
-        for pr in procs:
-            pr.terminate()
+        _drop(key, pool)
         raise
-    pool.shutdown(wait=True)
+
+
+def _drop(key: tuple, pool: ProcessPoolExecutor) -> None:
+    """Interrupted (a time limit, Ctrl-C) or a task failed: forget the pool and stop its workers now."""
+    _POOLS.pop(key, None)
+    procs = list(getattr(pool, "_processes", {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for pr in procs:
+        pr.terminate()
+
+
+#: the process pools of this process, by size and the BLAS threads their workers get: kept between calls,
+#: so that a worker imports the package and loads its compiled kernels once per process, not once per
+#: call (a report runs a dozen Monte-Carlo batches); a pool that failed or was interrupted is dropped
+_POOLS: dict[tuple, ProcessPoolExecutor] = {}
+
+
+def _pool(key: tuple) -> ProcessPoolExecutor:
+    pool = _POOLS.get(key)
+    if pool is None or getattr(pool, "_broken", False) or getattr(pool, "_shutdown_thread", False):
+        pool = _POOLS[key] = ProcessPoolExecutor(max_workers=key[0], mp_context=multiprocessing.get_context("spawn"))
+    return pool
 
 
 #: the thread-count variables of the BLAS libraries numpy and scipy may load
