@@ -28,7 +28,7 @@ __all__ = ["run_trial", "run_montecarlo", "run_fleet_trial", "run_fleet_montecar
 #: Fields of a navigation summary kept in a trial row.
 ROW_FIELDS = ("reached_goal", "collisions", "collision_steps", "min_clearance", "time_to_goal", "replans",
               "control_updates", "mean_inter_event_time", "max_kinodynamic_distance", "augmentation_radius",
-              "bvps", "bvp_timeouts", "final_distance_to_goal", "obstacles_perceived", "world_changes",
+              "bvps", "bvp_timeouts", "escapes", "final_distance_to_goal", "obstacles_perceived", "world_changes",
               "world_deferred", "start", "goal", "controller", "status", "failure", "robot_radius", "total_cost", "input_energy",
               "feedforward_energy", "trees_placed", "trees_requested")
 

@@ -15,7 +15,9 @@ Perception of the others (:class:`FleetView`)
     only once j has moved q or more, so the planner repairs for motion, not for rounding).  A
     vehicle's own planner adds its radius and D_rob^kin (the augmentation (8)) on top.  Spheres of
     vehicles that left the perception radius are dropped as the navigation drops vanished obstacles
-    it can see are gone; a vehicle that reached its goal hovers there and stays an obstacle.
+    it can see are gone; a vehicle that reached its goal hovers there and stays an obstacle. Two
+    vehicles closer than that augmentation stand in each other's inflated spheres and have no path:
+    each flies straight out (the navigator's escape) instead of waiting for the other.
 Truth and traffic
     The buildings' clearance as in the single run, and every step the distance between every
     two vehicles' centres minus both radii (one compiled pass over the pairs, :func:`separations`):

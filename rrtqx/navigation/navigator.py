@@ -61,6 +61,13 @@ Waypoints and BVPs.
     is told the rover reached ``v_bot`` and the next vertex becomes the waypoint. If RRT^X changes
     ``v_bot`` (a replan after a perceived or augmented obstacle), a new BVP starts from the
     current state to the new waypoint. Until RRT^X has a path the rover waits at rest.
+No path, standing in an augmentation.
+    RRT^X has no path when no free edge leads from the rover to its tree: the rover stands in an
+    augmented tree (8) without touching the tree itself, e.g. two vehicles closer than the radius
+    plus D_rob^kin by which each inflates the other's sphere. Holding the waypoint would then be a
+    deadlock (neither moves again), and flying on to it may cross the tree. The rover instead
+    flies a BVP straight out of every augmented tree it stands in, to the nearest point outside
+    them all (:mod:`rrtqx.navigation.escape`; counted in ``escapes``), and plans again from there.
 Horizon elapsed.
     Under d = 0.3 sin t the error state has a floor of ~0.35 (measured: a 1-unit BVP never gets
     below 0.34 D_0, a 2-unit one reaches 0.17 D_0), so a short edge may never meet
@@ -100,6 +107,7 @@ from rrtqx.navigation.augmentation import (
     augmentation_radius,
     kinodynamic_distance,
 )
+from rrtqx.navigation.escape import escape_waypoint
 from rrtqx.navigation.parts import NavigationParts, absolute_hold_input
 from rrtqx.planning.rrtx import RRTX
 from rrtqx.sim.closed_loop import DIVERGENCE_FACTOR
@@ -133,8 +141,9 @@ class Navigator:
         self.D0, self.t, self.t_bvp, self.target_goal = 1.0, 0.0, 0.0, False
         self.d_kin, self.min_clear, self.in_collision = 0.0, math.inf, False
         self.stats = dict(events=0, sum_iet=0.0, min_iet=math.inf, bvps=0, timeouts=0, reached=0, replans=0,
-                          nopath=0, collisions=0, collision_steps=0)
+                          nopath=0, escapes=0, collisions=0, collision_steps=0)
         self.bvp = None
+        self.held = self.escaping = False  # the waypoint is reached and held (no path on); the BVP is an escape
         self.bvp_records: list[dict] = []
         self.record_flight, self.flight, self.flights = record_flight, None, []
         self.failure: str | None = None
@@ -191,6 +200,7 @@ class Navigator:
         if path is None:
             self.stats["nopath"] += 1
             self.last_path = None
+            self.escape()
             return
         lp = self.last_path
         if lp is None or path.shape != lp.shape or not _close(path[1:], lp[1:]):
@@ -201,6 +211,20 @@ class Navigator:
         self.last_path = path
         if len(path) >= 2 and (force or not _close(path[1], self.x_r[:self.pd], atol=1e-12)):
             self.switch_bvp(path[1], reason)
+
+    def escape(self) -> None:
+        """No path: when the rover stands in an augmented tree, a BVP straight out of every one it stands in
+        (:func:`~rrtqx.navigation.escape.escape_waypoint`); a running escape is kept while its end is free."""
+        p, pd = self.robot_xy(), self.pd
+        near = [o for o in self.planner.obstacles
+                if float(np.linalg.norm(o.bounding_circle[0] - p)) - o.bounding_circle[1] <= self.nav.perception_radius]
+        if self.bvp is not None and self.escaping and not any(bool(o.contains(self.x_r[None, :pd])[0]) for o in near):
+            return
+        q = escape_waypoint(p, near, self.bounds, self.ps.augmentation_step, self.nav.rho)
+        if q is not None:
+            self.stats["escapes"] += 1
+            self.switch_bvp(q, "escape")
+            self.escaping = True
 
     def perceive_and_replan(self) -> None:
         """Every perception period: perceive, update RRT^X, move its robot, draw new samples."""
@@ -338,7 +362,8 @@ class Navigator:
             if self.target_goal:
                 self.close_bvp("reached")
                 return True
-            self.stats["reached"] += 1
+            self.stats["reached"] += 0 if self.held else 1  # once: a waypoint held for want of a path stays reached
+            self.held = True
             _advance_waypoint(self.planner, self.x_r[:self.pd], self.robot_xy())
             self.sync_target(force=True, reason="reached")
         elif self.t_bvp >= self.p.T - 1e-9:
@@ -409,6 +434,7 @@ class Navigator:
             self.D0 = float(np.linalg.norm(self.xbar0))
         self.target_goal = _close(target_xy, self.goal_xy, atol=1e-12)
         self.t_bvp = 0.0
+        self.held = self.escaping = False
         self.ctl.begin_bvp(self.xbar if self.imp is None else self.imp.measure(self.xbar[None])[0])
         self._start_flight()
         uff = absolute_hold_input(self.p.A, self.p.B, self.x_r) if self.dyn == "error" else np.zeros(self.p.m)

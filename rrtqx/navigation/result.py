@@ -66,6 +66,7 @@ class NavigationResult:
     learner: dict
     timing: dict
     imperfections: dict | None = None
+    escapes: int = 0
     history: dict = field(default_factory=dict, repr=False)
     planner: Any = field(default=None, repr=False)
     world: Any = field(default=None, repr=False)
@@ -77,7 +78,7 @@ class NavigationResult:
         keys = ["reached_goal", "collisions", "collision_steps", "min_clearance", "time_to_goal", "sim_time",
                 "replans", "control_updates", "event_rate", "mean_inter_event_time", "min_inter_event_time",
                 "max_kinodynamic_distance", "augmentation_radius", "bvps", "bvp_timeouts", "waypoints_reached",
-                "no_path_events", "final_distance_to_goal", "obstacles_perceived", "world_changes",
+                "no_path_events", "escapes", "final_distance_to_goal", "obstacles_perceived", "world_changes",
                 "world_deferred", "start", "goal", "dynamics", "controller", "status", "failure", "robot_radius",
                 "total_cost",
                 "input_energy", "feedforward_energy", "trees_requested", "trees_placed", "imperfections"]
@@ -104,7 +105,7 @@ def collect_result(nv, reached: bool, time_to_goal, wall: float) -> NavigationRe
         mean_inter_event_time=(st["sum_iet"] / ev if ev else None),
         min_inter_event_time=(st["min_iet"] if ev else None), max_kinodynamic_distance=float(nv.d_kin),
         augmentation_radius=float(nv.aug_r), bvps=st["bvps"], bvp_timeouts=st["timeouts"],
-        waypoints_reached=st["reached"], no_path_events=st["nopath"],
+        waypoints_reached=st["reached"], no_path_events=st["nopath"], escapes=st["escapes"],
         final_distance_to_goal=float(np.linalg.norm(nv.x[:nv.pd] - nv.goal_xy)), obstacles_perceived=len(nv.perceived_ids),
         world_changes=nv.world.changes, world_deferred=nv.world.deferred, start=nv.x_start.tolist(),
         goal=nv.x_goal.tolist(), dynamics=nv.dyn, controller=nv.ctl.name,

@@ -22,9 +22,10 @@ class ExportAndAudit:
     def path(self) -> np.ndarray | None:
         """The current path from the robot to the goal, shape (k, d), or None.
 
-        Follows parents from v_bot; the first point is the robot's position.
+        Follows parents from v_bot; the first point is the robot's position. None also when the robot's
+        edge to v_bot is blocked and no free one replaces it (the robot stands in an obstacle).
         """
-        if self._bot is None:
+        if self._bot is None or not self._bot_edge_valid:
             return None
         b = self._bot
         if self._lmc[b] == INF:

@@ -25,7 +25,8 @@ class Robot:
 
         When the robot leaves the node ``v_bot`` it was at, it heads to ``p+(v_bot)``, which
         becomes ``v_bot``.  If the robot's current edge (position -> v_bot) is blocked or
-        v_bot has no path, the robot is re-targeted (see the module docstring).
+        v_bot has no path, the robot is re-targeted (see the module docstring); when no free edge
+        leads from the robot to the tree, :meth:`path` is None.
 
         Parameters
         ----------
@@ -53,10 +54,14 @@ class Robot:
         if bad:
             self._retarget()
         else:
+            self._bot_edge_valid = True
             self.reduce_inconsistency()
 
     def _retarget(self) -> None:
-        """Point v_bot at the free-reachable node within delta minimising |x_bot - u| + lmc(u)."""
+        """Point v_bot at the free-reachable node within delta minimising |x_bot - u| + lmc(u).
+
+        Without one (the robot stands in an obstacle, or every edge from it is blocked) v_bot stays, and the
+        robot's edge is marked invalid: :meth:`path` is None until an update frees it."""
         tol = 1e-9 * (1.0 + float(np.abs(self.bounds).max()))
         for _ in range(4):
             self.reduce_inconsistency()
@@ -72,7 +77,9 @@ class Robot:
                 cost[~free] = INF
             k = int(np.argmin(cost))
             if cost[k] == INF:
+                self._bot_edge_valid = self._at_node or not bool(self.obstacles.segments_hit(self._robot, self._X[b])[0])
                 return
+            self._bot_edge_valid = True
             nb = int(ids[k])
             changed = nb != self._bot
             self._bot = nb

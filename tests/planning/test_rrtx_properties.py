@@ -215,3 +215,19 @@ def test_batch_repair_with_robot_and_pending_queue(sc, walk_seed, eps):
     if eps == 0.0:
         P.reduce_inconsistency(full=True)
         check_all(P, "after full drain")
+
+
+def test_a_robot_standing_in_an_obstacle_has_no_path():
+    """A disc dropped over the robot: no free edge leads from it, so there is no path (not the old one,
+    whose first edge crosses the disc); the disc removed, the path is back."""
+    P = RRTX(BOUNDS, GOAL, START, delta=1.0, epsilon=0.0, rng=np.random.default_rng(4))
+    P.grow(1500)
+    path = P.path()
+    mid = path[0] + 0.5 * (path[1] - path[0])
+    P.update_robot(mid)
+    P.add_obstacle(Circle("over", mid, 1.5))
+    P.update_robot(mid)
+    assert P.path() is None
+    P.remove_obstacle("over")
+    P.update_robot(mid)
+    assert P.path() is not None and shapely_path_free(P.path(), list(P.obstacles))
