@@ -11,6 +11,7 @@ import pytest
 
 from rrtqx.navigation.fleet import (CONFLICT_SEPARATION, MAX_ROBOTS, MIN_TRIP, SEPARATION_FACTOR, SPHERE_QUANTUM,
                                    Fleet, FleetView, fleet_endpoints, navigate_fleet, separations)
+from rrtqx.errors import ParameterError
 from rrtqx.scenario import load_scenario
 from rrtqx.sim.city import City
 
@@ -62,7 +63,7 @@ def _parked_on_the_route(sc, monkeypatch):
 
 def test_a_vehicle_avoids_one_hovering_on_its_route(sc, monkeypatch):
     ends = _parked_on_the_route(sc, monkeypatch)
-    r = navigate_fleet(sc, 0, 2, endpoints=ends).summary()
+    r = navigate_fleet(sc, 0, 2, endpoints=ends, arrived="hover").summary()
     assert r["all_reached"] and r["fleet_collisions"] == 0 and r["building_collisions"] == 0
     assert r["min_separation"] > 0.0
 
@@ -72,7 +73,7 @@ def test_a_blind_vehicle_flies_into_one_hovering_on_its_route(sc, monkeypatch):
     ends = _parked_on_the_route(sc, monkeypatch)
     monkeypatch.setattr(Fleet, "spheres", lambda self, i: {})
     monkeypatch.setattr(Fleet, "near", lambda self, i, xyz, radius: {})
-    r = navigate_fleet(sc, 0, 2, endpoints=ends).summary()
+    r = navigate_fleet(sc, 0, 2, endpoints=ends, arrived="hover").summary()
     assert r["fleet_collisions"] > 0 and r["min_separation"] <= 0.0
 
 
@@ -128,22 +129,39 @@ def test_separations_count_each_pair_once_per_conflict():
     far = np.array([[0.0, 0, 0], [10, 0, 0], [20, 0, 0]])
     near01 = np.array([[0.0, 0, 0], [2 * r + 1.0, 0, 0], [20, 0, 0]])  # 1.0 apart: closer than 2
     touch = np.array([[0.0, 0, 0], [2 * r, 0, 0], [20, 0, 0]])
-    least, new, touching = separations(far, r, CONFLICT_SEPARATION, inc)
+    up = np.ones(3, np.bool_)
+    least, new, touching = separations(far, r, CONFLICT_SEPARATION, inc, up)
     assert np.isclose(least, 10 - 2 * r) and new == 0 and touching == 0
-    assert separations(near01, r, CONFLICT_SEPARATION, inc)[1] == 1  # the pair (0, 1) comes within 2
-    assert separations(near01, r, CONFLICT_SEPARATION, inc)[1] == 0  # still in it: not counted again
-    least, new, touching = separations(touch, r, CONFLICT_SEPARATION, inc)
+    assert separations(near01, r, CONFLICT_SEPARATION, inc, up)[1] == 1  # the pair (0, 1) comes within 2
+    assert separations(near01, r, CONFLICT_SEPARATION, inc, up)[1] == 0  # still in it: not counted again
+    least, new, touching = separations(touch, r, CONFLICT_SEPARATION, inc, up)
     assert least <= 0 and new == 0 and touching == 1
-    separations(far, r, CONFLICT_SEPARATION, inc)
-    assert separations(near01, r, CONFLICT_SEPARATION, inc)[1] == 1  # a new episode counts again
-    assert separations(far[:1], r, CONFLICT_SEPARATION, np.zeros((1, 1), np.bool_))[0] == np.inf
+    separations(far, r, CONFLICT_SEPARATION, inc, up)
+    assert separations(near01, r, CONFLICT_SEPARATION, inc, up)[1] == 1  # a new episode counts again
+    assert separations(far[:1], r, CONFLICT_SEPARATION, np.zeros((1, 1), np.bool_), up[:1])[0] == np.inf
+    landed = np.array([True, False, True])  # vehicle 1 landed: its pairs are no traffic
+    least, new, touching = separations(touch, r, CONFLICT_SEPARATION, inc, landed)
+    assert np.isclose(least, 20 - 2 * r) and touching == 0 and not inc[0, 1]
+
+
+def test_a_vehicle_that_arrived_lands_or_hovers(sc, monkeypatch):
+    """Vehicle 1 starts at its goal: landed at once it is nobody's obstacle, and vehicle 0 flies through its
+    point; hovering it is an obstacle vehicle 0 avoids (the next two tests)."""
+    ends = _parked_on_the_route(sc, monkeypatch)
+    landed = navigate_fleet(sc, 0, 2, endpoints=ends, arrived="land").summary()
+    assert landed["all_reached"] and landed["vehicles"][1]["time_to_goal"] <= 2 * sc.navigation.dt
+    assert landed["min_separation"] > 5.0  # the pair's separation stops once vehicle 1 has landed
+    with pytest.raises(ParameterError, match="arrived"):
+        navigate_fleet(sc, 0, 2, endpoints=ends, arrived="park")
 
 
 def test_vehicles_not_flying_are_nobodys_obstacle(sc):
     fleet = Fleet(3, [np.zeros(6), np.array([5.0, 0, 10, 0, 0, 0]), np.array([8.0, 0, 10, 0, 0, 0])], 0.5, 0.1,
                   active=[0, 2])
     assert set(FleetView(City(sc.world.bounds, {}), fleet, 0).perceive(np.zeros(3), 20.0)) == {"vehicle2"}
-    assert set(fleet.spheres(0)) == {"vehicle2"} and np.isclose(fleet.min_separation(), np.hypot(8.0, 10.0) - 1.0)
+    assert set(fleet.spheres(0)) == {"vehicle2"}
+    fleet.land(2)
+    assert fleet.spheres(0) == {} and fleet.near(0, np.zeros(3), 50.0) == {}
 
 
 @pytest.mark.slow

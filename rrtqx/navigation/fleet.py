@@ -15,7 +15,10 @@ Perception of the others (:class:`FleetView`)
     only once j has moved q or more, so the planner repairs for motion, not for rounding).  A
     vehicle's own planner adds its radius and D_rob^kin (the augmentation (8)) on top.  Spheres of
     vehicles that left the perception radius are dropped as the navigation drops vanished obstacles
-    it can see are gone; a vehicle that reached its goal hovers there and stays an obstacle. Two
+    it can see are gone. A vehicle that reached its goal lands there and leaves the sky (an arriving
+    aircraft leaves a traffic simulation; ``arrived="hover"`` keeps it hovering as an obstacle instead:
+    endpoints stacked ``SEPARATION_FACTOR`` radii apart then lie within the neighbours' inflated
+    spheres, and a hovering vehicle can swallow another's goal for good). Two
     vehicles closer than that augmentation stand in each other's inflated spheres and have no path:
     each flies straight out (the navigator's escape) instead of waiting for the other.
 Truth and traffic
@@ -208,21 +211,25 @@ class Fleet:
         hit[i] = False
         return {f"vehicle{j}": self._sphere[j] for j in np.flatnonzero(hit)}
 
-    def min_separation(self) -> float:
-        """The least surface distance between two active vehicles (inf with fewer than two)."""
-        return separations(self.pos[self.active], self.radius, CONFLICT_SEPARATION, np.zeros((0, 0), np.bool_))[0]
+    def land(self, j: int) -> None:
+        """Vehicle j reached its goal and landed: it leaves the sky, nobody's obstacle from now on."""
+        self.active[j] = False
 
 
 @njit(cache=True)
-def separations(pos, radius, conflict, in_conflict):
-    """The least surface distance ``|p_i - p_j| - 2 r`` over all pairs, and the pairs that have just come
-    closer than ``conflict`` (``in_conflict`` (k, k) holds each pair's state and is updated; an empty one
-    counts nothing). Returns (least separation, new conflicts, pairs closer than zero)."""
+def separations(pos, radius, conflict, in_conflict, airborne):
+    """The least surface distance ``|p_i - p_j| - 2 r`` over the pairs of vehicles both ``airborne``, and the
+    pairs that have just come closer than ``conflict`` (``in_conflict`` (k, k) holds each pair's state and is
+    updated; an empty one counts nothing). Returns (least separation, new conflicts, pairs closer than zero)."""
     k = pos.shape[0]
     least, new, touching = np.inf, 0, 0
     track = in_conflict.shape[0] == k
     for i in range(k):
         for j in range(i + 1, k):
+            if not (airborne[i] and airborne[j]):
+                if track:
+                    in_conflict[i, j] = False
+                continue
             dx, dy, dz = pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1], pos[i, 2] - pos[j, 2]
             sep = math.sqrt(dx * dx + dy * dy + dz * dz) - 2.0 * radius
             least = min(least, sep)
@@ -261,14 +268,17 @@ class FleetResult:
 
 
 def navigate_fleet(scenario: Scenario, seed=0, robots: int = 4, *, controller="learner",
-                   record: bool = False, endpoints=None, alone: int | None = None) -> FleetResult:
+                   record: bool = False, endpoints=None, alone: int | None = None,
+                   arrived: str = "land") -> FleetResult:
     """Fly ``robots`` vehicles of the scenario through one random city (see the module docstring).
 
     Every vehicle has its own seed (a child of the run's), RRT^X and learner; all step together with
     the scenario's ``dt`` until every one has reached its goal, failed, or ``max_time`` passed.
     ``endpoints`` (a list of (start, goal) states, one per vehicle) replaces the drawn ones. ``alone = j``
     flies vehicle j of this fleet by itself: the same city, endpoints and seeds, the others absent (the
-    reference of its delay, :func:`fleet_delays`); the result then holds that one vehicle.
+    reference of its delay, :func:`fleet_delays`); the result then holds that one vehicle. ``arrived``: a
+    vehicle at its goal lands and leaves the sky (``"land"``) or hovers there, an obstacle to the others
+    (``"hover"``).
 
     Raises
     ------
@@ -278,6 +288,8 @@ def navigate_fleet(scenario: Scenario, seed=0, robots: int = 4, *, controller="l
     wall0 = time.perf_counter()
     if scenario.world.kind != "city" or scenario.navigation is None:
         raise ParameterError(f"--robots: expected a city scenario with [navigation] (uam-city); found {scenario.name}")
+    if arrived not in ("land", "hover"):
+        raise ParameterError(f"arrived: expected 'land' or 'hover'; found {arrived!r}")
     if not 2 <= int(robots) <= MAX_ROBOTS:
         raise ParameterError(f"--robots: expected 2 to {MAX_ROBOTS} vehicles; found {robots}")
     k, nav = int(robots), scenario.navigation
@@ -298,7 +310,7 @@ def navigate_fleet(scenario: Scenario, seed=0, robots: int = 4, *, controller="l
         parts = build_parts(scenario, s_veh[j], start=ends[j][0], goal=ends[j][1], world=FleetView(city, fleet, j),
                             controller=controller)
         navs[j] = Navigator(parts, dynamics=nav.dynamics, record=record, record_gains=False)
-    reached_t, traffic = _fly(navs, fleet, nav, record)
+    reached_t, traffic = _fly(navs, fleet, nav, record, arrived)
     wall = time.perf_counter() - wall0
     results = []
     for j, nv in navs.items():
@@ -310,13 +322,18 @@ def navigate_fleet(scenario: Scenario, seed=0, robots: int = 4, *, controller="l
                        timing={"wall_time_s": wall, "real_time_factor": t / wall if wall > 0 else None})
 
 
-def _fly(navs: dict, fleet: Fleet, nav, record: bool) -> tuple[dict, dict]:
+def _fly(navs: dict, fleet: Fleet, nav, record: bool, arrived: str = "land") -> tuple[dict, dict]:
     """Step every vehicle together until all are done; returns the times they reached their goals and the
-    traffic (least separation, contacts, conflicts, the separation history when recording)."""
+    traffic (least separation, contacts, conflicts, the separation history when recording). A vehicle that
+    reached its goal lands (``arrived = "land"``: it leaves the sky and the traffic) or hovers there as an
+    obstacle (``"hover"``); one that failed hovers where it stopped."""
     done = {j: False for j in navs}
     reached_t = {j: None for j in navs}
-    in_conflict = np.zeros((int(np.sum(fleet.active)),) * 2, np.bool_)
-    min_sep, _, _ = separations(fleet.pos[fleet.active], fleet.radius, CONFLICT_SEPARATION, in_conflict)
+    flying = np.flatnonzero(fleet.active)
+    airborne = np.ones(len(flying), np.bool_)
+    slot = {int(j): a for a, j in enumerate(flying)}
+    in_conflict = np.zeros((len(flying),) * 2, np.bool_)
+    min_sep, _, _ = separations(fleet.pos[flying], fleet.radius, CONFLICT_SEPARATION, in_conflict, airborne)
     t, collisions, conflicts, in_coll = 0.0, 0, 0, False
     hist: dict = {"t": [], "separation": []}
     stride = max(1, int(round(0.05 / nav.dt)))
@@ -329,8 +346,11 @@ def _fly(navs: dict, fleet: Fleet, nav, record: bool) -> tuple[dict, dict]:
             elif nv.failure is not None:
                 done[j] = True
             fleet.move(j, nv.x, hover=done[j])
+            if reached_t[j] is not None and arrived == "land":
+                fleet.land(j)
+                airborne[slot[j]] = False
         t += nav.dt
-        sep, new, touching = separations(fleet.pos[fleet.active], fleet.radius, CONFLICT_SEPARATION, in_conflict)
+        sep, new, touching = separations(fleet.pos[flying], fleet.radius, CONFLICT_SEPARATION, in_conflict, airborne)
         min_sep = min(min_sep, sep)
         conflicts += new
         collisions += 1 if touching and not in_coll else 0
