@@ -12,7 +12,9 @@ killed share with a 95 % Wilson interval. Everything runs in a temporary copy of
 Surviving mutants are listed (file, line, operator) with the line they change, for a person to
 classify as equivalent or as a missing test.
 
-Run: ``python benchmarks/mutation.py [--sample 40] [--seed 0] [--targets conditions,sensing,...]`` (all by default);
+Each mutant's subset runs on one core (``-n 0``), ``--jobs`` of them side by side in copies of their own.
+
+Run: ``python benchmarks/mutation.py [--sample 40] [--seed 0] [--jobs 2] [--targets conditions,sensing,...]`` (all by default);
 needs ``pip install cosmic-ray``. Last line: ``RATIO mutation_score=... (killed / (killed + survived))``.
 """
 
@@ -66,43 +68,76 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     return max(0.0, c - h), min(1.0, c + h)
 
 
-def run_target(work: Path, name: str, sample: int, seed: int, timeout: float) -> dict:
+def _test_command(tests: str) -> str:
+    """The fast subset's pytest command, on one core (jobs run side by side)."""
+    one = "" if "-n " in tests else "-n 0 "
+    return f"{sys.executable} -m pytest -x -q -p no:cacheprovider {one}{tests}"
+
+
+def _copy_checkout(dest: Path) -> Path:
+    """A copy of the checkout's packages and tests (cosmic-ray edits files in place)."""
+    for name in ("rrtqx", "rrtqx_verify", "proofs_checks", "tests"):
+        shutil.copytree(ROOT / name, dest / name, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    shutil.copy(ROOT / "pyproject.toml", dest / "pyproject.toml")
+    return dest
+
+
+def _job(args) -> list[tuple[str, str | None]]:
+    """One job's share of the sampled mutants, each run in the job's own copy: (outcome, survivor line)."""
     from cosmic_ray.mutating import mutate_and_test
+
+    work, items, command, timeout = args
+    os.environ["PYTHONPATH"] = str(work)
+    os.environ["NUMBA_CACHE_DIR"] = str(work / ".numba-cache")
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    os.chdir(work)
+    out = []
+    for item in items:
+        r = mutate_and_test(item.mutations, command, timeout)
+        outcome = str(r.test_outcome.value if r.test_outcome is not None else r.worker_outcome.value).lower()
+        key = "killed" if "killed" in outcome else "survived" if "survived" in outcome else \
+            "incompetent" if "incompetent" in outcome else "no_test"
+        line = None
+        if key == "survived":
+            m = item.mutations[0]
+            text = Path(m.module_path).read_text().splitlines()[m.start_pos[0] - 1].strip()
+            line = f"{m.module_path}:{m.start_pos[0]} {m.operator_name} #{m.occurrence}: {text}"
+        out.append((key, line))
+    return out
+
+
+def run_target(work: Path, name: str, sample: int, seed: int, timeout: float, jobs: int = 1) -> dict:
+    """``sample`` mutants of the target drawn with ``seed``, run by ``jobs`` side by side (a copy each)."""
+    from concurrent.futures import ProcessPoolExecutor
+
     from cosmic_ray.work_db import WorkDB, use_db
 
     module, tests = TARGETS[name]
     paths = [module] if isinstance(module, str) else list(module)
+    command = _test_command(tests)
     cfg = work / f"{name}.toml"
     cfg.write_text(f'[cosmic-ray]\nmodule-path = {paths!r}\ntimeout = {timeout}\nexcluded-modules = []\n'
-                   f'test-command = "{sys.executable} -m pytest -x -q -p no:cacheprovider {tests}"\n\n'
-                   '[cosmic-ray.distributor]\nname = "local"\n')
+                   f'test-command = "{command}"\n\n[cosmic-ray.distributor]\nname = "local"\n')
     db_path = work / f"{name}.sqlite"
     subprocess.run(["cosmic-ray", "init", str(cfg), str(db_path)], cwd=work, check=True, capture_output=True)
     with use_db(str(db_path), WorkDB.Mode.open) as db:
         items = list(db.pending_work_items)
     picked = random.Random(seed).sample(items, min(sample, len(items)))
+    copies = [work / f"job{k}" for k in range(jobs)]
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=jobs) as ex:
+        results = list(ex.map(_job, [(copies[k], picked[k::jobs], command, timeout) for k in range(jobs)]))
     counts = {"killed": 0, "survived": 0, "incompetent": 0, "no_test": 0}
     survivors = []
-    t0 = time.perf_counter()
-    cwd = os.getcwd()
-    os.chdir(work)
-    try:
-        for item in picked:
-            r = mutate_and_test(item.mutations, f"{sys.executable} -m pytest -x -q -p no:cacheprovider {tests}", timeout)
-            outcome = str(r.test_outcome.value if r.test_outcome is not None else r.worker_outcome.value).lower()
-            key = "killed" if "killed" in outcome else "survived" if "survived" in outcome else \
-                "incompetent" if "incompetent" in outcome else "no_test"
+    for res in results:
+        for key, line in res:
             counts[key] += 1
-            if key == "survived":
-                m = item.mutations[0]
-                line = Path(m.module_path).read_text().splitlines()[m.start_pos[0] - 1].strip()
-                survivors.append(f"{m.module_path}:{m.start_pos[0]} {m.operator_name} #{m.occurrence}: {line}")
-    finally:
-        os.chdir(cwd)
+            if line is not None:
+                survivors.append(line)
     counts["total_mutants"] = len(items)
     counts["sampled"] = len(picked)
     counts["wall_s"] = time.perf_counter() - t0
-    counts["survivors"] = survivors
+    counts["survivors"] = sorted(survivors)
     return counts
 
 
@@ -112,21 +147,21 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--targets", default=",".join(TARGETS), help="comma-separated, of: " + ", ".join(TARGETS))
     ap.add_argument("--timeout", type=float, default=240.0, help="seconds per mutant's test run")
+    ap.add_argument("--jobs", type=int, default=2, help="mutants tested side by side, each in its own copy (default 2)")
     args = ap.parse_args()
     if shutil.which("cosmic-ray") is None:
         sys.exit("benchmarks/mutation.py: cosmic-ray is not installed (pip install cosmic-ray)")
     tmp = Path(tempfile.mkdtemp(prefix="rrtqx-mutation-"))
     try:
-        for name in ("rrtqx", "rrtqx_verify", "proofs_checks", "tests"):
-            shutil.copytree(ROOT / name, tmp / name, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
-        shutil.copy(ROOT / "pyproject.toml", tmp / "pyproject.toml")
+        _copy_checkout(tmp)
+        for k in range(args.jobs):
+            _copy_checkout(tmp / f"job{k}")
         os.environ["PYTHONPATH"] = str(tmp)
-        os.environ["NUMBA_CACHE_DIR"] = str(tmp / ".numba-cache")
         killed = survived = 0
         print(f"{'target':15s} {'mutants':>8s} {'sampled':>8s} {'killed':>7s} {'survived':>9s} {'incomp.':>8s} "
               f"{'score':>6s} {'95% CI':>14s} {'wall s':>8s}")
         for name in args.targets.split(","):
-            c = run_target(tmp, name, args.sample, args.seed, args.timeout)
+            c = run_target(tmp, name, args.sample, args.seed, args.timeout, args.jobs)
             k, s = c["killed"], c["survived"]
             killed, survived = killed + k, survived + s
             lo, hi = wilson(k, k + s)
