@@ -262,3 +262,43 @@ def test_a_disagreement_fails_the_report_with_a_one_line_reason(monkeypatch):
     assert [c.id for c in rep.failed] == ["conditions.independent.paper-vi-a"]
     ev = rep.failed[0].evidence
     assert "\n" not in ev and "eq43.alpha_a: rhs" in ev, ev
+
+
+def _placed_inside(sc, sug):
+    """Each suggested constant where suggest_constants places it, by the printed bounds at the suggestion's own
+    beta and L1 (ci's eigenvalues): L1^2, alpha_a and alpha_d in [t cap, (1 - t) cap] with t = the margin,
+    and alpha_c = max(the scenario's, ratio alpha_a / (1 - t))."""
+    q, t, rel = quantities(sc), sug["margin"], 1e-5
+    b2, s = sug["beta"] ** 2, sug["L1"] ** 2
+    s_cap = q.lmin_M * b2 / (2.0 * q.lmax_R)
+    a_cap = (8.0 * q.lmax_R - 2.0) / (q.lmax_R + 2.0)
+    d_lo, d_hi = t * b2 * q.lmin_M * q.gamma**2, (1 - t) * (b2 * q.lmin_M - 2.0 * q.lmax_R * s) * q.gamma**2
+    for v, lo, hi in ((s, t * s_cap, (1 - t) * s_cap), (sug["alpha_a"], t * a_cap, (1 - t) * a_cap),
+                      (sug["alpha_d"], d_lo, d_hi)):
+        assert lo * (1 - rel) <= v <= hi * (1 + rel), (v, lo, hi)
+    floor_c = co.ALPHA_RATIO * sug["alpha_a"] / (1 - t)
+    assert sug["alpha_c"] == pytest.approx(max(sc.learning.alpha_c, floor_c), rel=rel)
+    mine = ci.evaluate(q, **{k: sug[k] for k in ("alpha_a", "alpha_c", "alpha_d", "beta", "L", "L1")})
+    assert all(v.holds for v in mine), [v for v in mine if not v.holds]
+
+
+@pytest.mark.parametrize("spread", [False, True])
+def test_suggested_constants_lie_where_the_program_places_them(spread):
+    """On rover-di-game and on a variant whose M and R have spread eigenvalues (so lambda_max(R) is not
+    any eigenvalue), with the scenario's alpha_c large (kept) and small (the floor ratio alpha_a / (1 - t))."""
+    sc = load_scenario("rover-di-game")
+    if spread:
+        sc = ci.spread_variant(sc, np.random.default_rng(0))
+    for alpha_c in (90.0, 1e-3):
+        s2 = dataclasses.replace(sc, learning=dataclasses.replace(sc.learning, alpha_c=alpha_c))
+        sug = co.suggest_constants(s2)
+        assert sug["beta"] == sc.trigger.beta and sug["margin"] > 0.1
+        _placed_inside(s2, sug)
+
+
+def test_a_free_beta_is_raised_to_its_upper_end():
+    """beta_fixed=False: beta is a variable in [0.05, 0.99] and the program maximises it."""
+    sc = load_scenario("rover-di-game")
+    sug = co.suggest_constants(sc, beta_fixed=False)
+    assert 0.98 < sug["beta"] <= 0.99 and sug["beta"] != sc.trigger.beta
+    _placed_inside(sc, sug)

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rrtqx.navigation.fleet import Fleet, FleetView, _clear_endpoints
+from rrtqx.navigation.fleet import Fleet, FleetView, clear_endpoints
 from rrtqx.navigation.navigator import Navigator
 from rrtqx.navigation.parts import as_seedseq, build_parts
 from rrtqx.scenario import Scenario
@@ -96,7 +96,7 @@ def _route(scenario: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def _setup(scenario: Scenario, seed):
     s_world, s_vehicle = as_seedseq(seed).spawn(2)
     start, goal, c = _route(scenario)
-    city = _clear_endpoints(random_city(scenario.world, start[:3], goal[:3], np.random.default_rng(s_world)),
+    city = clear_endpoints(random_city(scenario.world, start[:3], goal[:3], np.random.default_rng(s_world)),
                             [(start, goal)], scenario.world.clear_radius)
     return city, start, goal, c, s_vehicle
 

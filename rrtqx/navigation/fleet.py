@@ -48,7 +48,7 @@ from rrtqx.scenario import Scenario
 from rrtqx.sim.city import City, random_city
 
 __all__ = ["FleetView", "FleetResult", "fleet_endpoints", "navigate_fleet", "fleet_delays", "separations",
-           "CONFLICT_SEPARATION", "MAX_ROBOTS"]
+           "clear_endpoints", "CONFLICT_SEPARATION", "MAX_ROBOTS"]
 
 #: cruising heights of the endpoints, drawn per vehicle
 FLEET_ALTITUDE = (6.0, 14.0)
@@ -301,7 +301,7 @@ def navigate_fleet(scenario: Scenario, seed=0, robots: int = 4, *, controller="l
         [(np.asarray(a, float), np.asarray(b, float)) for a, b in endpoints]
     if len(ends) != k:
         raise ParameterError(f"endpoints: expected {k} (start, goal) pairs; found {len(ends)}")
-    city = _clear_endpoints(random_city(scenario.world, ends[0][0][:3], ends[0][1][:3], np.random.default_rng(s_world)),
+    city = clear_endpoints(random_city(scenario.world, ends[0][0][:3], ends[0][1][:3], np.random.default_rng(s_world)),
                             ends, scenario.world.clear_radius)
     flying = list(range(k)) if alone is None else [int(alone)]
     fleet = Fleet(k, [e[0] for e in ends], nav.robot_radius, nav.perception_period, active=flying)
@@ -375,7 +375,7 @@ def fleet_delays(scenario: Scenario, seed, robots: int, result: FleetResult, con
     return out
 
 
-def _clear_endpoints(city: City, ends, clear_radius: float) -> City:
+def clear_endpoints(city: City, ends, clear_radius: float) -> City:
     """The city without the buildings that come within ``clear_radius`` of any vehicle's start or goal."""
     pts = [p[:3] for pair in ends for p in pair]
     keep = {oid: o for oid, o in city.present.items()
