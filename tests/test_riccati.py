@@ -175,3 +175,13 @@ def test_pdot_is_the_derivative_of_p():
     for t in (0.5, 3.0, 7.5):
         fd = (sol.P_at(t + h) - sol.P_at(t - h)) / (2 * h)
         assert np.allclose(sol.Pdot_at(t), fd, rtol=1e-4, atol=1e-6 * np.abs(fd).max())
+
+
+def test_a_stiff_stable_game_has_no_conjugate_point():
+    """||H|| T = 2e5: the steps must follow ||H|| h <= resolution (200 steps of T / 200 overflow expm(H h)
+    and Davison-Maki then fails on infinities)."""
+    from rrtqx_verify.truth.riccati import conjugate_point
+
+    p = GameProblem(A=np.array([[-2e4]]), B=np.array([[1.0]]), F=np.array([[0.1]]), M=np.array([[1.0]]),
+                    R=np.array([[1.0]]), gamma=5.0, P_T=np.array([[0.5]]), T=10.0)
+    assert conjugate_point(p) is None

@@ -1,7 +1,8 @@
 """RRT^X against independent geometry and an independent shortest path (toolbox checks of the report).
 
 On a world of discs and one of convex polygons, RRT^X grows a graph and then lives through a
-sequence of obstacle changes (add, remove, grow by an augmentation, add again). After every change:
+sequence of obstacle changes (add, remove, grow by an augmentation, add again, and remove an obstacle
+whose edges another one inside it also blocks). After every change:
 
 * its own invariants I1-I9 hold (:meth:`~rrtqx.planning.rrtx.RRTX.invariant_report`);
 * every node's cost-to-goal g equals a Dijkstra distance on the exported graph whose edge costs are
@@ -40,9 +41,19 @@ def churn_world(kind: str, rng: np.random.Generator):
         v = regular_polygon(int(rng.integers(3, 7)), r, phase=float(rng.uniform(0, 6.28))) * [1.0, rng.uniform(0.5, 1)]
         return ConvexPolygon(oid, v + c)
 
+    def around(o, oid):
+        """A larger copy of ``o`` around it: every edge ``o`` blocks it blocks too."""
+        if kind == "disc":
+            return Circle(oid, tuple(o.center), 1.5 * o.radius)
+        c = o.vertices.mean(axis=0)
+        return ConvexPolygon(oid, c + 1.5 * (o.vertices - c))
+
     obs = [make(f"o{i}") for i in range(3)]
+    inner = make("n3")
     ops = [("add", make("n0")), ("replace", "o0", 0.3), ("remove", "o1"), ("add", make("n1")), ("samples", 150),
-           ("remove", "n0"), ("replace", "o2", 0.5), ("add", make("n2"))]
+           ("remove", "n0"), ("replace", "o2", 0.5), ("add", make("n2")),
+           # an obstacle added around another and removed: the inner one's edges stay blocked
+           ("add", inner), ("add", around(inner, "n4")), ("remove", "n4")]
     return obs, ops
 
 
