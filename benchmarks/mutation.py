@@ -47,8 +47,9 @@ TARGETS = {
                         "tests/planning/test_independent.py tests/planning/test_rrtx_properties.py "
                         "tests/planning/test_checker_can_fail.py"),
     "conditions": ("rrtqx_verify/truth/conditions.py", "-n 0 tests/test_conditions_independent.py"),
-    "navigation": (("rrtqx/navigation/fleet.py", "rrtqx/navigation/encounters.py", "rrtqx/navigation/augmentation.py"),
-                   "tests/test_fleet.py tests/test_encounters.py tests/test_navigation.py"),
+    "navigation": (("rrtqx/navigation/fleet.py", "rrtqx/navigation/encounters.py", "rrtqx/navigation/augmentation.py",
+                    "rrtqx/navigation/escape.py"),
+                   "tests/test_fleet.py tests/test_encounters.py tests/test_escape.py tests/test_navigation.py"),
     "tuner": ("rrtqx_verify/tune", "tests/test_tune.py"),
     "robustness": (("rrtqx_verify/certify", "rrtqx_verify/falsify"),
                    "tests/test_certify.py tests/test_tube.py tests/test_falsify.py"),
