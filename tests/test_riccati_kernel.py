@@ -160,9 +160,10 @@ def test_a_stiff_map_goes_to_the_stiff_solver_and_stays_right():
               np.ascontiguousarray(Lmap[nP + layout.n * layout.m:]), np.ascontiguousarray(M[feat.i, feat.j]),
               np.linalg.inv(R), 1.0 / g2, feat.i, feat.j)
     scale = float(np.linalg.norm(P_T) + np.linalg.norm(M) * T + 1.0)
-    status = rk.dopri_backward(np.ascontiguousarray(P_T[feat.i, feat.j]), T, ham.RTOL, ham.ATOL * scale,
-                               1e10 * scale, ham.MAX_RHS_CALLS, *consts)[0]
-    assert status == rk.STIFF
+    for budget in (ham.MAX_RHS_CALLS, ham.MAX_RHS_CALLS + 1, 1001):  # any budget, not one the calls hit exactly
+        out = rk.dopri_backward(np.ascontiguousarray(P_T[feat.i, feat.j]), T, ham.RTOL, ham.ATOL * scale,
+                                1e10 * scale, budget, *consts)
+        assert out[0] == rk.STIFF and out[-1] <= budget
     nodes = np.linspace(0.0, T, 51)
     P = ham._integrate(Lmap, layout, feat, M, R, g2, P_T, T, nodes)[0]
     ref = solve_ivp(_reference_rhs(Lmap, layout, feat, M, R, g2), (0.0, T), P_T[feat.i, feat.j], method="Radau",
