@@ -150,3 +150,11 @@ def test_navigate_replays_a_recorded_signal_exactly(tmp_path):
     b = navigate(with_disturbance(sc, str(f)), 5, record=False).summary()
     a.pop("timing"), b.pop("timing")
     assert a == b and a["sim_time"] > 0
+
+
+@pytest.mark.parametrize("kind", ["uniform", "bangbang"])
+def test_a_held_disturbance_first_asked_in_a_later_hold_is_drawn(kind):
+    """The first call need not fall in the first hold interval (a navigation starts its clock anywhere)."""
+    d = Disturbance(kind, 2, 1, amplitude=0.5, hold=0.2, rng=np.random.default_rng(4))
+    v = d(0.3)  # the second hold interval
+    assert np.all(v != 0.0) and np.all(np.abs(v) <= 0.5)

@@ -241,3 +241,20 @@ def test_the_probe_boost_raises_to_the_cost_balanced_amplitude_once_and_the_buff
     run = run_game(sc, learner="consistent", episodes=2, seed=0)
     hist = run.learner_obj.probes[0].history
     assert sum("boost" in h for h in hist) == 1
+
+
+def test_drag_acts_on_the_drag_states(tmp_path):
+    """The true plant's drag slows exactly the drag states (the velocities): from rest at a position, the
+    drag plant and the linear plant agree; with a velocity, the drag plant's speed is the smaller."""
+    from rrtqx.sim.plant import LinearPlant
+
+    sc = _scenario(tmp_path, "[plant]\ndrag = 0.5\n")
+    p = sc.problem
+    imp = Imperfections(sc, LinearPlant(p.A, p.B, p.F, 0.01), 1, np.random.default_rng(0))
+    assert imp.mask.tolist() == [i in sc.plant.drag_states for i in range(p.n)] and imp.mask.any()
+    u, d = np.zeros((1, p.m)), np.zeros((1, p.q))
+    rest = np.array([[1.0, -2.0, 0.0, 0.0]])
+    assert np.allclose(imp.step(rest, u, d), imp.plant.step(rest, u, d), atol=1e-9)
+    moving = np.array([[0.0, 0.0, 2.0, -1.0]])
+    v_drag, v_lin = imp.step(moving, u, d)[0, 2:], imp.plant.step(moving, u, d)[0, 2:]
+    assert np.linalg.norm(v_drag) < np.linalg.norm(v_lin) - 1e-4

@@ -205,3 +205,16 @@ def test_shapes_refuse_the_other_dimension():
         ConvexPolytope("p", [[0, 0], [1, 0], [0, 1], [1, 1]])
     with pytest.raises(DimensionError):
         Sphere("s", [0, 0, 0], 1).segments_hit([[0, 0]], [[1, 1]])
+
+
+def test_box_distance_is_the_distance_to_its_nearest_point():
+    """Box.distance against the projection onto the box (0 inside), random boxes and points."""
+    from rrtqx.planning.geometry import Box
+
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        lo = rng.uniform(-5, 5, 3)
+        hi = lo + rng.uniform(0.1, 4, 3)
+        pts = rng.uniform(-10, 10, (50, 3))
+        want = np.linalg.norm(pts - np.clip(pts, lo, hi), axis=1)
+        assert np.allclose(Box("b", lo, hi).distance(pts), want, atol=1e-12)
