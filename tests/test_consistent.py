@@ -329,3 +329,22 @@ def test_mutant_without_the_event_after_a_solve_stalls(monkeypatch):
     out = learn_summary(_at_rest_far_from_the_waypoint(), "consistent", 2, seed=0)
     assert out["critic"]["solved"] and out["events"] == 0
     assert out["cost"] == pytest.approx(out["baselines"]["zero_control_cost"], rel=1e-9)
+
+
+def test_a_solve_keeps_the_actors_where_they_are_and_weights_are_the_kernels_gains():
+    """After a solve the actors restart their relaxation from their current gains (c = 1, W0 = the gains
+    they had), so neither jumps; and ``weights`` is the actor the compiled kernel applies, node by node."""
+    sc = load_scenario("rover-di-game")
+    lrn = run_game(sc, learner="consistent", episodes=1, seed=0).learner_obj
+    assert lrn.solutions[0] is not None and lrn.solutions[0].ok
+    lrn.t = 0.37 * sc.problem.T  # mid-horizon: both actors part way between W0 and their targets
+    lrn.ca[:], lrn.cd[:] = 0.4, 0.3
+    _, Wa, Wd = lrn.weights()
+    lrn.solve()
+    assert lrn.solutions[0].ok and lrn.ca[0] == 1.0 and lrn.cd[0] == 1.0
+    _, Wa2, Wd2 = lrn.weights()
+    assert np.allclose(Wa2, Wa, rtol=1e-12, atol=1e-12) and np.allclose(Wd2, Wd, rtol=1e-12, atol=1e-12)
+    n, m = lrn.n, lrn.m
+    Wk = Wa2.reshape(lrn.K, n, m)
+    for k in (0, lrn.K // 3, lrn.K - 1):
+        assert np.allclose(lrn.actor_gain_at(0, float(lrn.nodes[k])), Wk[k].T, rtol=1e-12, atol=1e-12)
