@@ -178,3 +178,27 @@ def test_the_disturbance_actor_output_is_its_gain_times_the_state(learned):
     assert np.allclose(lr.d_hat[0], Gd @ lr.x_prev[0], rtol=1e-9, atol=1e-12)
     Ls = solve_riccati(sc.problem, np.linspace(0, sc.problem.T, 401), backend="auto").L_at(t)
     assert np.linalg.norm(Gd - Ls) <= 0.05 * np.linalg.norm(Ls)
+
+
+def test_the_probe_rule_grows_on_a_stall_and_stops_at_the_quadrature_floor():
+    """ProbeState.update over a sequence of predicted errors: an improving error (<= stall_ratio times the last)
+    keeps the amplitude, a stalled one doubles it; stall_limit stalls of an identifiable game stop the probe."""
+    from rrtqx.learning.excitation import ExcitationRule, ProbeState
+
+    rule = ExcitationRule()
+    pr = ProbeState(rule)
+    pr.arm(np.eye(2), np.eye(1), np.array([1.0, 0.0]))
+    a0 = pr.amplitude
+
+    def groups(err):
+        return {g: {"predicted_error": err, "identifiable": True} for g in ("P", "K", "L")}
+
+    pr.update(groups(1.0), False)
+    assert pr.amplitude == a0 and pr.stalls == 1  # no earlier error: not improving, nothing to grow from yet
+    pr.update(groups(0.5), False)  # 0.5 <= 0.8 * 1.0: improving
+    assert pr.amplitude == a0 and pr.stalls == 0
+    pr.update(groups(0.45), False)  # 0.45 > 0.8 * 0.5: a stall
+    assert pr.amplitude == pytest.approx(rule.growth * a0) and pr.stalls == 1
+    for _ in range(rule.stall_limit - 1):
+        pr.update(groups(0.44), False)
+    assert not pr.active and pr.floor_reached and "quadrature floor" in pr.reason
