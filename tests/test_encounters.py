@@ -58,3 +58,9 @@ def test_a_check_that_evaluated_nothing_fails(sc, monkeypatch):
     monkeypatch.setattr(enc, "encounter_rows", lambda *a, **k: [])
     check, _ = _encounter_check(sc, 1, 1)
     assert check.verdict == "FAIL" and "evaluated nothing" in check.evidence
+
+
+def test_every_encounter_is_named_by_its_speed():
+    """"... at v m/s" names the intruder's speed (the gate reads the speed, a reader the name)."""
+    for nm, (kind, speed) in enc.ENCOUNTERS.items():
+        assert nm.startswith(kind) and nm.endswith(f" at {speed:g} m/s"), nm

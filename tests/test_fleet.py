@@ -3,8 +3,10 @@ that never bring two vehicles or a vehicle and a building into contact."""
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -73,8 +75,12 @@ def test_a_blind_vehicle_flies_into_one_hovering_on_its_route(sc, monkeypatch):
     ends = _parked_on_the_route(sc, monkeypatch)
     monkeypatch.setattr(Fleet, "spheres", lambda self, i: {})
     monkeypatch.setattr(Fleet, "near", lambda self, i, xyz, radius: {})
+    t0 = time.perf_counter()
     r = navigate_fleet(sc, 0, 2, endpoints=ends, arrived="hover").summary()
-    assert r["fleet_collisions"] > 0 and r["min_separation"] <= 0.0
+    wall = time.perf_counter() - t0
+    assert r["fleet_collisions"] == 1 and r["min_separation"] <= 0.0  # one pass through it: one contact episode
+    assert 0.0 < r["timing"]["wall_time_s"] <= wall
+    assert all(v["bvps"] == len(v["bvps_detail"]) for v in r["vehicles"])  # every BVP closed and recorded
 
 
 def test_a_fleet_run_is_deterministic_per_seed(sc):
@@ -173,3 +179,29 @@ def test_a_vehicle_flown_alone_is_the_fleets_vehicle_in_the_same_city(sc):
     assert solo.summary()["conflicts"] == 0 and solo.min_separation == np.inf
     with pytest.raises(Exception, match="alone"):
         navigate_fleet(sc, 11, 3, alone=3)
+
+
+def test_a_sky_too_low_for_the_stacked_endpoints_is_refused(sc):
+    """Below a 20 m ceiling the 16 crossings hold 2 layers (6 and 9 m, each 3 m below the ceiling or more):
+    16 vehicles fit, 64 (8 layers, up to 27 m) do not."""
+    b = [list(r) for r in sc.world.bounds]
+    b[2][1] = 20.0
+    low = dataclasses.replace(sc, world=dataclasses.replace(sc.world, bounds=b))
+    assert len(fleet_endpoints(low, 16, np.random.default_rng(0))) == 16
+    with pytest.raises(ParameterError, match="--robots: 64 vehicles need 128 endpoints"):
+        fleet_endpoints(low, 64, np.random.default_rng(0))
+    b[2][1] = 12.0  # the top layer (9 m) exactly the separation below the ceiling: it still fits
+    edge = dataclasses.replace(sc, world=dataclasses.replace(sc.world, bounds=b))
+    assert max(p[2] for pair in fleet_endpoints(edge, 16, np.random.default_rng(0)) for p in pair) == 9.0
+
+
+def test_delays_against_flying_alone(sc):
+    """fleet_delays: each vehicle's time to goal in the fleet minus its time alone (same city, endpoints and
+    seeds); a number where both reached."""
+    from rrtqx.navigation.fleet import fleet_delays
+
+    r = navigate_fleet(sc, 11, 2)
+    delays = fleet_delays(sc, 11, 2, r)
+    assert r.summary()["all_reached"] and len(delays) == 2 and all(isinstance(dl, float) for dl in delays)
+    solo = navigate_fleet(sc, 11, 2, alone=1).vehicles[0]
+    assert delays[1] == pytest.approx(r.vehicles[1].time_to_goal - solo.time_to_goal)

@@ -136,3 +136,12 @@ def test_small_navigation_with_vanishing_trees(tmp_path):
     sc, _ = small_scenario(tmp_path, dynamic="vanish")
     r = navigate(sc, seed=2, vary_endpoints=True)
     assert r.reached_goal and r.collisions == 0 and r.world_changes > 0
+
+
+@pytest.mark.parametrize("dim, n", [(2, 4), (3, 6)])
+def test_kinodynamic_distance_of_a_batch_is_each_states(dim, n):
+    """The vectorised (7) over (N, n) states equals the one-state path row by row, in the plane and in space."""
+    rng = np.random.default_rng(dim)
+    a, b = rng.normal(size=(40, n)), rng.normal(size=(40, n))
+    batch = kinodynamic_distance(a, b, dim)
+    assert np.allclose(batch, [kinodynamic_distance(a[i], b[i], dim) for i in range(40)], rtol=1e-12, atol=1e-12)
