@@ -271,3 +271,48 @@ def test_bad_time_basis_is_a_scenario_error(tmp_path, capsys):
     f.write_text(text)
     assert main(["gains", str(f)]) == 2
     assert "learning.time_basis" in capsys.readouterr().err
+
+
+def test_candidates_are_numbered_once_and_the_table_marks_the_chosen(small_rover):
+    from rrtqx_verify.tune.output import pareto_table
+
+    out = small_rover
+    assert [c["index"] for c in out["candidates"]] == list(range(out["drawn"]))
+    table = pareto_table(out)
+    assert table.count("(chosen)") == 1
+    assert f"| {'defaults' if out['chosen']['index'] == -1 else out['chosen']['index']} (chosen) |" in table
+
+
+def test_the_tuned_scenario_is_renamed_and_its_header_wraps():
+    text = tuned_scenario_text("rover-di-game", scenario_constants_of("rover-di-game"), "consistent")
+    data = tomllib.loads(text)
+    assert data["name"] == "rover-di-game-tuned"
+    header = [ln for ln in text.splitlines() if ln.startswith("#")]
+    assert len(header) >= 3 and all(len(ln) <= 100 for ln in header)  # 98 characters and the last word
+
+
+def scenario_constants_of(spec):
+    from rrtqx_verify.tune.space import scenario_constants
+
+    return scenario_constants(load_scenario(spec), "consistent")
+
+
+def test_no_candidate_inside_the_conditions_counts_each_failed_condition():
+    from rrtqx_verify.tune.search import _nothing_line
+
+    cands = [{"conditions_hold": False, "conditions_failed": f} for f in (["eq42.L1"], ["eq42.L1", "fact1.L"])]
+    line = _nothing_line("consistent", None, 1, cands)
+    assert "eq42.L1 in 2, fact1.L in 1" in line and "every one of the 2 candidates" in line
+
+
+def test_the_verdict_ratio_is_none_without_a_finite_objective():
+    from rrtqx_verify.tune.search import _PENALTY, _verdict
+
+    def held(share, events):
+        return {"convergence_share": share, "converged": 1, "seeds": 1, "failures": [], "events_per_horizon": events,
+                "cost_ratio": None, "time_to_converge": None}
+
+    v = _verdict(held(1.0, 2.0), held(1.0, 4.0), "events", 1.0)
+    assert v["holds"] and v["objective_ratio_to_defaults"] == pytest.approx(0.5)
+    pen = _verdict(held(0.0, _PENALTY), held(1.0, 4.0), "events", 1.0)
+    assert pen["objective_ratio_to_defaults"] is None and pen["objective_chosen"] is None and not pen["holds"]
