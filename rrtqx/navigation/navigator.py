@@ -62,12 +62,15 @@ Waypoints and BVPs.
     ``v_bot`` (a replan after a perceived or augmented obstacle), a new BVP starts from the
     current state to the new waypoint. Until RRT^X has a path the rover waits at rest.
 No path, standing in an augmentation.
-    RRT^X has no path when no free edge leads from the rover to its tree: the rover stands in an
-    augmented tree (8) without touching the tree itself, e.g. two vehicles closer than the radius
-    plus D_rob^kin by which each inflates the other's sphere. Holding the waypoint would then be a
-    deadlock (neither moves again), and flying on to it may cross the tree. The rover instead
-    flies a BVP straight out of every augmented tree it stands in, to the nearest point outside
-    them all (:mod:`rrtqx.navigation.escape`; counted in ``escapes``), and plans again from there.
+    The rover may stand in an augmented tree (8) without touching the tree itself: the augmentation
+    is there to absorb its deviation, and it flies on along its edge. Two cases are different. When
+    RRT^X has no path at all from it (v_bot lost its path, e.g. two vehicles closer than the radius
+    plus D_rob^kin by which each inflates the other's sphere), holding the waypoint is a deadlock
+    (neither moves again); and when the edge it flies crosses another vehicle's sphere (no free edge
+    leads from it, :attr:`~rrtqx.planning.rrtx.RRTX.robot_edge_free`), flying on meets that vehicle.
+    In both the rover flies a BVP straight out of every augmented obstacle it stands in, to the
+    nearest point outside them all (:mod:`rrtqx.navigation.escape`; counted in ``escapes``), and
+    plans again from there.
 Horizon elapsed.
     Under d = 0.3 sin t the error state has a floor of ~0.35 (measured: a 1-unit BVP never gets
     below 0.34 D_0, a 2-unit one reaches 0.17 D_0), so a short edge may never meet
@@ -197,6 +200,8 @@ class Navigator:
     def sync_target(self, force: bool = False, reason: str = "replan") -> None:
         """After a planner change: count a replan, and switch the BVP when v_bot moved (``reason`` ends the old one)."""
         path = self.planner.path()
+        if path is not None and not self.planner.robot_edge_free and self._in_a_mover():
+            path = None  # the first edge crosses another vehicle's sphere: no path to fly
         if path is None:
             self.stats["nopath"] += 1
             self.last_path = None
@@ -211,6 +216,12 @@ class Navigator:
         self.last_path = path
         if len(path) >= 2 and (force or not _close(path[1], self.x_r[:self.pd], atol=1e-12)):
             self.switch_bvp(path[1], reason)
+
+    def _in_a_mover(self) -> bool:
+        """The rover stands in the augmentation of a moving obstacle (another vehicle's sphere)."""
+        p = self.robot_xy()[None]
+        movers = self.world.schedules
+        return any(o.id in movers and bool(o.contains(p)[0]) for o in self.planner.obstacles)
 
     def escape(self) -> None:
         """No path: when the rover stands in an augmented tree, a BVP straight out of every one it stands in

@@ -22,10 +22,10 @@ class ExportAndAudit:
     def path(self) -> np.ndarray | None:
         """The current path from the robot to the goal, shape (k, d), or None.
 
-        Follows parents from v_bot; the first point is the robot's position. None also when the robot's
-        edge to v_bot is blocked and no free one replaces it (the robot stands in an obstacle).
+        Follows parents from v_bot; the first point is the robot's position. Its first edge may be blocked
+        when no free one leads from the robot (it stands in an obstacle): :attr:`robot_edge_free` says.
         """
-        if self._bot is None or not self._bot_edge_valid:
+        if self._bot is None:
             return None
         b = self._bot
         if self._lmc[b] == INF:
@@ -43,6 +43,12 @@ class ExportAndAudit:
         if v != GOAL:
             return None
         return np.array(pts)
+
+    @property
+    def robot_edge_free(self) -> bool:
+        """Whether the robot's edge to v_bot was free at the last update (False: no free edge leads from the
+        robot, which stands in an obstacle, and :meth:`path` starts with the blocked edge)."""
+        return bool(self._bot_edge_valid)
 
     def path_cost(self) -> float | None:
         """Length of :meth:`path` (None when there is no path)."""

@@ -27,7 +27,7 @@ class Robot:
         When the robot leaves the node ``v_bot`` it was at, it heads to ``p+(v_bot)``, which
         becomes ``v_bot``.  If the robot's current edge (position -> v_bot) is blocked or
         v_bot has no path, the robot is re-targeted (see the module docstring); when no free edge
-        leads from the robot to the tree, :meth:`path` is None.
+        leads from the robot to the tree, :attr:`robot_edge_free` is False.
 
         Parameters
         ----------
@@ -62,7 +62,7 @@ class Robot:
         """Point v_bot at the free-reachable node within delta minimising |x_bot - u| + lmc(u).
 
         Without one (the robot stands in an obstacle, or every edge from it is blocked) v_bot stays, and the
-        robot's edge is marked invalid: :meth:`path` is None until an update frees it."""
+        robot's edge is marked blocked (:attr:`robot_edge_free`) until an update frees it."""
         tol = 1e-9 * (1.0 + float(np.abs(self.bounds).max()))
         for _ in range(4):
             self.reduce_inconsistency()

@@ -217,17 +217,19 @@ def test_batch_repair_with_robot_and_pending_queue(sc, walk_seed, eps):
         check_all(P, "after full drain")
 
 
-def test_a_robot_standing_in_an_obstacle_has_no_path():
-    """A disc dropped over the robot: no free edge leads from it, so there is no path (not the old one,
-    whose first edge crosses the disc); the disc removed, the path is back."""
+def test_a_robot_standing_in_an_obstacle_has_no_free_edge():
+    """A disc dropped over the robot: no free edge leads from it (the path's first edge crosses the disc,
+    and robot_edge_free says so); the disc removed, the edge is free again."""
     P = RRTX(BOUNDS, GOAL, START, delta=1.0, epsilon=0.0, rng=np.random.default_rng(4))
     P.grow(1500)
     path = P.path()
     mid = path[0] + 0.5 * (path[1] - path[0])
     P.update_robot(mid)
-    P.add_obstacle(Circle("over", mid, 1.5))
+    assert P.robot_edge_free and shapely_path_free(P.path(), list(P.obstacles))
+    P.add_obstacle(Circle("over", mid, 0.2))  # around the robot only: v_bot keeps its path
     P.update_robot(mid)
-    assert P.path() is None
+    assert not P.robot_edge_free and P.path() is not None
+    assert not shapely_path_free(P.path()[:2], list(P.obstacles))
     P.remove_obstacle("over")
     P.update_robot(mid)
-    assert P.path() is not None and shapely_path_free(P.path(), list(P.obstacles))
+    assert P.robot_edge_free and shapely_path_free(P.path(), list(P.obstacles))
