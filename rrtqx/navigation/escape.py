@@ -93,7 +93,8 @@ def escape_waypoint(p, obstacles: list, bounds, margin: float, window: float = 0
     inside = [o for o in obstacles if bool(o.contains(p[None])[0])]
     if not inside:
         return None
-    others = [o for o in obstacles if not any(o is i for i in inside)]
+    standing = {id(o) for o in inside}
+    others = [o for o in obstacles if id(o) not in standing]
     best, best_s = None, math.inf
     for u in _directions(len(p), _away(p, inside)):
         s = 0.0

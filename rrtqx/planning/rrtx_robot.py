@@ -72,12 +72,10 @@ class Robot:
                 ids = np.append(ids, b)
                 d = np.append(d, math.dist(self._robot, self._X[b]))
             cost = d + self._lmc[ids]
-            ok = np.isfinite(cost)
-            if ok.any():
-                O, X = self._O(), self._X
-                for i, u in enumerate(ids):
-                    if cost[i] < INF and K.segment_hits(O, self._robot, X[u]):
-                        cost[i] = INF
+            O, X = self._O(), self._X
+            for i, u in enumerate(ids):
+                if cost[i] < INF and K.segment_hits(O, self._robot, X[u]):
+                    cost[i] = INF
             k = int(np.argmin(cost))
             if cost[k] == INF:
                 self._bot_edge_valid = self._at_node or not K.segment_hits(self._O(), self._robot, self._X[b])
