@@ -258,3 +258,89 @@ def test_drag_acts_on_the_drag_states(tmp_path):
     moving = np.array([[0.0, 0.0, 2.0, -1.0]])
     v_drag, v_lin = imp.step(moving, u, d)[0, 2:], imp.plant.step(moving, u, d)[0, 2:]
     assert np.linalg.norm(v_drag) < np.linalg.norm(v_lin) - 1e-4
+
+
+def _ratio_of(xs: np.ndarray, starts: dict | None = None) -> float:
+    """The learner's second-difference ratio after observing the states ``xs`` (N, n) through the compiled
+    kernel; ``starts[k]`` replaces the step's start before sample k (a new horizon)."""
+    from rrtqx.learning._consistent_kernel import difference_ratio
+    from rrtqx.learning.consistent import ConsistentLearner
+    from rrtqx.sim.game import learner_config
+
+    lrn = ConsistentLearner(learner_config(load_scenario("rover-di-game")), rng=np.random.default_rng(0))
+    lrn.reset(xs[:1].copy(), 0.0, probe=False)
+    u, d = np.zeros((1, lrn.m)), np.zeros((1, lrn.q))
+    for k in range(1, len(xs)):
+        if starts and k in starts:
+            lrn.x_prev = starts[k][None, :].copy()
+        lrn.observe(xs[k][None, :], u, d)
+    return difference_ratio(lrn.sd[0])
+
+
+def test_second_difference_ratio_tells_noise_from_smooth_and_kinked_signals():
+    """Smooth: 16 cos^4(omega h / 2); kinks (inputs that jump): 6; white noise: 1 (both lags 6 sigma^2)."""
+    h, N = 1e-3, 3000
+    t = h * np.arange(N)
+    w = np.array([2.0, 3.0, 5.0, 7.0])
+    smooth = np.sin(np.outer(t, w) + 0.3)
+    assert _ratio_of(smooth) == pytest.approx(16.0 * np.cos(w[-1] * h / 2) ** 4, rel=1e-3)
+    slopes = np.repeat(np.random.default_rng(0).normal(size=(N // 50, 4)), 50, axis=0)
+    kinks = h * np.cumsum(slopes, axis=0)  # straight lines whose slope jumps every 50 samples
+    assert _ratio_of(kinks) == pytest.approx(6.0, rel=0.05)
+    noise = np.random.default_rng(1).normal(size=(N, 4))
+    assert _ratio_of(noise) == pytest.approx(1.0, abs=0.1)
+    assert _ratio_of(1e-2 * smooth + 1e-4 * noise) < 3.0  # noise far above the signal's curvature counts
+
+
+def test_second_differences_restart_at_a_new_horizon():
+    """A jump of the state between two horizons is no difference of the signal (a step alone gives about 2)."""
+    h = 1e-3
+    t = h * np.arange(2000)
+    a = np.sin(np.outer(t, [2.0, 3.0, 5.0, 7.0]))
+    b = a + 1.0
+    xs = np.vstack([a[:1000], b[1000:]])
+    assert _ratio_of(xs, starts={1000: b[999]}) == pytest.approx(16.0, rel=1e-3)
+    assert _ratio_of(xs) < 3.0  # mutant: the same jump read as part of the signal
+
+
+def _coarse_game(seed: int, level: float = 0.0):
+    import dataclasses
+
+    from rrtqx.scenario import SensingSpec
+    from rrtqx_verify.checks.randomgames import random_game, state_rms
+
+    sc, _ = random_game(seed)
+    sc = dataclasses.replace(sc, game=dataclasses.replace(sc.game, dt=0.01))
+    if level:
+        sc = dataclasses.replace(sc, sensing=SensingSpec(noise_std=level * state_rms(sc, seed)))
+    return sc
+
+
+def _boosts(sc, seed: int) -> list:
+    run = run_game(sc, learner="consistent", episodes=3, seed=seed)
+    return [h for h in run.learner_obj.probes[0].history if "boost" in h], run
+
+
+def test_exact_data_at_a_coarse_step_are_not_taken_for_noise(monkeypatch):
+    """random-14 at dt = 0.01: the quadrature's misfit leaves a residual of 0.011 (above NOISE_RESIDUAL),
+    but its measured state is smooth (ratio 8.2), so the probe is not boosted; the residual alone
+    (SMOOTH_RATIO = inf, the mutant) boosts it."""
+    from rrtqx.learning import hamiltonian
+
+    sc = _coarse_game(14)
+    boosts, run = _boosts(sc, 14)
+    assert boosts == [] and run.learner_obj.solutions[0].ok
+    monkeypatch.setattr(hamiltonian, "SMOOTH_RATIO", math.inf)
+    boosts, _ = _boosts(sc, 14)
+    assert len(boosts) == 1 and boosts[0]["residual"] > hamiltonian.NOISE_RESIDUAL
+    assert boosts[0]["difference_ratio"] > 3.0
+
+
+def test_noise_at_a_coarse_step_is_still_recognised():
+    """random-1 at dt = 0.01 with noise of 0.1 % of the state's RMS: the failed solve's data have ratio
+    below 1, and the probe is boosted."""
+    from rrtqx.learning.hamiltonian import NOISE_RESIDUAL, SMOOTH_RATIO
+
+    boosts, _ = _boosts(_coarse_game(1, 0.001), 1)
+    assert len(boosts) == 1 and boosts[0]["residual"] > NOISE_RESIDUAL
+    assert boosts[0]["difference_ratio"] < SMOOTH_RATIO

@@ -16,7 +16,8 @@ from rrtqx._jit import cached_njit
 from rrtqx.learning import _trigger_kernel
 from rrtqx.learning._trigger_kernel import count_event, trigger_fires
 
-__all__ = ["consistent_observe", "actor_gain", "probe_into", "flush_windows", "BLOCK_WINDOWS", "JACKKNIFE_BLOCKS"]
+__all__ = ["consistent_observe", "actor_gain", "probe_into", "flush_windows", "difference_ratio", "BLOCK_WINDOWS",
+           "JACKKNIFE_BLOCKS"]
 
 #: Consecutive windows that go to one block of the jackknife (so a block's windows share their noise's
 #: correlations within it), and the number of blocks the windows go to in turn.
@@ -83,6 +84,53 @@ def _flush(bi, xb, fi, fj, fscale, wtheta, wxx, wxa, wcount, Gi, Hi, Y, rows, wl
 
 
 @njit(cache=True)
+def _second_differences(bi, x_prev, x, xh, nh, sd):
+    """Add game ``bi``'s second differences of the measured state at lags 1 and 2 to ``sd[bi]``.
+
+    ``xh[bi, j]`` holds the samples ``x_{k-1-j}`` (``nh[bi]`` of them); the two differences are centred on
+    the same sample ``x_{k-2}``: ``x_{k-1} - 2 x_{k-2} + x_{k-3}`` and ``x_k - 2 x_{k-2} + x_{k-4}``. A step
+    whose start ``x_prev`` is not the last sample (a new episode, a new BVP) restarts the history, so no
+    difference straddles a jump of the state. For a smooth signal the lag-2 difference is 4 times the
+    lag-1 one (energy ratio 16), at a kink (an input that jumps) the ratio of energies is 6, and for white
+    measurement noise it is 1 (both have variance 6 sigma^2).
+    """
+    n = x.shape[1]
+    if nh[bi] > 0:
+        for i in range(n):
+            if xh[bi, 0, i] != x_prev[bi, i]:
+                nh[bi] = 0
+                break
+    if nh[bi] == 0:
+        for i in range(n):
+            xh[bi, 0, i] = x_prev[bi, i]
+        nh[bi] = 1
+    if nh[bi] >= 4:
+        s1 = 0.0
+        s2 = 0.0
+        for i in range(n):
+            c = 2.0 * xh[bi, 1, i]
+            a = xh[bi, 0, i] - c + xh[bi, 2, i]
+            b = x[bi, i] - c + xh[bi, 3, i]
+            s1 += a * a
+            s2 += b * b
+        sd[bi, 0] += s1
+        sd[bi, 1] += s2
+    for j in range(xh.shape[1] - 1, 0, -1):
+        for i in range(n):
+            xh[bi, j, i] = xh[bi, j - 1, i]
+    for i in range(n):
+        xh[bi, 0, i] = x[bi, i]
+    if nh[bi] < xh.shape[1]:
+        nh[bi] += 1
+
+
+def difference_ratio(sd_row) -> float | None:
+    """The lag-2 to lag-1 energy ratio of the measured state's second differences (None without any)."""
+    s1, s2 = float(sd_row[0]), float(sd_row[1])
+    return s2 / s1 if s1 > 0.0 else None
+
+
+@njit(cache=True)
 def flush_windows(x, fi, fj, fscale, wtheta, wxx, wxa, wcount, Gi, Hi, Y, rows, wlen, zprev, zn, Zi, Hz, Gb, Hb, Yb):
     """Close every game's open window at the states ``x`` (B, n) (end of a horizon or a BVP)."""
     for bi in range(x.shape[0]):
@@ -144,7 +192,9 @@ def consistent_observe(t, h, close, x, u, d, x_prev,
                        # running cost and outputs
                        C, gap_out, thr_out, ev_out, active, target_moved,
                        # the window's length, the instruments (regressors of the last two windows), the IV sums
-                       wlen, zprev, zn, Zi, Hz, Gb, Hb, Yb):
+                       wlen, zprev, zn, Zi, Hz, Gb, Hb, Yb,
+                       # the last four measured states and the second differences' energies (the noise test)
+                       xh, nh, sd):
     """One sample of every game in the batch: record, trigger, control actor jump, disturbance actor flow.
 
     ``x`` is the state reached at time ``t`` after holding ``u`` and ``d`` over the step of length
@@ -177,6 +227,7 @@ def consistent_observe(t, h, close, x, u, d, x_prev,
         for i in range(q):
             r -= gamma2 * d[bi, i] * d[bi, i]
         C[bi] += 0.5 * r * h
+        _second_differences(bi, x_prev, x, xh, nh, sd)
         # replay buffer: the open window's regressor [1/2 int phi(x); int x u; int x d]
         if wcount[bi] == 0:
             for i in range(n):

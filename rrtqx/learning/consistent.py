@@ -62,6 +62,7 @@ from rrtqx.learning._consistent_kernel import (
     JACKKNIFE_BLOCKS,
     actor_gain,
     consistent_observe,
+    difference_ratio,
     flush_windows,
     probe_into,
 )
@@ -140,6 +141,8 @@ class ConsistentLearner:
         J = JACKKNIFE_BLOCKS
         self.Gb = np.zeros((B, J, p + 1, p + 1)); self.Hb = np.zeros((B, J, p + 1, nP)); self.Yb = np.zeros((B, J, nP, nP))
         self.rows = np.zeros(B, dtype=np.int64)
+        # the noise test's state: the last four measured states and the second differences' energies (lags 1, 2)
+        self.xh = np.zeros((B, 4, n)); self.nh = np.zeros(B, dtype=np.int64); self.sd = np.zeros((B, 2))
         self.wtheta = np.zeros((B, p)); self.wxx = np.zeros(B); self.wxa = np.zeros((B, n))
         self.wcount = np.zeros(B, dtype=np.int64)
         self.probes = [ProbeState(self.rule) for _ in range(B)]
@@ -326,7 +329,8 @@ class ConsistentLearner:
                  self.xhat, self.u_hold, self.d_hat, self.last_event_t, self.events, self.min_iet, self.sum_iet,
                  self.thr_nonpos, self.wtheta, self.wxx, self.wxa, self.wcount, self.Gi, self.Hi, self.Y, self.rows,
                  self.C, self.gap, self.threshold, self.event_mask, self.active, self.target_moved,
-                 self.wlen, self.zprev, self.zn, self.Zi, self.Hz, self.Gb, self.Hb, self.Yb)
+                 self.wlen, self.zprev, self.zn, self.Zi, self.Hz, self.Gb, self.Hb, self.Yb,
+                 self.xh, self.nh, self.sd)
         return consts, state
 
     def observe(self, x: np.ndarray, u: np.ndarray, d: np.ndarray, h: float | None = None,
@@ -401,7 +405,8 @@ class ConsistentLearner:
             sol = solve_critic(self.Gi[bi], self.Hi[bi], self.Y[bi], int(self.rows[bi]), self.layout,
                                self.M, self.R, c.gamma, self.P_T, c.T, self.nodes,
                                iv=(self.Zi[bi], self.Hz[bi]) if self.estimator == "iv" else None,
-                               blocks=(self.Gb[bi], self.Hb[bi], self.Yb[bi]), dt=c.dt)
+                               blocks=(self.Gb[bi], self.Hb[bi], self.Yb[bi]), dt=c.dt,
+                               difference_ratio=difference_ratio(self.sd[bi]))
             self.solves[bi] += 1
             prev = self.solutions[bi]
             noisy = noisy and (sol.ok or sol.noise_limited)
@@ -421,6 +426,7 @@ class ConsistentLearner:
                 pr = self.probes[bi]
                 pr.update(sol.groups, d_informative, adapt=adapt, noise_limited=sol.noise_limited)
                 if sol.noise_limited and pr.boost():
+                    pr.history[-1].update(residual=sol.residual, difference_ratio=sol.difference_ratio)
                     self._forget(bi)
                     noisy = False
                 self.amp[bi] = pr.amplitude if (pr.active and self.probe_on) else 0.0
@@ -428,7 +434,7 @@ class ConsistentLearner:
 
     def _forget(self, bi: int) -> None:
         """Empty game ``bi``'s replay buffer (its sums); the open window goes on."""
-        for a_ in (self.Gi, self.Hi, self.Y, self.Zi, self.Hz, self.zprev, self.Gb, self.Hb, self.Yb):
+        for a_ in (self.Gi, self.Hi, self.Y, self.Zi, self.Hz, self.zprev, self.Gb, self.Hb, self.Yb, self.sd):
             a_[bi] = 0.0
         self.rows[bi] = 0
         self.zn[bi] = 0

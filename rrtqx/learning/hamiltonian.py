@@ -112,6 +112,13 @@ RESIDUAL_FLOOR = 1e-8
 #: left 6.9e-3 to 5.1e-2, and rover-di-game at noise std 0.002 0.34 (one exact game of 20, random-9, passed it
 #: at an early solve; its probe was raised and it learned as before, 7.4e-5).
 NOISE_RESIDUAL = 3e-3
+#: The measured state's second-difference energy ratio (lag 2 to lag 1) below which its residual counts as
+#: noise's (the other condition of ``CriticSolution.noise_limited``). A smooth signal gives 16, a kink (an
+#: input that jumps) 6, white measurement noise 1; with smooth data and white noise mixed, the ratio is
+#: ``16 - 15 nu`` for the noise's share nu of the lag-1 energy, so 3 means nu > 0.87. The quadrature's
+#: misfit grows as dt^2 with the signal's smoothness, so at dt = 0.01 the residual alone took exact data for
+#: noisy (the rule is data-only: no model enters it).
+SMOOTH_RATIO = 3.0
 
 
 @dataclass(frozen=True)
@@ -167,7 +174,10 @@ class CriticSolution:
         Where the learned Riccati ODE escaped, if it did.
     noise_limited : bool
         The solve failed on measurement noise alone: full rank, the jackknife's error bound too large,
-        and a relative residual above ``NOISE_RESIDUAL`` (more data, or a larger probe, is what helps).
+        and a relative residual above ``NOISE_RESIDUAL`` (more data, or a larger probe, is what helps),
+        with a ``difference_ratio`` below ``SMOOTH_RATIO`` when one was given.
+    difference_ratio : float or None
+        The measured state's second-difference energy ratio (lag 2 to lag 1) the solve was given.
     """
 
     ok: bool
@@ -186,13 +196,15 @@ class CriticSolution:
     dropped: tuple = ()
     quadrature_bias: float = 0.0
     noise_limited: bool = False
+    difference_ratio: float | None = None
 
     def summary(self) -> dict:
         """JSON-ready diagnostics (no arrays)."""
         return {"solved": self.ok, "reason": self.reason or None, "rows": int(self.rows),
                 "residual": self.residual, "groups": self.groups, "escape_time": self.escape_time,
                 "gain_error_bound": self.gain_error_bound, "quadrature_bias": self.quadrature_bias,
-                "dropped": list(self.dropped), "noise_limited": self.noise_limited}
+                "dropped": list(self.dropped), "noise_limited": self.noise_limited,
+                "difference_ratio": self.difference_ratio}
 
 
 def _schur_spectrum(Gs: np.ndarray, idx: np.ndarray, others: np.ndarray) -> np.ndarray:
@@ -455,7 +467,7 @@ def _counted_rhs(consts):
 
 def solve_critic(G: np.ndarray, Hs: np.ndarray, Y: np.ndarray, rows: int, layout: RegressionLayout,
                  M, R, gamma: float, P_T, T: float, nodes: np.ndarray, iv=None, blocks=None,
-                 dt: float | None = None) -> CriticSolution:
+                 dt: float | None = None, difference_ratio: float | None = None) -> CriticSolution:
     """Learn the Hamiltonian map from the normal equations and integrate the learned game (11).
 
     Parameters
@@ -485,6 +497,10 @@ def solve_critic(G: np.ndarray, Hs: np.ndarray, Y: np.ndarray, rows: int, layout
         quadrature's bias bound :func:`quadrature_bias` (which no residual shows), with exact data as with
         noisy (without it, 3 of 50 random games' exact-data bounds fell short of the true error, by
         factors 1.2, 1.1 and 6: ``benchmarks/learner_noise.py``).
+    difference_ratio : float, optional
+        The measured state's second-difference energy ratio, lag 2 to lag 1
+        (:func:`rrtqx.learning._consistent_kernel.difference_ratio`): a failed solve counts as
+        ``noise_limited`` only when it is below ``SMOOTH_RATIO`` (None: the residual alone decides).
 
     Returns
     -------
@@ -493,10 +509,10 @@ def solve_critic(G: np.ndarray, Hs: np.ndarray, Y: np.ndarray, rows: int, layout
     p = layout.p
     if G.shape[0] == p + 1 and blocks is not None:
         first = _solve(G[:p, :p], Hs[:p], Y, rows, layout, M, R, gamma, P_T, T, nodes,
-                       None if iv is None else (iv[0][:p, :p], iv[1][:p]), None, dt)
+                       None if iv is None else (iv[0][:p, :p], iv[1][:p]), None, dt, difference_ratio)
         if first.ok or not _noise_limited(first):
             return first
-    return _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt)
+    return _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt, difference_ratio)
 
 
 def _noise_limited(sol: CriticSolution) -> bool:
@@ -509,10 +525,16 @@ def _noise_limited(sol: CriticSolution) -> bool:
     return full and any(g[k]["reason"].startswith("predicted relative error") for k in ("P", "K"))
 
 
-def _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt) -> CriticSolution:
+def _noisy_residual(rel: float | None, ratio: float | None) -> bool:
+    """A residual that measurement noise explains: above ``NOISE_RESIDUAL``, and (when measured) a
+    second-difference ratio below ``SMOOTH_RATIO`` (the quadrature's misfit of smooth data leaves it near 16)."""
+    return rel is not None and rel > NOISE_RESIDUAL and (ratio is None or ratio < SMOOTH_RATIO)
+
+
+def _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt, ratio=None) -> CriticSolution:
     """:func:`solve_critic` on the sums as given (see there)."""
     G, Hs, Y = (np.asarray(a_, float) for a_ in (G, Hs, Y))
-    out = CriticSolution(ok=False, rows=int(rows), nodes=nodes)
+    out = CriticSolution(ok=False, rows=int(rows), nodes=nodes, difference_ratio=ratio)
     if rows == 0:
         out.reason = "the replay buffer is empty"
         return out
@@ -556,7 +578,7 @@ def _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt) -
         what = {"P": "the state has not explored every quadratic direction (P)",
                 "K": "the applied input has not varied independently of the state (K)"}
         out.reason = "; ".join(f"{what[g]}: {groups[g]['reason']}" for g in missing)
-        out.noise_limited = noisy and rel is not None and rel > NOISE_RESIDUAL and all(
+        out.noise_limited = noisy and _noisy_residual(rel, ratio) and all(
             groups[g]["rank"] == groups[g]["columns"] for g in missing)
         return out
     Lmap, _ = fit(G, Hs, Y, cols)
@@ -582,7 +604,7 @@ def _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt) -
     # exact data: the groups' identifiability decided above; the quadrature's bias bound is reported, not gated
     # (it is a worst case: random-4 at dt = 0.01 learned to 4.6e-6 with a bias bound of 3.99)
     if noisy and bound > IDENTIFIABLE_ERROR:
-        out.noise_limited = rel is not None and rel > NOISE_RESIDUAL
+        out.noise_limited = _noisy_residual(rel, ratio)
         out.reason = (f"the learned control gain's predicted relative error {bound:.2g} > {IDENTIFIABLE_ERROR:g} "
                       f"(jackknife over blocks of windows, with the quadrature's bias): the data are too noisy or "
                       f"too few for this gain")

@@ -251,7 +251,7 @@ def _consistent_chunk(Ad, Bd, Fd, AdL, BdL, FdL, dt, x, D, ts, hs, close_last, b
                            c[14], c[15],
                            s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12], s[13],
                            s[14], s[15], s[16], s[17], s[18], s[19], s[20], s[21], s[22], s[23], s[24], s[25], s[26],
-                           s[27], s[28], s[29], s[30], s[31], s[32], s[33], s[34], s[35])
+                           s[27], s[28], s[29], s[30], s[31], s[32], s[33], s[34], s[35], s[36], s[37], s[38])
         if keep:
             _keep(kk, xn, u, s[23], s[24], s[25], X_hist, U_hist, gap_hist, thr_hist, ev_hist)
         xm_prev[:, :] = xm
