@@ -22,7 +22,7 @@ from rrtqx._jit import cached_njit
 from rrtqx.planning import _kernel_grid, _kernel_queue, _kernel_segments, _rrtx_kernel
 from rrtqx.planning._kernel_queue import q_push_key, q_remove
 from rrtqx.planning._kernel_segments import segment_hits
-from rrtqx.planning._rrtx_kernel import ch_add, cull_neighbors, detach_orphans, update_and_queue
+from rrtqx.planning._rrtx_kernel import _dist, ch_add, cull_neighbors, detach_orphans, update_and_queue
 
 INF = math.inf
 GOAL = 0
@@ -31,16 +31,6 @@ _DEPS = (_rrtx_kernel, _kernel_queue, _kernel_grid, _kernel_segments)
 _NJ = cached_njit(deps=_DEPS)
 #: the search's helpers, inlined into it (a call that passes the store's tuples costs more than their work)
 _INLINE = cached_njit(deps=_DEPS, inline="always")
-
-
-@_INLINE
-def _dist(X, a, b):
-    """The length of the edge {a, b}."""
-    s = 0.0
-    for k in range(X.shape[1]):
-        t = X[a, k] - X[b, k]
-        s += t * t
-    return math.sqrt(s)
 
 
 @_NJ
