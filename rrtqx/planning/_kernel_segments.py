@@ -99,30 +99,28 @@ def segment_hits(O, p, q):
 
 
 @_NJ
+def _balls_within(centres, radii, x, reach, out):
+    """The slots k whose ball (``centres[k]``, ``radii[k]``) comes within ``reach`` of x, into ``out``; their count
+    (a free slot's NaN radius fails the test)."""
+    count = 0
+    for k in range(radii.shape[0]):
+        ww = 0.0
+        for c in range(x.shape[0]):
+            w = centres[k, c] - x[c]
+            ww += w * w
+        if math.sqrt(ww) - radii[k] <= reach:
+            out[count] = k
+            count += 1
+    return count
+
+
+@_NJ
 def obstacles_within(O, x, reach, balls, polys):
     """The obstacles a segment from x of length <= reach can meet (their bounding balls come within reach of
     x): their slots in ``balls`` and ``polys``; returns the two counts.  :func:`segment_hits_among` over
     them equals :func:`segment_hits` for such segments, as every other obstacle fails the same test there."""
     cc, cr, pn, pbo, pbc, pbr = O
-    nb = 0
-    for k in range(cr.shape[0]):
-        ww = 0.0
-        for c in range(x.shape[0]):
-            w = cc[k, c] - x[c]
-            ww += w * w
-        if math.sqrt(ww) - cr[k] <= reach:  # a free slot's NaN radius fails this
-            balls[nb] = k
-            nb += 1
-    npl = 0
-    for k in range(pbr.shape[0]):
-        ww = 0.0
-        for c in range(x.shape[0]):
-            w = pbc[k, c] - x[c]
-            ww += w * w
-        if math.sqrt(ww) - pbr[k] <= reach:
-            polys[npl] = k
-            npl += 1
-    return nb, npl
+    return _balls_within(cc, cr, x, reach, balls), _balls_within(pbc, pbr, x, reach, polys)
 
 
 @_NJ
