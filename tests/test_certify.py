@@ -135,3 +135,41 @@ def test_the_command_certifies_the_learned_gain(capsys):
     assert set(out["policies"]) == {"learner", "saddle_point", "zero"} and out["policies"]["learner"]["certified"]
     assert main(["certify", "rover-di-game", "--samples", "0"]) == 2
     assert "--samples" in capsys.readouterr().err
+
+
+def _scalar_escape(a, b, k, f, m, r, pT, g, T):
+    """A scalar closed loop's Riccati dP/dtau = c P^2 + 2 al P + q from P(0) = pT (tau = T - t): the forward
+    escape time T - tau*, with tau* = (pi/2 - phi) / w for w = sqrt(c q - al^2) > 0 (None: no escape on [0, T])."""
+    import math
+
+    c, al, q = f * f / g**2, a - b * k, m + r * k * k
+    w = math.sqrt(c * q - al * al)
+    tau = (math.pi / 2 - math.atan((c * pT + al) / w)) / w
+    return T - tau if tau < T else None
+
+
+@pytest.mark.parametrize("solver, tol", [("closed_loop_riccati", 4.0 / 400), ("_closed_loop_riccati_dop853", 2e-4)])
+def test_the_escape_time_is_the_scalar_closed_form(solver, tol):
+    """Both integrators find a scalar game's escape where the closed form puts it, and certify a gamma
+    without escape: the compiled RK4 to its step (the escape is the step where P passes the limit), the
+    DOP853 fallback to its event's location."""
+    sc = load_scenario("rover-di-game")
+    a, b, k, f, m, r, pT, T = 0.3, 1.0, 0.5, 1.0, 1.0, 1.0, 0.5, 4.0
+    p = sc.problem.with_(A=np.array([[a]]), B=np.array([[b]]), F=np.array([[f]]), M=np.array([[m]]),
+                         R=np.array([[r]]), P_T=np.array([[pT]]), T=T)
+    K = att.GainSchedule.constant(np.array([[k]]), T)
+    run = getattr(att, solver)
+    for g in (0.6, 0.8):
+        t_esc = _scalar_escape(a, b, k, f, m, r, pT, g, T)
+        assert t_esc is not None and 0.0 < t_esc < T
+        c = run(p, K, g, 401, 1e-8)
+        assert not c.certified and c.escape_time == pytest.approx(t_esc, abs=tol)
+    assert run(p, K, 3.0, 401, 1e-8).certified
+
+
+def test_the_stage_times_are_those_of_classical_runge_kutta():
+    st = att._stage_times(1.0, 0.3).reshape(-1, 4)
+    np.testing.assert_allclose(st[:, 0], [0.0, 0.3, 0.6, 0.9])
+    np.testing.assert_allclose(st[:, 1], st[:, 0] + [0.15, 0.15, 0.15, 0.05])
+    np.testing.assert_allclose(st[:, 2], st[:, 1])
+    np.testing.assert_allclose(st[:, 3], [0.3, 0.6, 0.9, 1.0])

@@ -327,3 +327,14 @@ def test_the_signals_are_what_the_navigation_decided(small):
     assert int(np.sum(s["clearance"] <= 0)) == res.collision_steps
     inside = s["goal_distance"] <= s["reach_radius"]
     assert inside[-1] and not inside[:-1].any()  # reached at the first step inside, not before
+
+
+def test_the_objective_is_the_safety_margin_while_the_goal_is_reached():
+    """Reached (reach >= 0, even by nothing): the least clearance; missed: the specification's robustness."""
+    from rrtqx_verify.falsify.search import objective
+    from rrtqx_verify.falsify.spec import Robustness
+
+    assert objective(Robustness(value=0.004, safety=0.7, reach=0.004, violation=None)) == 0.7
+    assert objective(Robustness(value=0.0, safety=1.5, reach=0.0, violation=None)) == 1.5
+    assert objective(Robustness(value=0.5, safety=0.5, reach=2.0, violation=None)) == 0.5
+    assert objective(Robustness(value=-0.2, safety=0.9, reach=-0.2, violation={"reach": -0.2})) == -0.2

@@ -97,8 +97,7 @@ class ResultsFile:
     def append(self, index: int, row: Any) -> None:
         """Write one finished trial and sync it to disk (floats as Python writes them, which read back to the
         same value; infinities as JSON's ``Infinity``, which :mod:`json` reads back)."""
-        self._fh.write(json.dumps({"trial": int(index), "row": row}, default=_plain) + "\n")
-        self._sync()
+        self._write({"trial": int(index), "row": row})
 
     def close(self) -> None:
         if self._fh is not None:
@@ -106,7 +105,8 @@ class ResultsFile:
             self._fh = None
 
     def _write(self, obj) -> None:
-        self._fh.write(json.dumps(obj) + "\n")
+        """One line, synced to disk."""
+        self._fh.write(json.dumps(obj, default=_plain) + "\n")
         self._sync()
 
     def _sync(self) -> None:

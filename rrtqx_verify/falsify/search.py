@@ -140,8 +140,8 @@ def search(evaluate: Callable[[np.ndarray], object], dim: int, settings: SearchS
     try:
         for z in first:
             run(z, "start")
-        mean = log.z[log.best()] if log.z else np.zeros(dim)
-        opt = cmaes.CMA(mean=np.clip(mean, -1.0, 1.0), sigma=settings.sigma0,
+        mean = log.z[log.best()] if log.z else np.zeros(dim)  # run() keeps every candidate in the box
+        opt = cmaes.CMA(mean=mean, sigma=settings.sigma0,
                         bounds=np.tile([-1.0, 1.0], (dim, 1)), seed=int(rng.integers(2**31 - 1)),
                         population_size=settings.population)
         while True:
