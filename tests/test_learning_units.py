@@ -202,3 +202,24 @@ def test_the_probe_rule_grows_on_a_stall_and_stops_at_the_quadrature_floor():
     for _ in range(rule.stall_limit - 1):
         pr.update(groups(0.44), False)
     assert not pr.active and pr.floor_reached and "quadrature floor" in pr.reason
+
+
+def test_the_stiff_fallback_finds_a_scalar_escape_and_integrates_what_does_not_escape():
+    """scipy's LSODA path of (11) on dv/dtau = c v^2 + 2 al v + q from v(0) = v0: the escape at
+    tau* = (pi/2 - atan((c v0 + al) / w)) / w, w = sqrt(c q - al^2), reported as the forward time T - tau*;
+    with c = 0 no escape, and the dense solution is the linear ODE's closed form."""
+    import math
+
+    from rrtqx.learning.hamiltonian import _lsoda
+
+    c, al, q, v0, T = 1.0, 0.3, 2.0, 0.5, 3.0
+    w = math.sqrt(c * q - al * al)
+    tau_star = (math.pi / 2 - math.atan((c * v0 + al) / w)) / w
+    assert tau_star < T
+    dense, esc = _lsoda(lambda _t, v: c * v * v + 2 * al * v + q, np.array([v0]), T, 1.0)
+    assert dense is None and esc == pytest.approx(T - tau_star, abs=1e-4)
+    dense, esc = _lsoda(lambda _t, v: 2 * al * v + q, np.array([v0]), T, 1.0)
+    assert esc is None
+    tau = 1.2
+    exact = (v0 + q / (2 * al)) * math.exp(2 * al * tau) - q / (2 * al)
+    assert float(np.ravel(dense(T - tau))[0]) == pytest.approx(exact, rel=1e-6)

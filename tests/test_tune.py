@@ -316,3 +316,27 @@ def test_the_verdict_ratio_is_none_without_a_finite_objective():
     assert v["holds"] and v["objective_ratio_to_defaults"] == pytest.approx(0.5)
     pen = _verdict(held(0.0, _PENALTY), held(1.0, 4.0), "events", 1.0)
     assert pen["objective_ratio_to_defaults"] is None and pen["objective_chosen"] is None and not pen["holds"]
+
+
+def test_the_search_seeds_follow_the_root_seed():
+    out = tune(load_scenario("rover-di-game"), candidates=1, seeds=2, held_out=1, horizons=1, batch=1,
+               executor="serial", seed=3)
+    assert out["search_seeds"] == [3, 4] and out["held_out_seeds"] == [3 + HELD_OUT_OFFSET]
+    assert out["defaults"]["score"]["seeds"] == 2
+
+
+@pytest.mark.parametrize("dt, hats, windows", [(1e-3, [25, 50, 100, 200, 400], [5, 10, 20, 50]),
+                                               (0.2, [25, 50], [5, 10, 20]), (0.4, [25], [5, 10, 20]),
+                                               (1.0, [10], [5]), (2.5, [4], [1])])
+def test_the_time_choices_fit_the_horizon(dt, hats, windows):
+    """Hat intervals of at most one per step (the steps themselves when fewer than 25); Bellman windows
+    shorter than the horizon (T = 10 s here)."""
+    import dataclasses
+
+    from rrtqx_verify.tune.space import SearchSpace
+
+    sc = load_scenario("rover-di-game")
+    sc = dataclasses.replace(sc, game=dataclasses.replace(sc.game, dt=dt))
+    space = SearchSpace(sc, condition_truth(sc), "consistent")
+    assert sc.problem.T == 10.0
+    assert space.hat_intervals() == hats and space.windows() == windows
