@@ -348,3 +348,47 @@ def test_a_solve_keeps_the_actors_where_they_are_and_weights_are_the_kernels_gai
     Wk = Wa2.reshape(lrn.K, n, m)
     for k in (0, lrn.K // 3, lrn.K - 1):
         assert np.allclose(lrn.actor_gain_at(0, float(lrn.nodes[k])), Wk[k].T, rtol=1e-12, atol=1e-12)
+
+
+def _schedule(probe: bool, seconds: float = 8.0):
+    """The times of the critic's solves and (data seconds, adapt) at each probe-rule update, over a rover-di
+    game stepped by Euler with the learner's own input (its probe on or off)."""
+    sc = load_scenario("rover-di-game")
+    p = sc.problem
+    lrn = ConsistentLearner(learner_config(sc), rng=np.random.default_rng(0))
+    times, adapts = [], []
+    solve, update = lrn.solve, lrn.probes[0].update
+
+    def recorded():
+        times.append(lrn.t)
+        solve()
+
+    def recorded_update(groups, informative, adapt=True, noise_limited=False):
+        adapts.append((float(lrn.rows[0]) * lrn.spw * lrn.cfg.dt, adapt))
+        update(groups, informative, adapt=adapt, noise_limited=noise_limited)
+    lrn.solve, lrn.probes[0].update = recorded, recorded_update
+    x = (sc.game.x0 - sc.game.x_r)[None, :]
+    lrn.reset(x.copy(), 0.0, probe=probe)
+    Ad, Bd = np.eye(p.n) + lrn.cfg.dt * p.A, lrn.cfg.dt * p.B
+    for _ in range(int(round(seconds / lrn.cfg.dt))):
+        u = lrn.control()
+        x = x @ Ad.T + u @ Bd.T
+        lrn.observe(x, u, np.zeros((1, lrn.q)))
+        lrn.checkpoint()
+    return lrn, np.array(times), adapts
+
+
+def test_the_critic_solves_and_the_probe_adapts_on_their_clocks():
+    """Without a probe the critic never solves: it tries every first_solve_every (0.25 s) from the start, and
+    the probe rule adapts exactly once per solve_every (2.5 s) of recorded windows. With the probe a critic
+    is learned at one of the early solves, after which they come every solve_every."""
+    lrn, times, adapts = _schedule(False)
+    assert not lrn.solutions[0].ok
+    np.testing.assert_allclose(times, 0.25 * np.arange(1, 33), atol=1e-9)
+    assert [d for d, a in adapts if a] == pytest.approx([2.5, 5.0, 7.5], abs=1e-9)
+    lrn, times, _ = _schedule(True)
+    gaps = np.diff(times)
+    k = int(np.argmax(gaps > 1.0))
+    assert lrn.solutions[0].ok and times[0] == pytest.approx(0.25, abs=1e-9) and 0 < k < 8
+    np.testing.assert_allclose(gaps[:k], 0.25, atol=1e-9)
+    np.testing.assert_allclose(gaps[k:], 2.5, atol=1e-9)
