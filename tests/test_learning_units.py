@@ -223,3 +223,42 @@ def test_the_stiff_fallback_finds_a_scalar_escape_and_integrates_what_does_not_e
     tau = 1.2
     exact = (v0 + q / (2 * al)) * math.exp(2 * al * tau) - q / (2 * al)
     assert float(np.ravel(dense(T - tau))[0]) == pytest.approx(exact, rel=1e-6)
+
+
+def test_paper_record_data_rows_are_algorithm_4_recomputed():
+    """Each recorded buffer row, recomputed from Algorithm 4 with the sample's own U = [x; u; d]:
+    ``omega = d/dt(nu) phi(U) + nu grad_x phi(U) xdot`` with xdot = (x_k - x_{k-w}) / span (28), the constant
+    ``1/2 U' blkdiag(M, R, -gamma^2 I) U - 1/2 (u_c - u_d)' R (u_c - u_d)`` and the weight 1 / (1 + |omega|^2)^2."""
+    cfg = tiny_config(n=2, m=1, q=1, M=np.diag([2.0, 1.0]), P_T=0.4 * np.eye(2), bellman_window=0.03,
+                      record_every=0.02, time_basis="legendre:3")
+    lr = PaperLearner(cfg, batch=1, rng=np.random.default_rng(7))
+    rng = np.random.default_rng(8)
+    xs = [np.array([[1.0, -0.5]])]
+    lr.reset(xs[0])
+    w, N, n = lr.w, lr.N, lr.n
+    checked = 0
+    for k in range(1, 30):
+        u, d = rng.normal(size=(1, 1)), rng.normal(size=(1, 1))
+        x = xs[-1] + 0.01 * rng.normal(size=(1, 2))
+        c0, u_hold, Wa = int(lr.buf_count[0]), lr.u_hold.copy(), lr.Wa.copy()
+        lr.observe(x, u, d)
+        xs.append(x)
+        if lr.buf_count[0] == c0:
+            continue
+        t = lr.t
+        U = np.r_[x[0], u[0], d[0]]
+        dU = np.zeros(N)
+        dU[:n] = (x[0] - xs[k - w][0]) / ((w - 1) * cfg.dt + cfg.dt)
+        i, j, s = lr.feat.i, lr.feat.j, lr.feat.feature_scale
+        phi = U[i] * U[j] * s
+        dphi = (dU[i] * U[j] + U[i] * dU[j]) * s
+        b, db = lr.basis(t), lr.basis.derivative(t)
+        omega = np.concatenate([db[kk] * phi + b[kk] * dphi for kk in range(lr.K)])
+        Ga = np.einsum("k,kij->ji", b, Wa[0])
+        duc = Ga @ x[0] - u_hold[0]
+        const = 0.5 * U @ lr.D @ U - 0.5 * duc @ lr.R @ duc
+        np.testing.assert_allclose(lr.buf_omega[0, c0], omega, rtol=1e-12, atol=1e-14)
+        assert lr.buf_const[0, c0] == pytest.approx(const, rel=1e-12)
+        assert lr.buf_norm[0, c0] == pytest.approx(1.0 / (1.0 + omega @ omega) ** 2, rel=1e-12)
+        checked += 1
+    assert checked >= 3
