@@ -185,3 +185,20 @@ def test_a_stiff_stable_game_has_no_conjugate_point():
     p = GameProblem(A=np.array([[-2e4]]), B=np.array([[1.0]]), F=np.array([[0.1]]), M=np.array([[1.0]]),
                     R=np.array([[1.0]]), gamma=5.0, P_T=np.array([[0.5]]), T=10.0)
     assert conjugate_point(p) is None
+
+
+def test_two_escapes_in_one_step_give_the_first():
+    """Two decoupled scalar games whose escapes (closed form tau* = (pi/2 - atan((c p_T + a)/w))/w, with
+    c = f^2/gamma^2 - b^2/r and w = sqrt(c m - a^2)) fall a quarter step apart in one step of h = T/200:
+    det X changes sign twice there, ends positive, and the scan must find the first root."""
+    a, b, r, f, m, g, T = 0.1, 1.0, 1.0, 2.0, 1.0, 1.0, 2.0
+    c = f * f / g**2 - b * b / r
+    w = math.sqrt(c * m - a * a)
+    tau1 = (math.pi / 2 - math.atan((c * 0.5 + a) / w)) / w
+    h = T / 200
+    tau2 = tau1 + h / 4
+    assert math.floor(tau1 / h) == math.floor(tau2 / h)
+    pT2 = (w * math.tan(math.pi / 2 - w * tau2) - a) / c
+    I2 = np.eye(2)
+    p = GameProblem(A=a * I2, B=b * I2, F=f * I2, M=m * I2, R=r * I2, gamma=g, P_T=np.diag([0.5, pT2]), T=T)
+    assert conjugate_point(p, resolution=1e6) == pytest.approx(T - tau1, abs=1e-9)
