@@ -205,3 +205,21 @@ def test_delays_against_flying_alone(sc):
     assert r.summary()["all_reached"] and len(delays) == 2 and all(isinstance(dl, float) for dl in delays)
     solo = navigate_fleet(sc, 11, 2, alone=1).vehicles[0]
     assert delays[1] == pytest.approx(r.vehicles[1].time_to_goal - solo.time_to_goal)
+
+
+def test_the_fleet_starts_where_the_vehicles_start():
+    """The separation counted from the first instant is that of the starts: with two goals 3 m apart and the
+    starts far apart, a flight cut after five steps keeps about the starts' separation (a fleet placed at
+    the goals would report the goals')."""
+    from rrtqx.experiments.montecarlo import with_navigation_overrides
+
+    sc = load_scenario("uam-city")
+    (s0, g0), (s1, _) = fleet_endpoints(sc, 2, np.random.default_rng(3))
+    g1 = g0.copy()
+    g1[0] += 3.0 if g0[0] < 0 else -3.0
+    r = sc.navigation.robot_radius
+    apart = float(np.linalg.norm(s0[:3] - s1[:3])) - 2 * r
+    assert apart > 10.0
+    short = with_navigation_overrides(sc, max_time=5 * sc.navigation.dt)
+    out = navigate_fleet(short, 0, 2, endpoints=[(s0, g0), (s1, g1)])
+    assert out.min_separation == pytest.approx(apart, abs=0.5)
