@@ -180,3 +180,51 @@ def test_the_obstacles_within_reach_decide_every_segment_from_the_point(d):
             hits += want
             assert segment_hits_among(O, balls, nb, polys, npl, x, q) == want
     assert 0 < hits < 2000
+
+
+def test_the_ball_radius_shrinks_as_otte_writes_it():
+    """Algorithm 7 as in Otte's code (reference/RRTX.md): r = min(delta, K (log(1 + n) / n)^(1/d)), n nodes."""
+    import math
+
+    from rrtqx.planning.rrtx import RRTX
+
+    for d, bounds, K in ((2, [[-50, 50], [-50, 50]], 30.0), (3, [[-20, 20], [-20, 20], [0, 10]], 12.0)):
+        pl = RRTX(bounds, [1.0] * d, None, delta=4.0, ball_constant=K, rng=np.random.default_rng(d))
+        seen_below = seen_cap = False
+        for count in (10, 30, 100, 300, 1000):
+            pl.grow(count)
+            n = pl.n
+            r = pl.shrinking_ball_radius()
+            assert r == pytest.approx(min(4.0, pl.ball_constant * (math.log(1 + n) / n) ** (1 / d)), rel=1e-12)
+            seen_below |= r < 4.0
+            seen_cap |= r == 4.0
+        assert seen_below and seen_cap
+
+
+def test_tree_edges_in_a_dense_forest_are_free():
+    """Frontier growth with r < delta: a sample with no node within r is steered toward its nearest node,
+    an edge longer than r; the obstacles it can meet are those within that edge's length, not r. Every
+    parent edge is checked against shapely."""
+    import shapely
+    from shapely.geometry import Point
+
+    from rrtqx.planning.geometry import Circle
+    from rrtqx.planning.rrtx import RRTX
+
+    rng = np.random.default_rng(5)
+    c = rng.uniform(-50, 50, (400, 2))
+    rad = rng.uniform(0.3, 1.0, 400)
+    keep = np.hypot(*(c - [45.0, 45.0]).T) > rad + 1.0
+    obs = [Circle(f"t{i}", c[i], float(rad[i])) for i in np.flatnonzero(keep)]
+    pl = RRTX([[-50, 50], [-50, 50]], [45.0, 45.0], None, delta=8.0, rng=np.random.default_rng(6), obstacles=obs)
+    long_edges = 0
+    for _ in range(8):
+        pl.grow(250)
+        r = pl.radius
+        X, par = pl.coords, pl.parent
+        v = np.flatnonzero(par >= 0)
+        long_edges += int(np.sum(np.hypot(*(X[v] - X[par[v]]).T) > r * (1 + 1e-9)))
+    assert r < 8.0 and long_edges > 0
+    segs = shapely.linestrings(np.stack([X[v], X[par[v]]], axis=1))
+    for o in obs:
+        assert np.all(shapely.distance(segs, Point(o.center)) > o.radius), o.id
