@@ -202,9 +202,9 @@ def test_the_ball_radius_shrinks_as_otte_writes_it():
 
 
 def test_tree_edges_in_a_dense_forest_are_free():
-    """Frontier growth with r < delta: a sample with no node within r is steered toward its nearest node,
-    an edge longer than r; the obstacles it can meet are those within that edge's length, not r. Every
-    parent edge is checked against shapely."""
+    """Frontier growth with r < delta (a wide world, a small ball constant): a sample with no node within r
+    is steered toward its nearest node, an edge up to delta long; the obstacles it can meet are those
+    within that edge's length, not r. Every parent edge is checked against shapely."""
     import shapely
     from shapely.geometry import Point
 
@@ -212,19 +212,17 @@ def test_tree_edges_in_a_dense_forest_are_free():
     from rrtqx.planning.rrtx import RRTX
 
     rng = np.random.default_rng(5)
-    c = rng.uniform(-50, 50, (400, 2))
-    rad = rng.uniform(0.3, 1.0, 400)
-    keep = np.hypot(*(c - [45.0, 45.0]).T) > rad + 1.0
+    c = rng.uniform(-200, 200, (800, 2))
+    rad = rng.uniform(0.5, 2.0, 800)
+    keep = np.hypot(*(c - [180.0, 180.0]).T) > rad + 1.0
     obs = [Circle(f"t{i}", c[i], float(rad[i])) for i in np.flatnonzero(keep)]
-    pl = RRTX([[-50, 50], [-50, 50]], [45.0, 45.0], None, delta=8.0, rng=np.random.default_rng(6), obstacles=obs)
-    long_edges = 0
-    for _ in range(8):
-        pl.grow(250)
-        r = pl.radius
-        X, par = pl.coords, pl.parent
-        v = np.flatnonzero(par >= 0)
-        long_edges += int(np.sum(np.hypot(*(X[v] - X[par[v]]).T) > r * (1 + 1e-9)))
-    assert r < 8.0 and long_edges > 0
+    pl = RRTX([[-200, 200], [-200, 200]], [180.0, 180.0], None, delta=15.0, ball_constant=30.0,
+              rng=np.random.default_rng(6), obstacles=obs)
+    pl.grow(1500)
+    X, par = pl.coords, pl.parent
+    v = np.flatnonzero(par >= 0)
+    length = np.hypot(*(X[v] - X[par[v]]).T)
+    assert pl.radius < 5.0 and np.sum(length > 10.0) > 100
     segs = shapely.linestrings(np.stack([X[v], X[par[v]]], axis=1))
     for o in obs:
         assert np.all(shapely.distance(segs, Point(o.center)) > o.radius), o.id

@@ -34,11 +34,11 @@ def _state(pl: RRTX):
     return pl.parent, pl.g, pl.lmc, culled, edges
 
 
-def _pair(seed, robot):
+def _pair(seed, robot, ball_constant=None):
     obs = _obstacles(seed)
     start = [-45.0, -45.0] if robot else None
     a, b = (RRTX([[-50, 50], [-50, 50]], [45.0, 45.0], start, epsilon=0.0, rng=np.random.default_rng(seed),
-                 obstacles=obs[:3]) for _ in range(2))
+                 obstacles=obs[:3], ball_constant=ball_constant) for _ in range(2))
     b.batch_repair = False
     return obs, a, b
 
@@ -63,10 +63,12 @@ def _churn(obs, planners, rng, steps=10):
         yield step
 
 
-@pytest.mark.parametrize("robot", [False, True])
+@pytest.mark.parametrize("robot, ball_constant", [(False, None), (True, None), (False, 30.0), (True, 30.0)])
 @pytest.mark.parametrize("seed", range(2))
-def test_batch_and_queue_repairs_agree_at_epsilon_zero(seed, robot):
-    obs, a, b = _pair(seed, robot)
+def test_batch_and_queue_repairs_agree_at_epsilon_zero(seed, robot, ball_constant):
+    """With the default ball constant r stays at delta for most of the churn; with 30 it is below delta
+    from about 150 nodes on, so that culling (of edges longer than r) runs at every repair."""
+    obs, a, b = _pair(seed, robot, ball_constant)
     for step in _churn(obs, (a, b), np.random.default_rng(50 + seed)):
         for pl in (a, b):
             pl.reduce_inconsistency(full=True)
