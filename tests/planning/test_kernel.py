@@ -226,3 +226,27 @@ def test_tree_edges_in_a_dense_forest_are_free():
     segs = shapely.linestrings(np.stack([X[v], X[par[v]]], axis=1))
     for o in obs:
         assert np.all(shapely.distance(segs, Point(o.center)) > o.radius), o.id
+
+
+def test_culled_neighbours_are_longer_than_the_radius():
+    """cullNeighbors (Algorithm 3) drops a running neighbour only beyond the ball radius of its time, and the
+    radius only shrinks: every culled pair is longer than the current r, and culling did happen."""
+    from rrtqx.planning.geometry import Circle
+    from rrtqx.planning.rrtx import RRTX
+
+    obs = [Circle("a", [0.0, 0.0], 6.0), Circle("b", [20.0, -15.0], 4.0)]
+    pl = RRTX([[-50, 50], [-50, 50]], [45.0, 45.0], [-45.0, -45.0], delta=6.0, ball_constant=30.0, epsilon=0.0,
+              rng=np.random.default_rng(2), obstacles=obs)
+    culled = 0
+    for k in range(5):
+        pl.grow(500)
+        pl.add_obstacle(Circle(f"c{k}", [-30.0 + 15 * k, 10.0], 3.0))
+        pl.remove_obstacle("a" if k == 2 else f"c{k}")
+        pl.reduce_inconsistency(full=True)
+        n = pl._npairs
+        pa, pb, pc = pl._pa[:n], pl._pb[:n], pl._pcull[:n]
+        X = pl.coords
+        length = np.hypot(*(X[pa] - X[pb]).T)
+        assert np.all(length[pc] > pl.radius * (1 - 1e-12)), k
+        culled = max(culled, int(pc.sum()))
+    assert culled > 0 and pl.radius < 6.0
