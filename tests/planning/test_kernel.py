@@ -226,6 +226,10 @@ def test_tree_edges_in_a_dense_forest_are_free():
     segs = shapely.linestrings(np.stack([X[v], X[par[v]]], axis=1))
     for o in obs:
         assert np.all(shapely.distance(segs, Point(o.center)) > o.radius), o.id
+    # a node joined beyond r culls its running list at once (its longest edge exceeds r): only what lies beyond r
+    n = pl._npairs
+    pa, pb, pc = pl._pa[:n], pl._pb[:n], pl._pcull[:n]
+    assert np.all(np.hypot(*(X[pa[pc]] - X[pb[pc]]).T) > pl.radius * (1 - 1e-12))
 
 
 def test_culled_neighbours_are_longer_than_the_radius():
