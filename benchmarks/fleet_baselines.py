@@ -28,7 +28,7 @@ def _summary(out: dict) -> dict:
     tot, rows = out["totals"], out["trials"]
     veh = [v for r in rows for v in r["vehicles"]]
     reached = [v for v in veh if v["reached_goal"]]
-    med = (lambda xs: statistics.median(xs) if xs else float("nan"))
+    med = (lambda xs: statistics.median(xs) if xs else None)
     return {"contact_free": tot["collision_free"] / tot["trials"], "reached": len(reached), "vehicles": len(veh),
             "least_share": min(tot["vehicle_reach_share"]), "min_separation": tot["min_separation"],
             "min_clearance": tot["min_clearance"], "time_to_goal": med([v["time_to_goal"] for v in reached]),
@@ -50,10 +50,11 @@ def main() -> None:
         res = None if a.results is None else os.path.join(a.results, f"{name}.jsonl")
         out = run_fleet_montecarlo(sc, a.trials, a.robots, a.seed, workers=a.workers, controller=ctl, results=res)
         summ[name] = s = _summary(out)
+        goal = (f"median time to goal {s['time_to_goal']:.1f} s  median cost {s['cost']:.4g}" if s["reached"]
+                else "no vehicle reached its goal")
         print(f"{name:8s} contact-free {s['contact_free']:.2f}  reached {s['reached']}/{s['vehicles']}  least share "
               f"{s['least_share']:.2f}  least separation {s['min_separation']:.3f} m  least clearance "
-              f"{s['min_clearance']:.3f} m  median time to goal {s['time_to_goal']:.1f} s  median cost "
-              f"{s['cost']:.4g}  escapes {s['escapes']}", flush=True)
+              f"{s['min_clearance']:.3f} m  {goal}  escapes {s['escapes']}", flush=True)
     print("RATIO " + " ".join(f"reach_{n}={s['reached'] / s['vehicles']:.3f}" for n, s in summ.items()) + " "
           + " ".join(f"contact_free_{n}={s['contact_free']:.3f}" for n, s in summ.items()))
 
