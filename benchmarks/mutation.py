@@ -9,8 +9,8 @@ runs a seeded uniform sample of ``--sample`` mutants per target through cosmic-r
 killed share with a 95 % Wilson interval. Everything runs in a temporary copy of the checkout
 (cosmic-ray edits files in place); the checkout is never touched.
 
-Surviving mutants are listed (file, line, operator) with the line they change, for a person to
-classify as equivalent or as a missing test.
+Surviving mutants are listed (file, line and column, operator, the span it rewrites) with the line
+they change, for a person to classify as equivalent or as a missing test.
 
 Each mutant's subset runs on one core (``-n 0``), ``--jobs`` of them side by side in copies of their own.
 
@@ -104,8 +104,11 @@ def _job(args) -> list[tuple[str, str | None]]:
         line = None
         if key == "survived":
             m = item.mutations[0]
-            text = Path(m.module_path).read_text().splitlines()[m.start_pos[0] - 1].strip()
-            line = f"{m.module_path}:{m.start_pos[0]} {m.operator_name} #{m.occurrence}: {text}"
+            lines = Path(m.module_path).read_text().splitlines()
+            text = lines[m.start_pos[0] - 1].strip()
+            span = lines[m.start_pos[0] - 1][m.start_pos[1]:m.end_pos[1]] if m.start_pos[0] == m.end_pos[0] else "..."
+            line = (f"{m.module_path}:{m.start_pos[0]}:{m.start_pos[1]} {m.operator_name} #{m.occurrence} "
+                    f"on {span!r}: {text}")
         out.append((key, line))
     return out
 

@@ -13,6 +13,7 @@ and none just above (the report's check compares the real ``gamma_horizon``).
 from __future__ import annotations
 
 import dataclasses
+import math
 import importlib.util
 import json
 import sys
@@ -23,6 +24,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from rrtqx.errors import ParameterError
 from rrtqx.scenario import load_scenario
 from rrtqx_verify.checks import conditions_independent as ci
 from rrtqx_verify.truth import conditions as co
@@ -278,17 +280,21 @@ def _placed_inside(sc, sug):
         assert lo * (1 - rel) <= v <= hi * (1 + rel), (v, lo, hi)
     floor_c = co.ALPHA_RATIO * sug["alpha_a"] / (1 - t)
     assert sug["alpha_c"] == pytest.approx(max(sc.learning.alpha_c, floor_c), rel=rel)
+    assert sug["alpha_c"] >= max(sc.learning.alpha_c, floor_c)  # rounded up: never below its floor
     mine = ci.evaluate(q, **{k: sug[k] for k in ("alpha_a", "alpha_c", "alpha_d", "beta", "L", "L1")})
     assert all(v.holds for v in mine), [v for v in mine if not v.holds]
 
 
-@pytest.mark.parametrize("spread", [False, True])
-def test_suggested_constants_lie_where_the_program_places_them(spread):
-    """On rover-di-game and on a variant whose M and R have spread eigenvalues (so lambda_max(R) is not
-    any eigenvalue), with the scenario's alpha_c large (kept) and small (the floor ratio alpha_a / (1 - t))."""
+@pytest.mark.parametrize("spread, beta", [(False, None), (True, None), (False, 0.8)])
+def test_suggested_constants_lie_where_the_program_places_them(spread, beta):
+    """On rover-di-game, on a variant whose M and R have spread eigenvalues (so lambda_max(R) is not
+    any eigenvalue) and at another fixed beta (beta^2 and beta / 2 differ there), with the scenario's
+    alpha_c large (kept) and small (the floor ratio alpha_a / (1 - t))."""
     sc = load_scenario("rover-di-game")
     if spread:
         sc = ci.spread_variant(sc, np.random.default_rng(0))
+    if beta is not None:
+        sc = dataclasses.replace(sc, trigger=dataclasses.replace(sc.trigger, beta=beta))
     for alpha_c in (90.0, 1e-3):
         s2 = dataclasses.replace(sc, learning=dataclasses.replace(sc.learning, alpha_c=alpha_c))
         sug = co.suggest_constants(s2)
@@ -302,3 +308,36 @@ def test_a_free_beta_is_raised_to_its_upper_end():
     sug = co.suggest_constants(sc, beta_fixed=False)
     assert 0.98 < sug["beta"] <= 0.99 and sug["beta"] != sc.trigger.beta
     _placed_inside(sc, sug)
+
+
+def test_the_margins_of_the_fixed_beta_program_are_the_golden_section():
+    """With beta fixed, L1^2 in [t S, (1 - t) S] and alpha_d below (1 - t)(beta^2 lmin(M) - 2 lmax(R) L1^2) gamma^2
+    but above t beta^2 lmin(M) gamma^2 are feasible together iff (1 - t)^2 >= t: the largest margin is
+    (3 - sqrt 5) / 2 whatever the game (alpha_a's interval needs only t <= 1/2)."""
+    for sc in (load_scenario("rover-di-game"), ci.spread_variant(load_scenario("rover-di-game"), np.random.default_rng(1))):
+        assert co.suggest_constants(sc)["margin"] == pytest.approx((3 - 5 ** 0.5) / 2, abs=1e-6)
+
+
+def test_conditions_at_beta_zero_fail_without_dividing_by_zero():
+    sc = load_scenario("rover-di-game")
+    sc = dataclasses.replace(sc, trigger=dataclasses.replace(sc.trigger, beta=0.0))
+    got = {c.id: c for c in co.check_conditions(sc)}
+    assert not got["eq42.L1"].holds and got["eq42.L1"].rhs == math.inf and got["eq42.L1"].margin is None
+
+
+def test_a_quarter_lambda_max_r_has_no_alpha_a():
+    """lambda_max(R) = 0.25 exactly: the cap (8 lmax(R) - 2) / (lmax(R) + 2) of (43) is 0, nothing to suggest."""
+    sc = load_scenario("rover-di-game")
+    sc = dataclasses.replace(sc, problem=sc.problem.with_(R=0.25 * np.eye(sc.problem.m)))
+    with pytest.raises(ParameterError, match="cost.R"):
+        co.suggest_constants(sc)
+
+
+def test_the_threshold_margin_does_not_depend_on_the_state_scale():
+    """(41)'s numerator and ||x||^2 are both quadratic along the linear saddle-point trajectory: the worst
+    ratio is the same from a start a hundred times closer to the reference."""
+    sc = load_scenario("rover-di-game")
+    g = sc.game
+    near = dataclasses.replace(sc, game=dataclasses.replace(g, x0=g.x_r + 1e-2 * (g.x0 - g.x_r)))
+    a, b = ({c.id: c for c in co.check_conditions(s_)}["eq41.positive"] for s_ in (sc, near))
+    assert a.lhs == pytest.approx(b.lhs, rel=1e-9) and a.margin == pytest.approx(b.margin, rel=1e-9) and a.holds == b.holds
