@@ -183,3 +183,15 @@ def test_queries_from_outside_the_grid_take_the_exact_path():
     assert not S.free_from((21.5, 0.0), np.array([[19.5, 0.0]]), 2.0)[0]  # from outside the bounds
     assert S.free_from((21.5, 5.0), np.array([[21.5, 7.0]]), 2.0)[0]
     assert not S.point_free((19.0, 0.5)) and S.point_free((25.0, 0.0))
+
+
+@pytest.mark.parametrize("scale", [1.0, 50.0, 1e4])
+def test_a_slightly_reflex_polygon_is_refused_at_every_scale(scale):
+    """A square whose one vertex is pushed inward by 1e-4 of its side is not convex, however large it is;
+    the square itself is."""
+    sq = scale * np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.5, 1.0], [0.0, 1.0]])
+    ConvexPolygon("ok", sq)
+    bent = sq.copy()
+    bent[3, 1] -= 1e-4 * scale
+    with pytest.raises(ParameterError, match="convex"):
+        ConvexPolygon("bent", bent)
