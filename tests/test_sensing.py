@@ -344,3 +344,17 @@ def test_noise_at_a_coarse_step_is_still_recognised():
     boosts, _ = _boosts(_coarse_game(1, 0.001), 1)
     assert len(boosts) == 1 and boosts[0]["residual"] > NOISE_RESIDUAL
     assert boosts[0]["difference_ratio"] < SMOOTH_RATIO
+
+
+def test_the_summary_lists_per_state_noise_only_when_it_differs():
+    import dataclasses
+
+    from rrtqx.scenario import SensingSpec
+    from rrtqx.sim.plant import LinearPlant
+
+    sc = load_scenario("rover-di-game")
+    p = sc.problem
+    for std, want in (([0.1, 0.2, 0.0, 0.0], [0.1, 0.2, 0.0, 0.0]), ([0.3] * 4, 0.3), (0.05, 0.05), (0.0, 0.0)):
+        s2 = dataclasses.replace(sc, sensing=SensingSpec(noise_std=std))
+        imp = Imperfections(s2, LinearPlant(p.A, p.B, p.F, 1e-3), 1, np.random.default_rng(0))
+        assert imp.summary()["noise_std"] == want, std
