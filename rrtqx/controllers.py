@@ -132,7 +132,12 @@ class LearnerController(Controller):
             self.lrn.init_weights()
         self.lrn.reset(np.asarray(xbar0, float)[None, :], 0.0)
         self.t = 0.0
-        self._K = -self.lrn.gains(self.lrn.t)[0][0]
+        self._K = self._jump_gain()
+
+    def _jump_gain(self) -> np.ndarray:
+        """The control actor's gain now (u = -K x): the compiled kernel's own routine where the learner has one."""
+        at = getattr(self.lrn, "actor_gain_at", None)
+        return -(at(0, self.lrn.t) if at is not None else self.lrn.gains(self.lrn.t)[0][0])
 
     def control(self) -> np.ndarray:
         """The learner's held control (plus its probe)."""
@@ -144,7 +149,7 @@ class LearnerController(Controller):
         ev = self.lrn.observe(np.asarray(xbar, float)[None, :], np.asarray(u, float)[None, :],
                               np.asarray(d, float)[None, :], h)
         if ev[0]:  # the gain of the jump, before a critic solve moves the actor's target
-            self._K = -self.lrn.gains(self.lrn.t)[0][0]
+            self._K = self._jump_gain()
         if hasattr(self.lrn, "checkpoint"):
             self.lrn.checkpoint()
         return bool(ev[0])

@@ -280,6 +280,7 @@ class ConsistentLearner:
         self.gap = np.zeros(B)
         self.threshold = np.zeros(B)
         self.event_mask = np.zeros(B, dtype=bool)
+        self._args = None  # the kernel's arguments name these arrays: build them anew
         self.next_solve = self.t + self._solve_interval()
         self.next_rule = getattr(self, "next_rule", self.solve_every)
 
@@ -305,6 +306,7 @@ class ConsistentLearner:
         Ga, Gd = self.gains(self.t)
         self.u_hold = np.einsum("bmn,bn->bm", Ga, x0)
         self.d_hat = np.einsum("bqn,bn->bq", Gd, x0)
+        self._args = None
         self.probe_on = bool(probe)
         for bi in range(self.B):
             pr = self.probes[bi]
@@ -320,7 +322,14 @@ class ConsistentLearner:
         return u
 
     def kernel_args(self):
-        """(constants, state) tuples in the order of :func:`rrtqx.learning._consistent_kernel.consistent_observe`."""
+        """(constants, state) tuples in the order of :func:`rrtqx.learning._consistent_kernel.consistent_observe`.
+
+        Built once per horizon (the kernel updates every array in place; only a reset replaces some)."""
+        if self._args is None:
+            self._args = self._build_kernel_args()
+        return self._args
+
+    def _build_kernel_args(self):
         tr = self.trig
         consts = (self.M, self.R, self.gamma2, tr.lmin_M, tr.lmin_R, tr.denominator, tr.one_minus_beta2,
                   tr.upper_bar, self.dwell, float(self.cfg.alpha_a), float(self.cfg.alpha_d),

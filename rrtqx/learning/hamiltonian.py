@@ -238,8 +238,7 @@ def group_diagnostics(Gs: np.ndarray, layout: RegressionLayout, residual: float,
         predicted error is that plus the cancellation floor ``RESIDUAL_FLOOR / s``, without it the
         worst case ``rho / s``.
     """
-    p = Gs.shape[0]  # the layout's columns, and the intercept when the regressor has one
-    if active is None:
+    if active is None:  # Gs has the layout's columns, and the intercept when the regressor has one
         active = np.diag(Gs) > 0
     out = {}
     for g in GROUPS:
@@ -254,7 +253,9 @@ def group_diagnostics(Gs: np.ndarray, layout: RegressionLayout, residual: float,
             entry["reason"] = "some of its regressor columns are identically zero"
             out[g] = entry
             continue
-        others = np.setdiff1d(np.arange(p)[active], idx)
+        rest = np.array(active, dtype=bool)
+        rest[idx] = False
+        others = np.flatnonzero(rest)  # the active columns outside the group, in order
         ev = _schur_spectrum(Gs, idx, others)
         ev = np.maximum(ev, 0.0)
         smin = float(np.sqrt(ev[0]))
@@ -273,6 +274,13 @@ def group_diagnostics(Gs: np.ndarray, layout: RegressionLayout, residual: float,
             else:
                 entry["identifiable"] = True
         out[g] = entry
+    return out
+
+
+def _mask(size: int, cols: np.ndarray) -> np.ndarray:
+    """The boolean mask of ``cols`` among ``size`` columns."""
+    out = np.zeros(size, dtype=bool)
+    out[cols] = True
     return out
 
 
@@ -547,7 +555,7 @@ def _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt, r
     diag = np.diag(G).copy()
     nonempty = diag > 1e-300 * max(1.0, float(np.max(diag)))
     cols = np.arange(pe)[nonempty]
-    _, rel = fit(G, Hs, Y, cols)
+    Lmap, rel = fit(G, Hs, Y, cols)
     d = np.where(nonempty, np.sqrt(np.where(nonempty, diag, 1.0)), 1.0)
     Gs = np.where(np.outer(nonempty, nonempty), G / np.outer(d, d), 0.0)
     jk = jackknife_errors(blocks, cols, layout, fit) if blocks is not None else None
@@ -558,16 +566,16 @@ def _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt, r
         Lidx = layout.group("L")
         groups["L"]["reason"] = _disturbance_reason(groups["L"]["reason"], nonempty[Lidx], Gs[np.ix_(Lidx, Lidx)],
                                                     layout)
-        cols = np.setdiff1d(cols, Lidx)
+        cols = cols[(cols < Lidx[0]) | (cols > Lidx[-1])]  # the group's columns are one range
         out.dropped = ("L",)
-        _, rel = fit(G, Hs, Y, cols)
+        Lmap, rel = fit(G, Hs, Y, cols)
         Gs2 = Gs.copy()
         Gs2[:, Lidx] = 0.0
         Gs2[Lidx, :] = 0.0
         keep_L = groups["L"]
         if jk is not None:
             jk = jackknife_errors(blocks, cols, layout, fit)
-        groups = group_diagnostics(Gs2, layout, rel, active=np.isin(np.arange(pe), cols), jackknife=jk)
+        groups = group_diagnostics(Gs2, layout, rel, active=_mask(pe, cols), jackknife=jk)
         groups["L"] = keep_L
     out.groups, out.residual = groups, rel
     noisy = jk is not None  # the predicted errors see the noise: the gain's own error decides
@@ -581,8 +589,7 @@ def _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt, r
         out.noise_limited = noisy and _noisy_residual(rel, ratio) and all(
             groups[g]["rank"] == groups[g]["columns"] for g in missing)
         return out
-    Lmap, _ = fit(G, Hs, Y, cols)
-    Lmap = Lmap[:layout.p]  # the intercept's row absorbed the noise's offset; the game does not use it
+    Lmap = Lmap[:layout.p]  # the fit of the columns kept; the intercept's row absorbed the noise's offset; the game does not use it
     feat = QuadraticFeatures(layout.n, "features")
     args = (layout, feat, np.asarray(M, float), np.asarray(R, float), float(gamma) ** 2, np.asarray(P_T, float),
             float(T), nodes)

@@ -110,6 +110,7 @@ from rrtqx.navigation.augmentation import (
     augmentation_radius,
     kinodynamic_distance,
 )
+from rrtqx.navigation._step_kernel import norm, stage
 from rrtqx.navigation.escape import escape_waypoint
 from rrtqx.navigation.parts import NavigationParts, absolute_hold_input
 from rrtqx.planning.rrtx import RRTX
@@ -136,6 +137,8 @@ class Navigator:
         self.imp = parts.imperfections
         self.bounds = np.asarray(self.world.bounds, float)
         self.dt = nav.dt
+        self._M, self._R = np.ascontiguousarray(self.p.M, float), np.ascontiguousarray(self.p.R, float)
+        self._g2 = float(self.p.gamma) ** 2
         self.rec_stride = max(1, int(round(0.05 / self.dt)))
         self.x = self.x_start.copy()
         self.x_r = np.zeros(self.p.n)
@@ -281,21 +284,27 @@ class Navigator:
             fl["v"].append(self.ctl.held()[0])
             fl["d"].append(np.array(d, float))
         h = self.dt
-        step = self.plant.step if self.imp is None else self.imp.step
+        u, d = np.asarray(u, float), np.asarray(d, float)
+        src = self.xbar if self.dyn == "error" else self.x
+        if self.imp is None:
+            new = np.empty(self.p.n)
+            self.plant.step_into(src, u, d, new)
+        else:
+            new = self.imp.step(src[None], u[None], d[None])[0]
         if self.dyn == "error":
-            xbar = step(self.xbar[None], u[None], d[None])[0]
+            xbar = new
             self.x = xbar + self.x_r
         else:
-            self.x = step(self.x[None], u[None], d[None])[0]
+            self.x = new
             xbar = self.x - self.x_r
-        if not np.all(np.abs(self.x) <= self.bound):
+        ok, cost, energy = stage(self.x, self.xbar, xbar, u, d, self._M, self._R, self._g2, h, self.bound)
+        if not ok:
             self.failure = (f"diverged in BVP {self.bvp['index'] + 1} at t = {self.t + h:.4g} s: |x| > "
                             f"{DIVERGENCE_FACTOR:.0e} times the world's extent")
             return
-        xm = 0.5 * (self.xbar + xbar)
         b = self.bvp
-        b["cost"] += 0.5 * h * (xm @ self.p.M @ xm + u @ self.p.R @ u - self.p.gamma**2 * d @ d)
-        b["u_energy"] += h * float(u @ u)
+        b["cost"] += cost
+        b["u_energy"] += energy
         b["ff_energy"] += h * self.ff_sq
         self.xbar = xbar
         ev = self.ctl.observe(xbar if self.imp is None else self.imp.measure(xbar[None])[0], u, d, h)
@@ -349,7 +358,7 @@ class Navigator:
     # -- lines 14-18: terminal evaluation D <= rho D_0 ----------------------------------------------
     def terminal_test(self) -> tuple[float, float]:
         """``(D, window)`` of the terminal evaluation: ``D = ||xbar||`` and ``rho D_0`` (the goal's: ``rho max(D_0, delta)``)."""
-        D = float(np.linalg.norm(self.xbar))
+        D = float(norm(self.xbar))
         window = self.nav.rho * (max(self.D0, self.ps.delta) if self.target_goal else self.D0)
         return D, window
 

@@ -157,7 +157,7 @@ class Ball:
 
     def __init__(self, id: str, center, radius: float):
         c = np.array(center, dtype=float)  # a copy: the caller may reuse its array
-        if c.shape != (self.dim,) or not np.all(np.isfinite(c)):
+        if c.shape != (self.dim,) or not np.isfinite(c).all():
             coords = "[x, y]" if self.dim == 2 else "[x, y, z]"
             raise DimensionError(f"{self.kind} {id!r}: expected a finite centre {coords}; found {center!r}")
         r = float(radius)
@@ -167,7 +167,7 @@ class Ball:
         self.center = c
         self.radius = r
         #: the radius the collision tests use: larger by the touching tolerance
-        self.hit_radius = r + TOUCH_TOL * (r + float(np.abs(c).max()))
+        self.hit_radius = r + TOUCH_TOL * (r + max(abs(v) for v in c.tolist()))
 
     # bounding circle used by the spatial prefilter
     @property

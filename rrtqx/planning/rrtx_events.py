@@ -34,11 +34,13 @@ class ObstacleEvents:
     """Obstacle events and the repair (a base of :class:`rrtqx.planning.rrtx.RRTX`)."""
 
     # ================================================================== obstacles
-    def _pairs_hit(self, obs, blocked_only: bool = False) -> np.ndarray:
+    def _pairs_hit(self, obs, blocked_only: bool = False, single: tuple | None = None) -> np.ndarray:
         """Ids of the graph's edges (pairs) that ``obs`` meets: only the edges of the nodes close
-        enough to reach it (within its bounding radius plus delta) are tested."""
+        enough to reach it (within its bounding radius plus delta) are tested (``single``: its arrays,
+        :func:`_single`, when the caller has them)."""
         c, R = obs.bounding_circle
-        return kern.pairs_hit(self._SS, self._PP, self._G, self._st, self._prm, _single(obs, self.dim),
+        return kern.pairs_hit(self._SS, self._PP, self._G, self._st, self._prm,
+                              _single(obs, self.dim) if single is None else single,
                               np.asarray(c, dtype=float), float(R), bool(blocked_only))
 
     def _add_new_obstacle(self, obs, in_set: bool = False) -> None:
@@ -46,13 +48,14 @@ class ObstacleEvents:
         (compiled: :func:`rrtqx.planning._kernel_repair.cut_pairs`)."""
         if not in_set:
             self.obstacles.add(obs)
-        pid = self._pairs_hit(obs)
+        one = _single(obs, self.dim)
+        pid = self._pairs_hit(obs, single=one)
         # no edge through a present obstacle is ever made, so these stay the edges it blocks until it goes
         self._met[obs.id] = pid
         if len(pid):
             self._orphans.extend(rep.cut_pairs(self._SS, self._PP, self._st, pid).tolist())
         if self._robot is not None and not self._at_node:
-            if kern.segment_hits(_single(obs, self.dim), self._robot, self._X[self._bot]):
+            if kern.segment_hits(one, self._robot, self._X[self._bot]):
                 self._bot_edge_valid = False
 
     def _remove_obstacle(self, obs_id: str, replacement=None) -> None:

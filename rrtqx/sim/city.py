@@ -61,6 +61,9 @@ class City:
 
     def clearance(self, xyz) -> float:
         """Distance from the point to the nearest building (0 inside one; infinity without buildings)."""
+        p = np.asarray(xyz, float)
+        if p.shape == (3,):  # one point (every navigation step): one compiled pass
+            return float(box_clearance(p, self._lo, self._hi))
         d = self.distances(xyz)
         return float(d.min()) if d.size else float("inf")
 
@@ -137,3 +140,16 @@ def box_distances(p, lo, hi):
                 s += g * g
             out[a, k] = math.sqrt(s)
     return out
+
+
+@njit(cache=True)
+def box_clearance(p, lo, hi):
+    """The least of :func:`box_distances` of one point p (3,) over the boxes (infinity without boxes)."""
+    best = np.inf
+    for k in range(lo.shape[0]):
+        s = 0.0
+        for j in range(3):
+            g = max(lo[k, j] - p[j], p[j] - hi[k, j], 0.0)
+            s += g * g
+        best = min(best, math.sqrt(s))
+    return best

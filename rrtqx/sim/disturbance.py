@@ -32,6 +32,7 @@ passed to :func:`rrtqx.navigation.navigate` as ``disturbance=``.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -103,7 +104,9 @@ class Disturbance:
         if self.kind == "zero" or self.amplitude == 0.0:
             return np.zeros((self.B, self.q))
         if self.kind == "sine":
-            return np.full((self.B, self.q), self.amplitude * np.sin(self.frequency * t + self.phase))
+            out = np.empty((self.B, self.q))
+            out.fill(self.amplitude * math.sin(self.frequency * t + self.phase))
+            return out
         if self.kind == "bandlimited":
             return self.amplitude * np.einsum("bqh,bqh->bq", self._w, np.sin(self._omega * t + self._phi))
         k = int(np.floor(t / self.hold + 1e-9))

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
+from numba import njit
 
 from rrtqx.errors import DimensionError, ParameterError
 
@@ -63,3 +64,24 @@ class LinearPlant:
         """
         Ad, Bd, Fd = (self.Ad, self.Bd, self.Fd) if h is None or h == self.dt else self.matrices(h)
         return x @ Ad.T + u @ Bd.T + d @ Fd.T
+
+    def step_into(self, x: np.ndarray, u: np.ndarray, d: np.ndarray, out: np.ndarray) -> None:
+        """One state's step of length ``dt``: ``out = Ad x + Bd u + Fd d`` for x (n,), u (m,), d (q,) (one
+        compiled call, no temporaries: the navigation's every step)."""
+        zoh_step(x, u, d, self.Ad, self.Bd, self.Fd, out)
+
+
+@njit(cache=True)
+def zoh_step(x, u, d, Ad, Bd, Fd, out):
+    """``out = Ad x + Bd u + Fd d`` (out may not alias x)."""
+    for i in range(Ad.shape[0]):
+        s = 0.0
+        for k in range(x.shape[0]):
+            s += Ad[i, k] * x[k]
+        su = 0.0
+        for k in range(u.shape[0]):
+            su += Bd[i, k] * u[k]
+        sd = 0.0
+        for k in range(d.shape[0]):
+            sd += Fd[i, k] * d[k]
+        out[i] = s + su + sd
