@@ -145,14 +145,19 @@ class LearnerController(Controller):
 
     def observe(self, xbar: np.ndarray, u: np.ndarray, d: np.ndarray, h: float) -> bool:
         """One sample of the learner; the consistent learner may also solve its critic here."""
-        self.t = min(self.t + h, self.lrn.cfg.T)
         ev = self.lrn.observe(np.asarray(xbar, float)[None, :], np.asarray(u, float)[None, :],
                               np.asarray(d, float)[None, :], h)
-        if ev[0]:  # the gain of the jump, before a critic solve moves the actor's target
+        return self.observed(bool(ev[0]), h)
+
+    def observed(self, event: bool, h: float) -> bool:
+        """After the learner's sample (:meth:`observe`, or a :class:`~rrtqx.learning.batch.LearnerBatch` that
+        stepped it): the game clock, the gain of a jump, and the learner's checkpoint; returns ``event``."""
+        self.t = min(self.t + h, self.lrn.cfg.T)
+        if event:  # the gain of the jump, before a critic solve moves the actor's target
             self._K = self._jump_gain()
         if hasattr(self.lrn, "checkpoint"):
             self.lrn.checkpoint()
-        return bool(ev[0])
+        return event
 
     def end_bvp(self) -> None:
         """Close the learner's horizon (the consistent learner solves its critic)."""

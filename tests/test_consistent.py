@@ -222,7 +222,7 @@ def test_kernel_compiled_and_interpreted_agree():
     for k in range(40):
         for lrn, f in zip(lr, (consistent_observe, consistent_observe.py_func)):
             c, s = lrn.kernel_args()
-            f((k + 1) * cfg.dt, cfg.dt, k == 39, xs[k], us[k], ds[k], lrn.x_prev, *c, *s)
+            f(np.full(3, (k + 1) * cfg.dt), cfg.dt, k == 39, xs[k], us[k], ds[k], lrn.x_prev, *c, *s)
             lrn.x_prev = xs[k].copy()
     for name in ("G", "Hs", "Y", "rows", "events", "u_hold", "d_hat", "C", "ca", "cd", "thr_nonpos", "sd", "xh"):
         np.testing.assert_allclose(getattr(lr[0], name), getattr(lr[1], name), rtol=1e-12, atol=1e-14, err_msg=name)

@@ -197,8 +197,9 @@ def consistent_observe(t, h, close, x, u, d, x_prev,
                        xh, nh, sd):
     """One sample of every game in the batch: record, trigger, control actor jump, disturbance actor flow.
 
-    ``x`` is the state reached at time ``t`` after holding ``u`` and ``d`` over the step of length
-    ``h`` from ``x_prev``. ``close`` ends the open window of the replay buffer after this sample.
+    ``x`` is the state reached at the games' times ``t`` (B,) (each game its own clock: the vehicles
+    of a fleet are in different BVPs) after holding ``u`` and ``d`` over the step of length ``h``
+    from ``x_prev``. ``close`` ends the open window of the replay buffer after this sample.
     ``target_moved[bi]`` is set by a successful critic solve: an event then fires at the first sample
     the dwell allows, whatever the gap, so that a changed actor target reaches the plant.
     """
@@ -214,6 +215,7 @@ def consistent_observe(t, h, close, x, u, d, x_prev,
         ev_out[bi] = False
         if not active[bi]:
             continue
+        tb = t[bi]
         # running cost (3) over the step
         r = 0.0
         for i in range(n):
@@ -250,16 +252,16 @@ def consistent_observe(t, h, close, x, u, d, x_prev,
             _flush(bi, x[bi], fi, fj, fscale, wtheta, wxx, wxa, wcount, G, Hs, Y, rows, wlen, zprev, zn, Zi, Hz, Gb, Hb,
                    Yb)
         # trigger (41) on the gap (2), with the previous sample's d_hat (Algorithm 3, line 5)
-        ev = trigger_fires(bi, t, x, xhat, u_hold, d_hat, lminM, lminR, gamma2, one_minus_beta2, denom, upper_bar,
+        ev = trigger_fires(bi, tb, x, xhat, u_hold, d_hat, lminM, lminR, gamma2, one_minus_beta2, denom, upper_bar,
                            dwell, last_event_t, thr_nonpos, gap_out, thr_out, ev_out)
-        if not ev and target_moved[bi] and (t - last_event_t[bi]) >= dwell * (1.0 - 1e-9):
+        if not ev and target_moved[bi] and (tb - last_event_t[bi]) >= dwell * (1.0 - 1e-9):
             ev = True
             ev_out[bi] = True
         if ev:
             target_moved[bi] = False
             # control actor jump toward the critic's gain over the whole horizon (cf. (36))
             ca[bi] *= 1.0 - alpha_a
-            actor_gain(Wa0[bi], WaT[bi], ca[bi], t, T, Ga)
+            actor_gain(Wa0[bi], WaT[bi], ca[bi], tb, T, Ga)
             for i in range(n):
                 xhat[bi, i] = x[bi, i]
             for j in range(m):
@@ -267,10 +269,10 @@ def consistent_observe(t, h, close, x, u, d, x_prev,
                 for i in range(n):
                     s += Ga[j, i] * x[bi, i]
                 u_hold[bi, j] = s
-            count_event(bi, t, last_event_t, min_iet, sum_iet, events)
+            count_event(bi, tb, last_event_t, min_iet, sum_iet, events)
         # disturbance actor: exact flow of dW_d/dt = -alpha_d (W_d - W_d*) (cf. (37)), then d_hat (25)
         cd[bi] *= math.exp(-alpha_d * h)
-        actor_gain(Wd0[bi], WdT[bi], cd[bi], t, T, Gd)
+        actor_gain(Wd0[bi], WdT[bi], cd[bi], tb, T, Gd)
         for j in range(q):
             s = 0.0
             for i in range(n):

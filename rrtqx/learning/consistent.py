@@ -72,10 +72,16 @@ from rrtqx.learning.excitation import ExcitationRule, ProbeState, draw_probe
 from rrtqx.learning.hamiltonian import ESTIMATORS, CriticSolution, RegressionLayout, solve_critic
 from rrtqx.learning.trigger import TriggerConstants, default_dwell
 
-__all__ = ["ConsistentLearner", "MAX_ACTOR_INTERVALS"]
+__all__ = ["ConsistentLearner", "MAX_ACTOR_INTERVALS", "KERNEL_STATE"]
 
 #: Default number of hat intervals of the actors' time basis (fewer when the horizon has fewer steps).
 MAX_ACTOR_INTERVALS = 400
+#: The learner's arrays the compiled kernel reads and writes, in the order of its state arguments
+#: (:func:`rrtqx.learning._consistent_kernel.consistent_observe`); ``x_prev`` is passed beside them.
+KERNEL_STATE = ("Wa0", "WaT", "ca", "Wd0", "WdT", "cd", "xhat", "u_hold", "d_hat", "last_event_t", "events",
+                "min_iet", "sum_iet", "thr_nonpos", "wtheta", "wxx", "wxa", "wcount", "Gi", "Hi", "Y", "rows",
+                "C", "gap", "threshold", "event_mask", "active", "target_moved", "wlen", "zprev", "zn", "Zi", "Hz",
+                "Gb", "Hb", "Yb", "xh", "nh", "sd")
 
 
 class ConsistentLearner:
@@ -158,6 +164,7 @@ class ConsistentLearner:
         self.horizons = 0
         self.probe_on = True
         self.t = 0.0
+        self._args = None
         self._reset_stats(np.zeros((B, n)), 0.0)
 
     # -- gains ----------------------------------------------------------------------------
@@ -267,20 +274,27 @@ class ConsistentLearner:
 
     # -- horizon ------------------------------------------------------------------------
     def _reset_stats(self, x0: np.ndarray, t0: float) -> None:
-        B = self.B
+        """The horizon's statistics and sampled state, written in place (the kernel's arrays are never
+        replaced: a :class:`~rrtqx.learning.batch.LearnerBatch` holds them as rows of its own)."""
+        B, n = self.B, self.n
         self.t = float(t0)
-        self.xhat = x0.copy()
-        self.x_prev = x0.copy()
-        self.C = np.zeros(B)
-        self.events = np.zeros(B, dtype=np.int64)
-        self.last_event_t = np.full(B, self.t)
-        self.min_iet = np.full(B, np.inf)
-        self.sum_iet = np.zeros(B)
-        self.thr_nonpos = np.zeros(B, dtype=np.int64)
-        self.gap = np.zeros(B)
-        self.threshold = np.zeros(B)
-        self.event_mask = np.zeros(B, dtype=bool)
-        self._args = None  # the kernel's arguments name these arrays: build them anew
+        if not hasattr(self, "xhat"):
+            self.xhat, self.x_prev = np.zeros((B, n)), np.zeros((B, n))
+            self.u_hold, self.d_hat = np.zeros((B, self.m)), np.zeros((B, self.q))
+            self.C, self.last_event_t, self.min_iet, self.sum_iet = (np.zeros(B) for _ in range(4))
+            self.events, self.thr_nonpos = np.zeros(B, dtype=np.int64), np.zeros(B, dtype=np.int64)
+            self.gap, self.threshold, self.event_mask = np.zeros(B), np.zeros(B), np.zeros(B, dtype=bool)
+        self.xhat[...] = x0
+        self.x_prev[...] = x0
+        self.C[...] = 0.0
+        self.events[...] = 0
+        self.last_event_t[...] = self.t
+        self.min_iet[...] = np.inf
+        self.sum_iet[...] = 0.0
+        self.thr_nonpos[...] = 0
+        self.gap[...] = 0.0
+        self.threshold[...] = 0.0
+        self.event_mask[...] = False
         self.next_solve = self.t + self._solve_interval()
         self.next_rule = getattr(self, "next_rule", self.solve_every)
 
@@ -301,12 +315,11 @@ class ConsistentLearner:
         """
         x0 = np.asarray(x0, float).reshape(self.B, self.n)
         self._close_window()
-        self.thr_nonpos_total += getattr(self, "thr_nonpos", 0)
+        self.thr_nonpos_total += self.thr_nonpos
         self._reset_stats(x0, t0)
         Ga, Gd = self.gains(self.t)
-        self.u_hold = np.einsum("bmn,bn->bm", Ga, x0)
-        self.d_hat = np.einsum("bqn,bn->bq", Gd, x0)
-        self._args = None
+        self.u_hold[...] = np.einsum("bmn,bn->bm", Ga, x0)
+        self.d_hat[...] = np.einsum("bqn,bn->bq", Gd, x0)
         self.probe_on = bool(probe)
         for bi in range(self.B):
             pr = self.probes[bi]
@@ -324,23 +337,14 @@ class ConsistentLearner:
     def kernel_args(self):
         """(constants, state) tuples in the order of :func:`rrtqx.learning._consistent_kernel.consistent_observe`.
 
-        Built once per horizon (the kernel updates every array in place; only a reset replaces some)."""
+        Built once: the kernel and every method update these arrays in place, never replace them."""
         if self._args is None:
-            self._args = self._build_kernel_args()
+            tr = self.trig
+            consts = (self.M, self.R, self.gamma2, tr.lmin_M, tr.lmin_R, tr.denominator, tr.one_minus_beta2,
+                      tr.upper_bar, self.dwell, float(self.cfg.alpha_a), float(self.cfg.alpha_d),
+                      float(self.cfg.T), self.feat.i, self.feat.j, self.feat.feature_scale, int(self.spw))
+            self._args = consts, tuple(getattr(self, a) for a in KERNEL_STATE)
         return self._args
-
-    def _build_kernel_args(self):
-        tr = self.trig
-        consts = (self.M, self.R, self.gamma2, tr.lmin_M, tr.lmin_R, tr.denominator, tr.one_minus_beta2,
-                  tr.upper_bar, self.dwell, float(self.cfg.alpha_a), float(self.cfg.alpha_d),
-                  float(self.cfg.T), self.feat.i, self.feat.j, self.feat.feature_scale, int(self.spw))
-        state = (self.Wa0, self.WaT, self.ca, self.Wd0, self.WdT, self.cd,
-                 self.xhat, self.u_hold, self.d_hat, self.last_event_t, self.events, self.min_iet, self.sum_iet,
-                 self.thr_nonpos, self.wtheta, self.wxx, self.wxa, self.wcount, self.Gi, self.Hi, self.Y, self.rows,
-                 self.C, self.gap, self.threshold, self.event_mask, self.active, self.target_moved,
-                 self.wlen, self.zprev, self.zn, self.Zi, self.Hz, self.Gb, self.Hb, self.Yb,
-                 self.xh, self.nh, self.sd)
-        return consts, state
 
     def observe(self, x: np.ndarray, u: np.ndarray, d: np.ndarray, h: float | None = None,
                 close: bool = False, t: float | None = None) -> np.ndarray:
@@ -356,8 +360,8 @@ class ConsistentLearner:
         u = np.ascontiguousarray(u, dtype=float).reshape(self.B, self.m)
         d = np.ascontiguousarray(d, dtype=float).reshape(self.B, self.q)
         c, s = self.kernel_args()
-        consistent_observe(t, h, bool(close), x, u, d, self.x_prev, *c, *s)
-        self.x_prev = x.copy()
+        consistent_observe(np.full(self.B, t), h, bool(close), x, u, d, self.x_prev, *c, *s)
+        self.x_prev[...] = x
         self.t = t
         return self.event_mask
 

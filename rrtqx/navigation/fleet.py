@@ -39,7 +39,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from rrtqx.controllers import LearnerController
 from rrtqx.errors import ParameterError
+from rrtqx.learning.batch import LearnerBatch, batchable
 from rrtqx.navigation.navigator import Navigator
 from rrtqx.navigation.parts import as_seedseq, build_parts
 from rrtqx.navigation.result import collect_result
@@ -337,11 +339,13 @@ def _fly(navs: dict, fleet: Fleet, nav, record: bool, arrived: str = "land") -> 
     t, collisions, conflicts, in_coll = 0.0, 0, 0, False
     hist: dict = {"t": [], "separation": []}
     stride = max(1, int(round(0.05 / nav.dt)))
+    batch = _learner_batch(navs)
     for _ in range(int(math.ceil(nav.max_time / nav.dt))):
+        acted = _act_together(navs, done, batch) if batch is not None else {}
         for j, nv in navs.items():
             if done[j]:
                 continue
-            if nv.step():
+            if nv.finish_step() if j in acted else nv.step():
                 done[j], reached_t[j] = True, nv.t
             elif nv.failure is not None:
                 done[j] = True
@@ -362,6 +366,39 @@ def _fly(navs: dict, fleet: Fleet, nav, record: bool, arrived: str = "land") -> 
             break
     return reached_t, {"t": t, "min_separation": float(min_sep), "fleet_collisions": collisions,
                        "conflicts": int(conflicts), "history": hist if record else {}}
+
+
+def _learner_batch(navs: dict):
+    """One :class:`~rrtqx.learning.batch.LearnerBatch` of the vehicles' learners, when they all are consistent
+    learners with the same constants (None otherwise: every vehicle then steps alone)."""
+    ctls = [nv.ctl for nv in navs.values()]
+    if not all(isinstance(c, LearnerController) for c in ctls) or not batchable([c.lrn for c in ctls]):
+        return None
+    return LearnerBatch([c.lrn for c in ctls])
+
+
+def _act_together(navs: dict, done: dict, batch) -> dict:
+    """Line 7 of every flying vehicle with a BVP: each acts (:meth:`Navigator.act`), the batch of learners
+    observes all their samples in one call, each learner's controller and navigator take the result
+    (:meth:`Navigator.learned`). Returns the vehicles that acted: their step goes on with
+    :meth:`Navigator.finish_step`, in the fleet's order, as a step of each alone would.
+
+    Acting first changes nothing a vehicle computes: line 7 reads only the vehicle's own state, and the
+    others' positions, which it does not read, are moved in the fleet's order after each one's step."""
+    acted, samples, slot = [], {}, {}
+    for a, (j, nv) in enumerate(navs.items()):
+        if done[j] or nv.bvp is None:
+            continue
+        acted.append(j)
+        sample = nv.act()
+        if sample is not None:
+            samples[a], slot[a] = sample, j
+    if samples:
+        h = next(iter(navs.values())).dt
+        for a, ev in batch.observe(samples, h).items():
+            nv = navs[slot[a]]
+            nv.learned(nv.ctl.observed(ev, h))
+    return set(acted)
 
 
 def fleet_delays(scenario: Scenario, seed, robots: int, result: FleetResult, controller="learner") -> list:

@@ -274,6 +274,13 @@ class Navigator:
     # -- line 7: the controller acts and learns ----------------------------------------------------
     def act_and_learn(self) -> None:
         """One step: the controller's input, the plant (1), the learner's observation, the BVP's cost."""
+        sample = self.act()
+        if sample is not None:
+            self.learned(self.ctl.observe(*sample, self.dt))
+
+    def act(self):
+        """The first half of :meth:`act_and_learn`: the input, the plant (1), the BVP's cost; returns what the
+        learner observes, ``(xbar measured, u, d)``, or None when the state diverged (``failure`` says so)."""
         u = self.ctl.control()
         if self.imp is not None:
             u = self.imp.apply(u[None])[0]  # what the actuators apply: delayed, clipped
@@ -301,19 +308,23 @@ class Navigator:
         if not ok:
             self.failure = (f"diverged in BVP {self.bvp['index'] + 1} at t = {self.t + h:.4g} s: |x| > "
                             f"{DIVERGENCE_FACTOR:.0e} times the world's extent")
-            return
+            return None
         b = self.bvp
         b["cost"] += cost
         b["u_energy"] += energy
         b["ff_energy"] += h * self.ff_sq
         self.xbar = xbar
-        ev = self.ctl.observe(xbar if self.imp is None else self.imp.measure(xbar[None])[0], u, d, h)
+        return (xbar if self.imp is None else self.imp.measure(xbar[None])[0]), u, d
+
+    def learned(self, event: bool) -> None:
+        """The second half of :meth:`act_and_learn`, once the learner has observed: the flight's record, the clocks."""
+        fl = self.flight
         if fl is not None:
-            fl["x"].append(xbar.copy())
-            if ev:
+            fl["x"].append(self.xbar.copy())
+            if event:
                 fl["events"].append((len(fl["u"]), self.ctl.held()[1]))
-        self.t += h
-        self.t_bvp += h
+        self.t += self.dt
+        self.t_bvp += self.dt
 
     def measure_truth(self) -> float:
         """The world's scheduled changes, and the true clearance (distance minus the robot radius)."""
@@ -472,6 +483,11 @@ class Navigator:
             self.perceive_and_replan()
             return False
         self.act_and_learn()
+        return self.finish_step()
+
+    def finish_step(self) -> bool:
+        """Lines 8-20 of a step whose line 7 has run (:meth:`act_and_learn`, or :meth:`act`, a batch of
+        learners and :meth:`learned`); True when the goal is reached."""
         if self.failure is not None:
             return False
         c = self.measure_truth()

@@ -216,6 +216,7 @@ def _consistent_chunk(Ad, Bd, Fd, AdL, BdL, FdL, dt, x, D, ts, hs, close_last, b
     u = np.empty((B, m))
     xn = x.copy()
     xm = np.empty((B, n))
+    tg = np.empty(B)  # every game's clock: one grid
     steps = ts.shape[0] - 1
     for kk in range(steps):
         t = ts[kk]
@@ -246,7 +247,8 @@ def _consistent_chunk(Ad, Bd, Fd, AdL, BdL, FdL, dt, x, D, ts, hs, close_last, b
             for i in range(n):
                 xm[bi, i] = xn[bi, i] + noise[kk, bi, i]
         close = close_last and kk == steps - 1
-        consistent_observe(ts[kk + 1], h, close, xm, u, dk, xm_prev,
+        tg[:] = ts[kk + 1]
+        consistent_observe(tg, h, close, xm, u, dk, xm_prev,
                            c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12], c[13],
                            c[14], c[15],
                            s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12], s[13],
@@ -334,7 +336,7 @@ def run_consistent_horizon(learner, plant: LinearPlant, x0: np.ndarray, D: np.nd
                               ev[k:k + nk], keep_history, xm, *imp.chunk_args(nk))
         k += nk
         learner.t = float(tt[k])
-        learner.x_prev = xm.copy()
+        learner.x_prev[...] = xm
         if k < steps:
             learner.checkpoint()
         if snapshot is not None and stride > 0 and k % stride == 0:
