@@ -163,11 +163,13 @@ class Ball:
         r = float(radius)
         if not math.isfinite(r) or r < 0.0:
             raise ParameterError(f"{self.kind} {id!r}: expected a radius >= 0; found {radius!r}")
+        c.flags.writeable = False  # an obstacle never moves: a moved one is a new obstacle
         self.id = str(id)
         self.center = c
         self.radius = r
+        self._reach = max(abs(v) for v in c.tolist())  # the largest coordinate's modulus
         #: the radius the collision tests use: larger by the touching tolerance
-        self.hit_radius = r + TOUCH_TOL * (r + max(abs(v) for v in c.tolist()))
+        self.hit_radius = r + TOUCH_TOL * (r + self._reach)
 
     # bounding circle used by the spatial prefilter
     @property
@@ -207,7 +209,14 @@ class Ball:
         """
         if D < 0:
             raise ParameterError(f"circle {self.id!r}: inflation radius must be >= 0; found {D}")
-        return type(self)(self.id if new_id is None else new_id, self.center, self.radius + D)
+        r = self.radius + float(D)
+        if not math.isfinite(r):
+            return type(self)(self.id if new_id is None else new_id, self.center, r)  # which refuses it
+        out = object.__new__(type(self))  # the centre is checked and read-only: the grown ball shares it
+        out.id, out.center, out.radius, out._reach = self.id if new_id is None else str(new_id), self.center, r, \
+            self._reach
+        out.hit_radius = r + TOUCH_TOL * (r + self._reach)
+        return out
 
     def to_json(self) -> dict:
         """The WORLD-file representation ``{"id", "circle": {"center", "radius"}}``."""

@@ -19,11 +19,14 @@ from rrtqx.planning.rrtx_core import INF
 __all__ = ["ObstacleEvents"]
 
 
+#: the polytope arrays of a ball's :func:`_single`, per dimension: empty (no element to write), so shared
+_NO_POLYTOPES = {d: (np.zeros((0, 1, d)), np.zeros((0, 1)), np.zeros((0, d)), np.zeros(0)) for d in (2, 3)}
+
+
 def _single(obs, d: int) -> tuple:
     """The obstacle arrays of :mod:`rrtqx.planning._rrtx_kernel` for the one shape ``obs``."""
     if hasattr(obs, "hit_radius"):
-        return (np.asarray(obs.center, dtype=float).reshape(1, d), np.array([obs.hit_radius]),
-                np.zeros((0, 1, d)), np.zeros((0, 1)), np.zeros((0, d)), np.zeros(0))
+        return (np.asarray(obs.center, dtype=float).reshape(1, d), np.array([obs.hit_radius])) + _NO_POLYTOPES[d]
     c, r = obs.bounding_circle
     return (np.zeros((0, d)), np.zeros(0), np.ascontiguousarray(obs.normals, dtype=float)[None],
             np.ascontiguousarray(obs.hit_offsets, dtype=float)[None], np.asarray(c, dtype=float).reshape(1, d),
