@@ -7,13 +7,18 @@ simulated seconds (default 30: every vehicle is still flying then, the costliest
 Beside it: the wall time per vehicle per simulated second, the least separation and the conflicts,
 and the contacts (which must be none).
 
-Usage: ``python benchmarks/fleet.py [--ks 2,4,8,16,32,64] [--max-time 30] [--seed 0] [--plot fleet.png]``.
+``--repeat R`` flies each K R times and reports the median real-time factor (this machine's speed drifts
+by a third between minutes: one flight says little).
+
+Usage: ``python benchmarks/fleet.py [--ks 2,4,8,16,32,64] [--max-time 30] [--seed 0] [--repeat 1] [--plot fleet.png]``.
 Last line: ``RATIO rtf_2=... rtf_4=... rtf_8=... rtf_16=... rtf_32=... rtf_64=...``.
 """
 
 from __future__ import annotations
 
 import argparse
+
+import numpy as np
 
 from rrtqx.experiments.montecarlo import with_navigation_overrides
 from rrtqx.navigation.fleet import navigate_fleet
@@ -53,6 +58,7 @@ def main() -> None:
     ap.add_argument("--ks", default="2,4,8,16,32,64")
     ap.add_argument("--max-time", type=float, default=30.0)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--plot", default=None)
     args = ap.parse_args()
     ks = [int(k) for k in args.ks.split(",")]
@@ -60,11 +66,14 @@ def main() -> None:
     navigate_fleet(with_navigation_overrides(sc, max_time=2.0), args.seed + 1000, 2)  # load the compiled kernels
     rtf = []
     for k in ks:
-        s = navigate_fleet(sc, args.seed, k).summary()
+        runs = [navigate_fleet(sc, args.seed, k).summary() for _ in range(max(1, args.repeat))]
+        factors = [r["timing"]["real_time_factor"] for r in runs]
+        s = runs[int(np.argsort(factors)[len(factors) // 2])]  # the median flight (all fly the same: only time differs)
         t = s["timing"]
         rtf.append(t["real_time_factor"])
+        spread = f" (of {', '.join(f'{f:.2f}' for f in factors)})" if len(runs) > 1 else ""
         print(f"K = {k:2d}: {s['sim_time']:.1f} simulated s in {t['wall_time_s']:.1f} wall s: real-time factor "
-              f"{t['real_time_factor']:.2f}, {t['wall_time_s'] / s['sim_time'] / k * 1e3:.1f} ms of wall per vehicle per "
+              f"{t['real_time_factor']:.2f}{spread}, {t['wall_time_s'] / s['sim_time'] / k * 1e3:.1f} ms of wall per vehicle per "
               f"simulated s; reached {s['reached']}/{k}, contacts {s['fleet_collisions']}, building collisions "
               f"{s['building_collisions']}, least separation {s['min_separation']:.2f}, conflicts {s['conflicts']}",
               flush=True)
