@@ -262,3 +262,134 @@ def test_paper_record_data_rows_are_algorithm_4_recomputed():
         assert lr.buf_norm[0, c0] == pytest.approx(1.0 / (1.0 + omega @ omega) ** 2, rel=1e-12)
         checked += 1
     assert checked >= 3
+
+
+# -- pieces of the learners, each against an independent computation --------------------------------------------
+
+def test_hat_derivative_is_each_hats_slope():
+    """On a cell of hat:N the two hats that are nonzero fall and rise at N / T, the others are flat: the basis'
+    derivative is the difference quotient of the basis itself (exact for piecewise linear functions)."""
+    from rrtqx.learning.basis import parse_time_basis
+
+    T, N = 7.0, 14
+    b = parse_time_basis(f"hat:{N}", T)
+    t = np.array([0.1, 2.3, 4.9, 6.95])  # inside cells, away from the nodes
+    h = 1e-4
+    db = b.derivative(t)
+    np.testing.assert_allclose(db, (b(t + h) - b(t - h)) / (2 * h), rtol=1e-9, atol=1e-9)
+    k = np.floor(t / T * N).astype(int)
+    for r, kk in enumerate(k):
+        assert db[r, kk] == pytest.approx(-N / T, rel=1e-12) and db[r, kk + 1] == pytest.approx(N / T, rel=1e-12)
+        assert np.count_nonzero(db[r]) == 2
+
+
+@pytest.mark.parametrize("T, dt, decades, want_hi", [
+    (10.0, 1e-3, 2.0, "decades"),   # the band's top is decades above its bottom
+    (10.0, 0.2, 2.0, "nyquist"),    # ... unless the sampling caps it
+    (1.0, 0.5, 2.0, "bottom"),      # a cap below the bottom: one frequency, the bottom
+])
+def test_probe_frequencies_fill_the_rules_band(T, dt, decades, want_hi):
+    """draw_probe: log-uniform frequencies from 4 pi / T (two periods per horizon) to the lower of
+    ``decades`` above it and ``nyquist_fraction`` of the Nyquist frequency pi / dt, never below the bottom."""
+    from rrtqx.learning.excitation import ExcitationRule, draw_probe
+
+    rule = ExcitationRule(components=4000, decades=decades)
+    lo = 4.0 * np.pi / T
+    hi = {"decades": lo * 10.0**decades, "nyquist": rule.nyquist_fraction * np.pi / dt, "bottom": lo}[want_hi]
+    omega, phase = draw_probe(np.random.default_rng(0), 2, T, dt, rule)
+    assert omega.shape == phase.shape == (2, 4000)
+    assert np.all(omega >= lo * (1 - 1e-12)) and np.all(omega <= hi * (1 + 1e-12))
+    assert omega.min() <= lo * (hi / lo) ** 0.01 and omega.max() >= hi * (lo / hi) ** 0.01  # it spans the band
+    assert np.all((phase >= 0) & (phase < 2 * np.pi))
+
+
+def test_paper_buffer_rank_counts_singular_values_above_its_floor():
+    """Remark 5's rank: singular values above 1e-9 max(1, s_max) of the recorded rows (a relative floor for large
+    rows, an absolute one for small rows)."""
+    cfg = tiny_config()
+    lr = PaperLearner(cfg, batch=2, rng=np.random.default_rng(0))
+    cols = lr.buf_omega.shape[2]
+    rng = np.random.default_rng(1)
+    for bi, sv in enumerate(([1e3, 1.0, 5e-7], [0.5, 2e-9, 8e-10])):  # floors 1e-6 and 1e-9: rank 2 both
+        U, _ = np.linalg.qr(rng.normal(size=(6, 3)))
+        V, _ = np.linalg.qr(rng.normal(size=(cols, 3)))
+        lr.buf_omega[bi, :6] = U @ np.diag(sv) @ V.T
+        lr.buf_count[bi] = 6
+    assert lr.buffer_rank().tolist() == [2, 2]
+
+
+def _block_sums(rng, J=6, rows=40, p=7, nP=3, noise=0.05):
+    """Least-squares sums of J blocks of a noisy linear regression ``dphi = theta' f + e`` (and the rows)."""
+    theta = rng.normal(size=(p, nP))
+    Gb, Hb, Yb, data = np.zeros((J, p, p)), np.zeros((J, p, nP)), np.zeros((J, nP, nP)), []
+    for j in range(J):
+        F = rng.normal(size=(rows, p))
+        D = F @ theta + noise * rng.normal(size=(rows, nP))
+        Gb[j], Hb[j], Yb[j] = F.T @ F, F.T @ D, D.T @ D
+        data.append((F, D))
+    return (Gb, Hb, Yb), data
+
+
+def test_jackknife_errors_are_the_delete_one_block_spread():
+    """jackknife_errors against the delete-one-block jackknife computed here from the rows by lstsq: per group,
+    t_975(J-1) sqrt((J-1)/J sum_j |theta_(j) - mean|^2) / |theta|."""
+    from scipy import stats
+
+    from rrtqx.learning.hamiltonian import GROUPS, RegressionLayout, _fit, jackknife_errors
+
+    lay = RegressionLayout(2, 1, 1)  # nP = 3, p = 3 + 2 + 2
+    blocks, data = _block_sums(np.random.default_rng(2), p=lay.p, nP=lay.nP)
+    cols = np.arange(lay.p)
+    got = jackknife_errors(blocks, cols, lay, _fit)
+    J = len(data)
+    F = np.vstack([f for f, _ in data]); D = np.vstack([d for _, d in data])
+    full = np.linalg.lstsq(F, D, rcond=None)[0]
+    loo = np.array([np.linalg.lstsq(np.vstack([f for i, (f, _) in enumerate(data) if i != j]),
+                                    np.vstack([d for i, (_, d) in enumerate(data) if i != j]), rcond=None)[0]
+                    for j in range(J)])
+    for g in GROUPS:
+        idx = lay.group(g)
+        dev = loo[:, idx] - loo[:, idx].mean(axis=0)
+        want = stats.t.ppf(0.975, J - 1) * np.sqrt((J - 1) / J * np.sum(dev**2)) / np.linalg.norm(full[idx])
+        assert got[g] == pytest.approx(want, rel=1e-8), g
+
+
+def test_relative_residual_is_the_weighted_misfit_of_the_rows():
+    """_relative_residual from the sums against sqrt(sum c |dphi - theta' f|^2 / sum c |dphi|^2) over the rows."""
+    from rrtqx.learning.hamiltonian import _relative_residual
+
+    rng = np.random.default_rng(3)
+    F, D, c = rng.normal(size=(50, 7)), rng.normal(size=(50, 3)), rng.uniform(0.5, 2.0, 50)
+    L = rng.normal(size=(7, 3)) * 0.1
+    G, H, Y = F.T @ (c[:, None] * F), F.T @ (c[:, None] * D), D.T @ (c[:, None] * D)
+    want = np.sqrt(np.sum(c[:, None] * (D - F @ L) ** 2) / np.sum(c[:, None] * D**2))
+    assert _relative_residual(G, H, Y, L) == pytest.approx(want, rel=1e-10)
+    assert _relative_residual(G, H, np.zeros_like(Y), L) is None  # no data: no residual
+
+
+def test_instruments_pair_each_window_with_the_one_two_before():
+    """The IV sums (compiled _flush): window k adds c_k z f_k' with z the regressor of window k - 2; the first two
+    windows add nothing (no instrument yet), the third adds c_3 f_1 f_3'."""
+    from rrtqx.learning._consistent_kernel import _flush
+
+    n, p = 2, 7  # nP = 3 features of x in R^2, the regressor's p columns and the intercept
+    fi, fj, fs = np.array([0, 0, 1]), np.array([0, 1, 1]), np.array([1.0, 2.0, 1.0])
+    rng = np.random.default_rng(4)
+    z = lambda *s: np.zeros(s)
+    wtheta, wxx, wxa, wcount = z(1, p), z(1), z(1, n), np.zeros(1, np.int64)
+    Gi, Hi, Y, rows, wlen = z(1, p + 1, p + 1), z(1, p + 1, 3), z(1, 3, 3), np.zeros(1, np.int64), z(1)
+    zprev, zn, Zi, Hz = z(1, 2, p + 1), np.zeros(1, np.int64), z(1, p + 1, p + 1), z(1, p + 1, 3)
+    Gb, Hb, Yb = z(1, 8, p + 1, p + 1), z(1, 8, p + 1, 3), z(1, 8, 3, 3)
+    fs_, cs = [], []
+    for k in range(3):
+        f = rng.normal(size=p + 1)
+        wtheta[0], wlen[0], wxx[0], wcount[0] = f[:p], f[p], 1.0 / (k + 2.0), 1
+        wxa[0] = rng.normal(size=n)
+        _flush(0, rng.normal(size=n), fi, fj, fs, wtheta, wxx, wxa, wcount, Gi, Hi, Y, rows, wlen, zprev, zn, Zi, Hz,
+               Gb, Hb, Yb)
+        fs_.append(f)
+        cs.append(k + 2.0)
+        if k < 2:
+            assert not Zi.any() and not Hz.any()
+    np.testing.assert_allclose(Zi[0], cs[2] * np.outer(fs_[0], fs_[2]), rtol=1e-12)
+    assert rows[0] == 3 and zn[0] == 3
