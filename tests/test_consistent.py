@@ -392,3 +392,19 @@ def test_the_critic_solves_and_the_probe_adapts_on_their_clocks():
     assert lrn.solutions[0].ok and times[0] == pytest.approx(0.25, abs=1e-9) and 0 < k < 8
     np.testing.assert_allclose(gaps[:k], 0.25, atol=1e-9)
     np.testing.assert_allclose(gaps[k:], 2.5, atol=1e-9)
+
+
+def test_quadrature_bias_is_the_fastest_learned_loops_dt_squared(vib_one):
+    """quadrature_bias against the model (the oracle): (omega dt)^2 / 4, omega the largest spectral radius of A and
+    of A - B K(t) at every tenth node, with the learned K (the learned map's A and B are the model's to 1e-4)."""
+    from rrtqx.learning.hamiltonian import quadrature_bias
+
+    sc, run = vib_one
+    lrn = run.learner_obj
+    sol = lrn.solutions[0]
+    assert sol is not None and sol.ok
+    p, K = sc.problem, sol.K
+    loops = [p.A] + [p.A - p.B @ K[k] for k in range(0, K.shape[0], max(1, K.shape[0] // 10))]
+    omega = max(float(np.max(np.abs(np.linalg.eigvals(L)))) for L in loops)
+    want = (omega * lrn.cfg.dt) ** 2 / 4.0
+    assert quadrature_bias(sol.Lmap, lrn.layout, K, lrn.cfg.dt) == pytest.approx(want, rel=1e-3)

@@ -393,3 +393,135 @@ def test_instruments_pair_each_window_with_the_one_two_before():
             assert not Zi.any() and not Hz.any()
     np.testing.assert_allclose(Zi[0], cs[2] * np.outer(fs_[0], fs_[2]), rtol=1e-12)
     assert rows[0] == 3 and zn[0] == 3
+
+
+def test_second_differences_start_at_the_first_step():
+    """The noise test's history (compiled): from a fresh start the first step's start x_0 is the oldest sample,
+    so after four steps the energies are |x_3 - 2 x_2 + x_1|^2 (lag 1) and |x_4 - 2 x_2 + x_0|^2 (lag 2)."""
+    from rrtqx.learning._consistent_kernel import _second_differences
+
+    rng = np.random.default_rng(6)
+    xs = rng.normal(size=(6, 3))
+    xh, nh, sd = np.zeros((1, 4, 3)), np.zeros(1, np.int64), np.zeros((1, 2))
+    for k in range(1, 5):
+        _second_differences(0, xs[k - 1][None], xs[k][None], xh, nh, sd)
+    assert sd[0, 0] == pytest.approx(np.sum((xs[3] - 2 * xs[2] + xs[1]) ** 2), rel=1e-12)
+    assert sd[0, 1] == pytest.approx(np.sum((xs[4] - 2 * xs[2] + xs[0]) ** 2), rel=1e-12)
+    _second_differences(0, xs[4][None], xs[5][None], xh, nh, sd)
+    assert sd[0, 0] == pytest.approx(np.sum((xs[3] - 2 * xs[2] + xs[1]) ** 2 + (xs[4] - 2 * xs[3] + xs[2]) ** 2),
+                                     rel=1e-12)
+
+
+def test_a_new_horizon_reports_no_gap_and_no_threshold_yet():
+    """After a reset the trigger's reported gap and threshold are those of no sample: zero."""
+    from rrtqx.learning.consistent import ConsistentLearner
+
+    cfg = tiny_config()
+    lr = ConsistentLearner(cfg, rng=np.random.default_rng(0))
+    lr.reset(np.ones((1, 1)))
+    for _ in range(5):
+        lr.observe(np.full((1, 1), 0.5), np.ones((1, 1)), np.ones((1, 1)))
+    assert lr.gap[0] != 0.0 and lr.threshold[0] != 0.0
+    lr.reset(np.ones((1, 1)))
+    assert lr.gap[0] == 0.0 and lr.threshold[0] == 0.0
+
+
+def test_the_boost_raises_the_probe_to_the_cost_balanced_amplitude_once():
+    """ProbeState.boost: amplitude a0 / scale (capped at max_growth a0), once; never without a start amplitude."""
+    from rrtqx.learning.excitation import ExcitationRule, ProbeState
+
+    rule = ExcitationRule(scale=0.01)
+    pr = ProbeState(rule)
+    pr.arm(np.eye(1), np.eye(1), np.array([1.23]))
+    a0 = pr.a0
+    assert a0 == pytest.approx(0.0123) and pr.amplitude == pytest.approx(a0)
+    assert pr.boost() and pr.amplitude == pytest.approx(a0 / 0.01, rel=1e-12)  # 1.23, not its floor
+    assert not pr.boost()  # once
+    idle = ProbeState(rule)
+    idle.arm(np.eye(1), np.eye(1), np.zeros(1))  # x = 0: no start amplitude
+    assert idle.a0 == 0.0 and not idle.boost() and not idle.boosted
+
+
+@pytest.mark.parametrize("name", ["doubling", "final_error", "final_error_sign", "blocks", "critic_disturbance",
+                                  "rank_target"])
+def test_every_paper_option_is_checked(name):
+    from rrtqx.errors import ParameterError
+
+    with pytest.raises(ParameterError, match=f"learner.{name}"):
+        tiny_config(**{name: "bogus"})
+
+
+def test_the_paper_kernels_rank_counts_singular_values_above_its_floor():
+    """The compiled rank of the paper learner's recorded rows: above 1e-9 max(1, s_max), as buffer_rank."""
+    from rrtqx.learning._kernels import _rank
+
+    rng = np.random.default_rng(1)
+    for sv, want in (([1e3, 1.0, 5e-7], 2), ([0.5, 2e-9, 8e-10], 2), ([0.5, 0.2, 0.1], 3)):
+        U, _ = np.linalg.qr(rng.normal(size=(6, 3)))
+        V, _ = np.linalg.qr(rng.normal(size=(9, 3)))
+        Om = np.zeros((10, 9))
+        Om[:6] = U @ np.diag(sv) @ V.T
+        assert _rank(Om, 6) == want
+    assert _rank(np.zeros((4, 9)), 0) == 0
+
+
+def _unit_gram(blocks):
+    """A scaled normal matrix with these diagonal blocks (unit diagonal after scaling) and no cross terms."""
+    from scipy.linalg import block_diag
+
+    G = block_diag(*blocks)
+    d = np.sqrt(np.diag(G))
+    return G / np.outer(d, d), G
+
+
+def test_group_diagnostics_report_each_groups_spectrum():
+    """Without cross terms a group's Schur complement is its own block: rank, smallest scaled singular value and
+    condition number are its block's; the default active columns are the non-empty ones."""
+    from rrtqx.learning.hamiltonian import RegressionLayout, group_diagnostics
+
+    lay = RegressionLayout(2, 1, 1)  # P: 3 columns, K: 2, L: 2
+    rng = np.random.default_rng(7)
+    Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    P = Q @ np.diag([1.6, 1.0, 0.4]) @ Q.T  # unit diagonal wanted: rescale to a correlation matrix
+    dP = np.sqrt(np.diag(P))
+    P = P / np.outer(dP, dP)
+    Gs = np.eye(lay.p)
+    Gs[:3, :3] = P
+    ev = np.linalg.eigvalsh(P)
+    out = group_diagnostics(Gs, lay, 1e-6)
+    assert out == group_diagnostics(Gs, lay, 1e-6, active=np.diag(Gs) > 0)
+    assert out["P"]["rank"] == 3 and out["P"]["min_scaled_sv"] == pytest.approx(np.sqrt(ev[0]), rel=1e-10)
+    assert out["P"]["condition"] == pytest.approx(np.sqrt(ev[-1] / ev[0]), rel=1e-10)
+    assert out["K"]["condition"] == pytest.approx(1.0) and out["K"]["identifiable"]
+    # coupled groups: each group's spectrum is its Schur complement's, the other (default: non-empty) columns fitted
+    A = rng.normal(size=(40, lay.p))
+    Gc = A.T @ A
+    Gc /= np.outer(np.sqrt(np.diag(Gc)), np.sqrt(np.diag(Gc)))
+    out = group_diagnostics(Gc, lay, 1e-6)
+    for g in ("P", "K", "L"):
+        i = lay.group(g)
+        o = np.setdiff1d(np.arange(lay.p), i)
+        S = Gc[np.ix_(i, i)] - Gc[np.ix_(i, o)] @ np.linalg.solve(Gc[np.ix_(o, o)], Gc[np.ix_(o, i)])
+        assert out[g]["min_scaled_sv"] == pytest.approx(np.sqrt(np.linalg.eigvalsh(S)[0]), rel=1e-8), g
+
+
+def test_collinear_disturbance_channels_are_named():
+    """_disturbance_reason: two channels driven by one signal are named as collinear, an independent one is not."""
+    from rrtqx.learning.hamiltonian import RegressionLayout, _disturbance_reason
+
+    n, q, N = 2, 3, 400
+    lay = RegressionLayout(n, 1, q)
+    rng = np.random.default_rng(8)
+    x, s = rng.normal(size=(N, n)), rng.normal(size=N)
+    for same, want in (((0, 1), "d1 and d2"), ((1, 2), "d2 and d3"), ((0, 2), "d1 and d3")):
+        d = rng.normal(size=(N, q))
+        d[:, same[1]] = 2.0 * d[:, same[0]]  # one signal drives both
+        cols = np.stack([x[:, i] * d[:, j] for i in range(n) for j in range(q)], axis=1)
+        GL = cols.T @ cols
+        dd = np.sqrt(np.diag(GL))
+        msg = _disturbance_reason("why", np.ones(n * q, bool), GL / np.outer(dd, dd), lay)
+        assert f"channels {want} are collinear" in msg and msg.count(" and d") == 1, msg
+    cols = np.stack([x[:, i] * s * (j + 1) + rng.normal(size=N) for i in range(n) for j in range(q)], axis=1)
+    GL = cols.T @ cols
+    dd = np.sqrt(np.diag(GL))
+    assert "collinear" not in _disturbance_reason("why", np.ones(n * q, bool), GL / np.outer(dd, dd), lay)

@@ -200,3 +200,24 @@ def _mutated_kernel(tmp_path, name):
 def test_kernel_mutant_is_caught(name, tmp_path):
     worst, linear, _ = _worst_error(_mutated_kernel(tmp_path, name))
     assert worst > 3e-7 or linear > LINEAR_TOL, f"mutant {name} survived ({worst:.2g}, {linear:.2g})"
+
+
+def test_the_tableau_is_dormand_princes():
+    """The kernel's Butcher tableau satisfies the order conditions of the pair: each row of a sums to its node c,
+    the fifth-order weights b integrate t^k exactly for k < 5 (and b c a c = 1/24 ...: one of the 5th order trees
+    checked beside), the fourth-order weights b - e for k < 4, and the last stage is b (first same as last)."""
+    from rrtqx.learning import _riccati_kernel as rk
+
+    A, c, e = rk._A, rk._C, rk._E
+    np.testing.assert_allclose(A.sum(axis=1), c[:A.shape[0]], atol=1e-15)
+    b = A[-1]
+    b7 = np.r_[b, 0.0]
+    bh = b7 - e
+    for k in range(5):
+        assert b @ c[:6] ** k == pytest.approx(1.0 / (k + 1), abs=1e-14), k
+    for k in range(4):
+        assert bh @ c ** k == pytest.approx(1.0 / (k + 1), abs=1e-14), k
+    assert b @ (A[:6, :6] @ c[:6]) == pytest.approx(1.0 / 6.0, abs=1e-14)
+    assert b @ (c[:6] * (A[:6, :6] @ c[:6])) == pytest.approx(1.0 / 8.0, abs=1e-14)
+    assert b @ (A[:6, :6] @ (A[:6, :6] @ c[:6])) == pytest.approx(1.0 / 24.0, abs=1e-14)
+    assert abs(bh @ c ** 4 - 0.2) > 1e-6  # the embedded pair is of order 4, not 5
