@@ -36,7 +36,9 @@ ROOT = Path(__file__).resolve().parents[1]
 #: target -> (module path, the fast test subset that should kill its mutants)
 TARGETS = {
     "learning": ("rrtqx/learning", "tests/test_learning_units.py tests/test_consistent.py tests/test_learning.py "
-                 "tests/test_consistent_mutants.py tests/test_learner_batch.py tests/test_riccati_kernel.py::test_matches_the_reference_on_random_learned_maps "
+                 "tests/test_consistent_mutants.py tests/test_learner_batch.py "
+                 "tests/test_riccati_kernel.py::test_matches_the_reference_on_random_learned_maps "
+                 "tests/test_riccati_kernel.py::test_the_tableau_is_dormand_princes "
                  "tests/test_riccati_kernel.py::test_scalar_escape_time_matches_the_closed_form "
                  "tests/test_riccati_kernel.py::test_a_stiff_map_goes_to_the_stiff_solver_and_stays_right "
                  "tests/test_proofs_and_gains.py::test_flipped_sign_makes_the_fixed_point_checks_fail"),
