@@ -408,3 +408,15 @@ def test_quadrature_bias_is_the_fastest_learned_loops_dt_squared(vib_one):
     omega = max(float(np.max(np.abs(np.linalg.eigvals(L)))) for L in loops)
     want = (omega * lrn.cfg.dt) ** 2 / 4.0
     assert quadrature_bias(sol.Lmap, lrn.layout, K, lrn.cfg.dt) == pytest.approx(want, rel=1e-3)
+
+
+def test_the_kernels_saddle_value_is_the_critics_value(vib_one):
+    """The Q-function kernel (20) of the learned critic: minimising over u and maximising over d (the Schur
+    complement of its (u, d) block) leaves x'P x, the critic's value, at every time."""
+    sc, run = vib_one
+    lrn = run.learner_obj
+    n = lrn.n
+    for t in (0.0, 0.37 * lrn.cfg.T, lrn.cfg.T):
+        Q = lrn.kernel(t)[0]
+        S = Q[:n, :n] - Q[:n, n:] @ np.linalg.solve(Q[n:, n:], Q[n:, :n])
+        np.testing.assert_allclose(S, lrn.value_matrix(t)[0], rtol=1e-9, atol=1e-9 * np.abs(S).max())

@@ -525,3 +525,62 @@ def test_collinear_disturbance_channels_are_named():
     GL = cols.T @ cols
     dd = np.sqrt(np.diag(GL))
     assert "collinear" not in _disturbance_reason("why", np.ones(n * q, bool), GL / np.outer(dd, dd), lay)
+
+
+def test_the_paper_buffer_stops_at_its_capacity():
+    """Data that never reach the rank target (a state at rest) fill the paper learner's buffer to its capacity and
+    no further."""
+    lr = PaperLearner(tiny_config(), batch=1, rng=np.random.default_rng(0))
+    lr.reset(np.ones((1, 1)))
+    for _ in range(3000):
+        lr.observe(np.ones((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)))
+    assert lr.buf_count[0] == lr.buffer_cap and lr.buffer_rank()[0] < lr.rank_target
+
+
+def test_paper_critic_gains_are_the_kernels_blocks():
+    """critic_gains (known blocks): K = R^-1 Q_ux and L = Q_dx / gamma^2, the rows of u and of d in the kernel."""
+    cfg = tiny_config()
+    lr = PaperLearner(cfg, batch=2, rng=np.random.default_rng(3))
+    lr.Wc[:] = np.random.default_rng(4).normal(size=lr.Wc.shape)
+    Q = lr.kernel(0.3)
+    n, m = cfg.n, cfg.m
+    Kc, Lc = lr.critic_gains(0.3)
+    rows_u, rows_d = list(range(n, n + m)), list(range(n + m, n + m + cfg.q))
+    np.testing.assert_allclose(Kc, np.linalg.inv(cfg.R) @ Q[:, rows_u][:, :, :n], rtol=1e-12)
+    np.testing.assert_allclose(Lc, Q[:, rows_d][:, :, :n] / cfg.gamma**2, rtol=1e-12)
+
+
+def test_the_first_solves_interval_doubles_with_each_noisy_failure():
+    """_solve_interval: first_solve_every 2^k after k solves that failed on noise alone, at most solve_every."""
+    from rrtqx.learning.consistent import ConsistentLearner
+
+    lr = ConsistentLearner(tiny_config(), rng=np.random.default_rng(0))
+    first, every = lr.first_solve_every, lr.solve_every
+    assert every / first >= 8
+    for k in range(6):
+        lr.noisy_fails = k
+        assert lr._solve_interval() == pytest.approx(min(every, first * 2.0**k), rel=1e-12)
+
+
+def test_the_instrumental_fit_recovers_an_exact_map():
+    """_fit_iv with instruments that make it least squares (Z = G): the map of exact data, zero residual."""
+    from rrtqx.learning.hamiltonian import RESIDUAL_FLOOR, _fit_iv
+
+    rng = np.random.default_rng(9)
+    F, theta = rng.normal(size=(60, 7)), rng.normal(size=(7, 3))
+    D = F @ theta
+    G, H, Y = F.T @ F, F.T @ D, D.T @ D
+    L, rel = _fit_iv(G, H, Y, G, H, np.arange(7))
+    np.testing.assert_allclose(L, theta, rtol=1e-9, atol=1e-10)
+    assert rel == pytest.approx(RESIDUAL_FLOOR, abs=1e-7)
+
+
+def test_a_noisy_residual_needs_a_rough_signal():
+    """_noisy_residual: a residual above NOISE_RESIDUAL is noise's only when the second-difference ratio is below
+    SMOOTH_RATIO (or unmeasured)."""
+    from rrtqx.learning.hamiltonian import NOISE_RESIDUAL, SMOOTH_RATIO, _noisy_residual
+
+    big = 10 * NOISE_RESIDUAL
+    assert _noisy_residual(big, 1.0) and _noisy_residual(big, None) and _noisy_residual(big, 0.99 * SMOOTH_RATIO)
+    assert not _noisy_residual(big, 16.0) and not _noisy_residual(big, SMOOTH_RATIO)
+    assert not _noisy_residual(0.5 * NOISE_RESIDUAL, 1.0) and not _noisy_residual(None, 1.0)
