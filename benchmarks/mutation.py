@@ -54,7 +54,8 @@ TARGETS = {
     "conditions": ("rrtqx_verify/truth/conditions.py", "-n 0 tests/test_conditions_independent.py"),
     "navigation": (("rrtqx/navigation/fleet.py", "rrtqx/navigation/encounters.py", "rrtqx/navigation/augmentation.py",
                     "rrtqx/navigation/escape.py"),
-                   "tests/test_fleet.py tests/test_encounters.py tests/test_escape.py tests/test_navigation.py"),
+                   "tests/test_fleet.py tests/test_encounters.py tests/test_escape.py tests/test_navigation.py "
+                   "tests/test_learner_batch.py"),
     "tuner": ("rrtqx_verify/tune", "tests/test_tune.py"),
     "robustness": (("rrtqx_verify/certify", "rrtqx_verify/falsify"),
                    "tests/test_certify.py tests/test_tube.py tests/test_falsify.py"),

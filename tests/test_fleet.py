@@ -223,3 +223,29 @@ def test_the_fleet_starts_where_the_vehicles_start():
     short = with_navigation_overrides(sc, max_time=5 * sc.navigation.dt)
     out = navigate_fleet(short, 0, 2, endpoints=[(s0, g0), (s1, g1)])
     assert out.min_separation == pytest.approx(apart, abs=0.5)
+
+
+def test_a_refused_sky_states_how_many_endpoints_it_holds(sc):
+    """The refusal's capacity is the truth: half of it in vehicles fits, one vehicle more does not."""
+    import re
+
+    b = [list(r) for r in sc.world.bounds]
+    b[2][1] = 20.0
+    low = dataclasses.replace(sc, world=dataclasses.replace(sc.world, bounds=b))
+    with pytest.raises(ParameterError) as e:
+        fleet_endpoints(low, 64, np.random.default_rng(0))
+    cap = int(re.search(r"crossings hold (\d+) stacked", str(e.value)).group(1))
+    assert len(fleet_endpoints(low, cap // 2, np.random.default_rng(0))) == cap // 2
+    with pytest.raises(ParameterError):
+        fleet_endpoints(low, cap // 2 + 1, np.random.default_rng(0))
+
+
+def test_a_cut_flight_reports_its_simulated_time_and_a_separation_every_twentieth_second(sc):
+    from rrtqx.experiments.montecarlo import with_navigation_overrides
+
+    short = with_navigation_overrides(sc, max_time=0.5)
+    r = navigate_fleet(short, 3, 2, record=True)
+    assert r.sim_time == pytest.approx(0.5, abs=1e-9)
+    t = np.asarray(r.history["t"])
+    np.testing.assert_allclose(t, 0.05 * np.arange(1, len(t) + 1), atol=1e-9)
+    assert len(t) == 10 and len(r.history["separation"]) == 10

@@ -114,8 +114,11 @@ def test_a_fleet_flies_the_same_with_its_learners_batched_or_alone(monkeypatch):
     made = []
     real = fl._learner_batch
     monkeypatch.setattr(fl, "_learner_batch", lambda navs: made.append(real(navs)) or made[-1])
+    calls = []
+    real_observe = LearnerBatch.observe
+    monkeypatch.setattr(LearnerBatch, "observe", lambda self, s, h: calls.append(len(s)) or real_observe(self, s, h))
     batched = fl.navigate_fleet(sc, 5, 4).summary()
-    assert made and made[0] is not None  # the fleet's learners were batched
+    assert made and made[0] is not None and max(calls) == 4  # the fleet's learners were batched, all four at once
     monkeypatch.setattr(fl, "_learner_batch", lambda navs: None)
     alone = fl.navigate_fleet(sc, 5, 4).summary()
     for s in (batched, alone):
