@@ -128,17 +128,22 @@ def random_city(spec, start, goal, rng: np.random.Generator) -> City:
 
 
 @njit(cache=True)
+def _box_distance(p, lo, hi, k):
+    """Distance of one point p (3,) to box k: the norm of the gap ``max(lo - p, p - hi, 0)`` per axis."""
+    s = 0.0
+    for j in range(3):
+        g = max(lo[k, j] - p[j], p[j] - hi[k, j], 0.0)
+        s += g * g
+    return math.sqrt(s)
+
+
+@njit(cache=True)
 def box_distances(p, lo, hi):
-    """Distance of every point p (P, 3) to every axis-aligned box [lo_k, hi_k] (P, K), 0 inside: the norm of
-    the gap ``max(lo - p, p - hi, 0)`` per axis."""
+    """Distance of every point p (P, 3) to every axis-aligned box [lo_k, hi_k] (P, K), 0 inside."""
     out = np.empty((p.shape[0], lo.shape[0]))
     for a in range(p.shape[0]):
         for k in range(lo.shape[0]):
-            s = 0.0
-            for j in range(3):
-                g = max(lo[k, j] - p[a, j], p[a, j] - hi[k, j], 0.0)
-                s += g * g
-            out[a, k] = math.sqrt(s)
+            out[a, k] = _box_distance(p[a], lo, hi, k)
     return out
 
 
@@ -147,9 +152,5 @@ def box_clearance(p, lo, hi):
     """The least of :func:`box_distances` of one point p (3,) over the boxes (infinity without boxes)."""
     best = np.inf
     for k in range(lo.shape[0]):
-        s = 0.0
-        for j in range(3):
-            g = max(lo[k, j] - p[j], p[j] - hi[k, j], 0.0)
-            s += g * g
-        best = min(best, math.sqrt(s))
+        best = min(best, _box_distance(p, lo, hi, k))
     return best
