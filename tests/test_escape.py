@@ -129,3 +129,27 @@ def test_without_the_blocked_edge_the_planner_keeps_the_old_path(monkeypatch):
     monkeypatch.setattr(rrtx_robot.Robot, "_retarget", keep)
     sep, escapes = _jump(load_scenario("uam-city"), 0)
     assert escapes == 0 and sep <= 0.0
+
+
+def test_a_way_out_that_only_goes_down_is_found():
+    """Standing at a sphere's centre (no direction away from it) in the top corner of the world: every
+    direction with a positive component leaves the world's box before it leaves the sphere, so the way
+    out has only negative components (an escape that tried only the nonnegative directions finds none)."""
+    s = Sphere("s", [0.0, 0.0, 0.0], 2.0)
+    top = np.array([[-20.0, 1.0]] * 3)
+    q = escape_waypoint(np.zeros(3), [s], top, margin=0.1)
+    assert q is not None and np.all(q <= 0.0) and np.any(q < 0.0)
+    assert np.linalg.norm(q) == pytest.approx(2.0 + 0.1, rel=1e-6)
+    assert not s.contains(q[None])[0]
+
+
+def test_off_the_lattice_the_escape_leaves_straight_away_from_the_centre():
+    """The shortest way out of one ball is along the ray from its centre; for a point off every lattice
+    direction no lattice ray is as short, so the escape must take the direction away from the centre."""
+    s = Sphere("s", [1.0, -2.0, 0.5], 3.0)
+    p = np.array([1.3, -1.5, 0.6])
+    w = p - s.center
+    q = escape_waypoint(p, [s], BOUNDS, margin=0.2, window=0.1)
+    d = q - p
+    assert np.allclose(np.cross(d, w), 0.0, atol=1e-9) and float(d @ w) > 0.0
+    assert np.linalg.norm(d) == pytest.approx((s.hit_radius - np.linalg.norm(w) + 0.2) / 0.9, rel=1e-9)

@@ -249,3 +249,13 @@ def test_a_cut_flight_reports_its_simulated_time_and_a_separation_every_twentiet
     t = np.asarray(r.history["t"])
     np.testing.assert_allclose(t, 0.05 * np.arange(1, len(t) + 1), atol=1e-9)
     assert len(t) == 10 and len(r.history["separation"]) == 10
+
+
+def test_the_fleet_seed_defaults_to_zero(sc):
+    """A fleet flown without a seed is the seed-0 fleet (its endpoints, hence its first separation), and
+    another seed draws another one."""
+    from rrtqx.experiments.montecarlo import with_navigation_overrides
+
+    short = with_navigation_overrides(sc, max_time=3 * sc.navigation.dt)
+    first = [navigate_fleet(short, *s, robots=2).min_separation for s in ((), (0,), (1,))]
+    assert first[0] == first[1] != first[2]
