@@ -10,12 +10,18 @@ killed share with a 95 % Wilson interval. Everything runs in a temporary copy of
 (cosmic-ray edits files in place); the checkout is never touched.
 
 Surviving mutants are listed (file, line and column, operator, the span it rewrites) with the line
-they change, for a person to classify as equivalent or as a missing test.
+they change and the line the mutant makes of it, for a person to classify as equivalent or as a missing
+test. A survivor classified equivalent (it computes the same as the code on every input the code can
+see) goes into :data:`EQUIVALENT` (``benchmarks/mutation_equivalent.toml``: the file, the line, the
+mutant's line and why they agree); the benchmark then lists it apart and reports the score both with it
+(``raw``) and without it, the usual definition of a mutation score. A registry entry whose line is no
+longer in its file is reported as stale.
 
 Each mutant's subset runs on one core (``-n 0``), ``--jobs`` of them side by side in copies of their own.
 
 Run: ``python benchmarks/mutation.py [--sample 40] [--seed 0] [--jobs 2] [--targets conditions,sensing,...]`` (all by default);
-needs ``pip install cosmic-ray``. Last line: ``RATIO mutation_score=... (killed / (killed + survived))``.
+needs ``pip install cosmic-ray``. Last line: ``RATIO mutation_score=... raw_score=...`` (killed over killed and
+survived, without and with the equivalent survivors).
 """
 
 from __future__ import annotations
@@ -29,9 +35,16 @@ import subprocess
 import sys
 import tempfile
 import time
+import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+
+#: a target is met at this score with the 95 % interval's lower end at least TARGET_LOW
+TARGET_SCORE, TARGET_LOW = 0.90, 0.85
+
+#: the survivors classified equivalent, each with the reason
+EQUIVALENT = ROOT / "benchmarks" / "mutation_equivalent.toml"
 
 #: target -> (module path, the fast test subset that should kill its mutants)
 TARGETS = {
@@ -75,6 +88,36 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     return max(0.0, c - h), min(1.0, c + h)
 
 
+def load_equivalent(path: Path = EQUIVALENT) -> dict[tuple[str, str, str], str]:
+    """The registry of equivalent mutants: (file, line, mutant's line), each stripped, -> why."""
+    if not path.exists():
+        return {}
+    rows = tomllib.loads(path.read_text()).get("equivalent", [])
+    return {(r["file"], r["line"].strip(), r["mutant"].strip()): r["why"] for r in rows}
+
+
+def stale_equivalent(registry: dict, root: Path = ROOT) -> list[tuple[str, str, str]]:
+    """The registry's entries whose file no longer holds their line."""
+    out = []
+    for key in registry:
+        f = root / key[0]
+        if not f.exists() or key[1] not in {ln.strip() for ln in f.read_text().splitlines()}:
+            out.append(key)
+    return out
+
+
+def _mutant_line(m) -> tuple[str, str]:
+    """The line a survivor changes and the line the mutant makes of it, both stripped."""
+    import cosmic_ray.plugins
+    from cosmic_ray.mutating import mutate_code
+
+    code = Path(m.module_path).read_text()
+    op = cosmic_ray.plugins.get_operator(m.operator_name)(**(getattr(m, "operator_args", None) or {}))
+    mutated = mutate_code(code, op, m.occurrence) or code
+    k = m.start_pos[0] - 1
+    return code.splitlines()[k].strip(), mutated.splitlines()[k].strip()
+
+
 def _test_command(tests: str) -> str:
     """The fast subset's pytest command, on one core (jobs run side by side)."""
     one = "" if "-n " in tests else "-n 0 "
@@ -89,8 +132,9 @@ def _copy_checkout(dest: Path) -> Path:
     return dest
 
 
-def _job(args) -> list[tuple[str, str | None]]:
-    """One job's share of the sampled mutants, each run in the job's own copy: (outcome, survivor line)."""
+def _job(args) -> list[tuple[str, str | None, tuple | None]]:
+    """One job's share of the sampled mutants, each run in the job's own copy: (outcome, survivor's
+    description, survivor's key in the registry of equivalent mutants)."""
     from cosmic_ray.mutating import mutate_and_test
 
     work, items, command, timeout = args
@@ -104,15 +148,16 @@ def _job(args) -> list[tuple[str, str | None]]:
         outcome = str(r.test_outcome.value if r.test_outcome is not None else r.worker_outcome.value).lower()
         key = "killed" if "killed" in outcome else "survived" if "survived" in outcome else \
             "incompetent" if "incompetent" in outcome else "no_test"
-        line = None
+        line = ekey = None
         if key == "survived":
             m = item.mutations[0]
             lines = Path(m.module_path).read_text().splitlines()
-            text = lines[m.start_pos[0] - 1].strip()
+            text, mutant = _mutant_line(m)
             span = lines[m.start_pos[0] - 1][m.start_pos[1]:m.end_pos[1]] if m.start_pos[0] == m.end_pos[0] else "..."
             line = (f"{m.module_path}:{m.start_pos[0]}:{m.start_pos[1]} {m.operator_name} #{m.occurrence} "
-                    f"on {span!r}: {text}")
-        out.append((key, line))
+                    f"on {span!r}: {text}\n        mutant: {mutant}")
+            ekey = (str(Path(m.module_path).as_posix()), text, mutant)
+        out.append((key, line, ekey))
     return out
 
 
@@ -137,17 +182,22 @@ def run_target(work: Path, name: str, sample: int, seed: int, timeout: float, jo
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=jobs) as ex:
         results = list(ex.map(_job, [(copies[k], picked[k::jobs], command, timeout) for k in range(jobs)]))
-    counts = {"killed": 0, "survived": 0, "incompetent": 0, "no_test": 0}
-    survivors = []
+    counts = {"killed": 0, "survived": 0, "incompetent": 0, "no_test": 0, "equivalent": 0}
+    survivors, equivalent = [], []
+    registry = load_equivalent()
     for res in results:
-        for key, line in res:
+        for key, line, ekey in res:
             counts[key] += 1
-            if line is not None:
+            if ekey is not None and ekey in registry:
+                counts["equivalent"] += 1
+                equivalent.append(f"{line}\n        why: {registry[ekey]}")
+            elif line is not None:
                 survivors.append(line)
     counts["total_mutants"] = len(items)
     counts["sampled"] = len(picked)
     counts["wall_s"] = time.perf_counter() - t0
     counts["survivors"] = sorted(survivors)
+    counts["equivalent_survivors"] = sorted(equivalent)
     return counts
 
 
@@ -167,21 +217,30 @@ def main() -> None:
         for k in range(args.jobs):
             _copy_checkout(tmp / f"job{k}")
         os.environ["PYTHONPATH"] = str(tmp)
-        killed = survived = 0
-        print(f"{'target':15s} {'mutants':>8s} {'sampled':>8s} {'killed':>7s} {'survived':>9s} {'incomp.':>8s} "
-              f"{'score':>6s} {'95% CI':>14s} {'wall s':>8s}")
+        for key in stale_equivalent(load_equivalent()):
+            print(f"stale entry of {EQUIVALENT.name}: {key[0]} no longer holds {key[1]!r}")
+        killed = survived = equivalent = 0
+        print(f"{'target':15s} {'mutants':>8s} {'sampled':>8s} {'killed':>7s} {'survived':>9s} {'equiv.':>7s} "
+              f"{'incomp.':>8s} {'raw':>5s} {'score':>6s} {'95% CI':>14s} {'target met':>11s} {'wall s':>7s}")
         for name in args.targets.split(","):
             c = run_target(tmp, name, args.sample, args.seed, args.timeout, args.jobs)
-            k, s = c["killed"], c["survived"]
-            killed, survived = killed + k, survived + s
-            lo, hi = wilson(k, k + s)
-            print(f"{name:15s} {c['total_mutants']:8d} {c['sampled']:8d} {k:7d} {s:9d} {c['incompetent']:8d} "
-                  f"{k / max(k + s, 1):6.2f} [{lo:.2f}, {hi:.2f}] {c['wall_s']:8.0f}", flush=True)
+            k, s, e = c["killed"], c["survived"], c["equivalent"]
+            killed, survived, equivalent = killed + k, survived + s, equivalent + e
+            lo, hi = wilson(k, k + s - e)
+            score = k / max(k + s - e, 1)
+            met = "yes" if score >= TARGET_SCORE and lo >= TARGET_LOW else "no"
+            print(f"{name:15s} {c['total_mutants']:8d} {c['sampled']:8d} {k:7d} {s:9d} {e:7d} {c['incompetent']:8d} "
+                  f"{k / max(k + s, 1):5.2f} {score:6.3f} [{lo:.2f}, {hi:.2f}] {met:>11s} {c['wall_s']:7.0f}",
+                  flush=True)
             for line in c["survivors"]:
                 print("    survived: " + line)
-        lo, hi = wilson(killed, killed + survived)
-        print(f"all: {killed} killed, {survived} survived; 95% interval of the score [{lo:.2f}, {hi:.2f}]")
-        print(f"RATIO mutation_score={killed / max(killed + survived, 1):.3f}")
+            for line in c["equivalent_survivors"]:
+                print("    equivalent: " + line)
+        lo, hi = wilson(killed, killed + survived - equivalent)
+        print(f"all: {killed} killed, {survived} survived, of which {equivalent} equivalent; "
+              f"95% interval of the score without them [{lo:.2f}, {hi:.2f}]")
+        print(f"RATIO mutation_score={killed / max(killed + survived - equivalent, 1):.3f} "
+              f"raw_score={killed / max(killed + survived, 1):.3f}")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

@@ -158,3 +158,15 @@ def test_a_held_disturbance_first_asked_in_a_later_hold_is_drawn(kind):
     d = Disturbance(kind, 2, 1, amplitude=0.5, hold=0.2, rng=np.random.default_rng(4))
     v = d(0.3)  # the second hold interval
     assert np.all(v != 0.0) and np.all(np.abs(v) <= 0.5)
+
+
+@pytest.mark.parametrize("kind", ["sine", "bandlimited", "zero", "uniform"])
+def test_a_family_named_by_a_string_built_at_run_time_is_that_family(kind):
+    """A family read from a file or the command line is a string built at run time, not the interned
+    literal: the family must be the same (a test by identity would send it to another branch)."""
+    built = "".join(list(kind))
+    assert built == kind and (built is not kind or len(kind) == 1)
+    a = Disturbance(kind, 2, 1, amplitude=0.3, frequency=2.0, rng=np.random.default_rng(4))
+    b = Disturbance(built, 2, 1, amplitude=0.3, frequency=2.0, rng=np.random.default_rng(4))
+    for t in (0.0, 0.37, 1.9):
+        np.testing.assert_array_equal(a(t), b(t))

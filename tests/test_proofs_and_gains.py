@@ -77,3 +77,13 @@ def test_alpha_d_reading_moves_the_verdict():
     by = {r: {c.id: c.holds for c in check_conditions(sc, alpha_d_reading=r)} for r in ("magnitude", "as_printed")}
     assert by["magnitude"]["eq42.alpha_d"] and not by["as_printed"]["eq42.alpha_d"]
     assert not {c.id: c.holds for c in check_conditions(sc, eta=1e3)}["eq42.alpha_d"]
+
+
+def test_a_reading_built_at_run_time_is_that_reading():
+    """A reading given on the command line is a string built at run time: the same verdicts as the literal."""
+    sc = load_scenario("paper-vi-b")
+    for r in ("magnitude", "as_printed"):
+        built = "".join(list(r))
+        assert built is not r
+        lit = [(c.id, c.holds, c.lhs, c.rhs) for c in check_conditions(sc, alpha_d_reading=r)]
+        assert [(c.id, c.holds, c.lhs, c.rhs) for c in check_conditions(sc, alpha_d_reading=built)] == lit
