@@ -660,22 +660,19 @@ def quadrature_bias(Lmap: np.ndarray, layout: RegressionLayout, K: np.ndarray, d
     """
     n, m, nP = layout.n, layout.m, layout.nP
     feat = QuadraticFeatures(n, "features")
-    A, Bm = np.zeros((n, n)), np.zeros((n, m))
-    for a in range(nP):
-        i, j = int(feat.i[a]), int(feat.j[a])
-        if i != j:
-            continue
-        e = np.zeros(nP)
-        e[a] = 1.0
-        H = _unvech(Lmap[:nP] @ e, feat, n)
-        A[i] = H[i]
-        A[i, i] = 0.5 * H[i, i]
-        Bm[i] = (Lmap[nP:nP + n * m] @ e).reshape(n, m)[i]
-    scale = feat.feature_scale[[a for a in range(nP) if feat.i[a] == feat.j[a]]]
+    diag = np.flatnonzero(feat.i == feat.j)  # the feature of x_i^2, for each i in order
+    pos = np.empty((n, n), dtype=np.intp)  # pos[i, k]: the feature of x_i x_k
+    pos[feat.i, feat.j] = np.arange(nP)
+    pos[feat.j, feat.i] = np.arange(nP)
+    rows = np.arange(n)
+    A = Lmap[pos, diag[:, None]]  # row i of H(e_i e_i'): the map's column of x_i^2 at the features of x_i x_k
+    A[rows, rows] *= 0.5
+    Bm = Lmap[nP + rows[:, None] * m + np.arange(m), diag[:, None]]  # row i of G_u(e_i e_i')
+    scale = feat.feature_scale[diag]
     A /= scale[:, None] if np.all(scale > 0) else 1.0
     Bm /= scale[:, None] if np.all(scale > 0) else 1.0
-    loops = [A] + [A - Bm @ K[k] for k in range(0, K.shape[0], max(1, K.shape[0] // 10))]
-    omega = max(float(np.max(np.abs(np.linalg.eigvals(Lp)))) for Lp in loops)
+    loops = np.array([A] + [A - Bm @ K[k] for k in range(0, K.shape[0], max(1, K.shape[0] // 10))])
+    omega = float(np.max(np.abs(np.linalg.eigvals(loops))))  # one batched call: each loop's own eigenvalues
     return (omega * dt) ** 2 / 4.0
 
 
