@@ -127,3 +127,19 @@ def test_a_fleet_flies_the_same_with_its_learners_batched_or_alone(monkeypatch):
             v.pop("timing")
     assert batched == alone
     assert sum(v["control_updates"] for v in alone["vehicles"]) > 0
+
+
+def test_the_named_constants_are_the_kernels_arguments_in_order():
+    """The batch finds the per-game constant by its name; the names are the kernel's own parameters, in the
+    order of its signature, so a reordering on either side fails here rather than batching the wrong value."""
+    import inspect
+
+    from rrtqx.learning import batch
+    from rrtqx.learning._consistent_kernel import consistent_observe
+    from rrtqx.learning.consistent import KERNEL_CONSTS, KERNEL_STATE
+
+    params = list(inspect.signature(consistent_observe.py_func).parameters)
+    start = params.index("x_prev") + 1
+    assert params[start:start + len(KERNEL_CONSTS)] == list(KERNEL_CONSTS)
+    assert len(params) == start + len(KERNEL_CONSTS) + len(KERNEL_STATE)
+    assert [KERNEL_CONSTS[i] for i in batch._PER_GAME_CONSTS] == ["one_minus_beta2"]

@@ -15,12 +15,13 @@ from __future__ import annotations
 import numpy as np
 
 from rrtqx.learning._consistent_kernel import consistent_observe
-from rrtqx.learning.consistent import KERNEL_STATE, ConsistentLearner
+from rrtqx.learning.consistent import KERNEL_CONSTS, KERNEL_STATE, ConsistentLearner
 
 __all__ = ["LearnerBatch", "batchable"]
 
-#: the kernel's constants that are per game (the trigger's 1 - beta^2); the others must agree
-_PER_GAME_CONSTS = (6,)
+#: the kernel's constants that are per game (the trigger's 1 - beta^2), by their place among
+#: ``KERNEL_CONSTS``; the others must agree
+_PER_GAME_CONSTS = (KERNEL_CONSTS.index("one_minus_beta2"),)
 
 
 def batchable(learners) -> bool:

@@ -72,7 +72,7 @@ from rrtqx.learning.excitation import ExcitationRule, ProbeState, draw_probe
 from rrtqx.learning.hamiltonian import ESTIMATORS, CriticSolution, RegressionLayout, solve_critic
 from rrtqx.learning.trigger import TriggerConstants, default_dwell
 
-__all__ = ["ConsistentLearner", "MAX_ACTOR_INTERVALS", "KERNEL_STATE"]
+__all__ = ["ConsistentLearner", "MAX_ACTOR_INTERVALS", "KERNEL_STATE", "KERNEL_CONSTS"]
 
 #: Default number of hat intervals of the actors' time basis (fewer when the horizon has fewer steps).
 MAX_ACTOR_INTERVALS = 400
@@ -82,6 +82,10 @@ KERNEL_STATE = ("Wa0", "WaT", "ca", "Wd0", "WdT", "cd", "xhat", "u_hold", "d_hat
                 "min_iet", "sum_iet", "thr_nonpos", "wtheta", "wxx", "wxa", "wcount", "Gi", "Hi", "Y", "rows",
                 "C", "gap", "threshold", "event_mask", "active", "target_moved", "wlen", "zprev", "zn", "Zi", "Hz",
                 "Gb", "Hb", "Yb", "xh", "nh", "sd")
+#: The kernel's constant arguments, by name, in the order of its signature (``one_minus_beta2`` is the
+#: trigger's 1 - beta^2, the one a batch of games may hold per game)
+KERNEL_CONSTS = ("M", "R", "gamma2", "lminM", "lminR", "denom", "one_minus_beta2", "upper_bar", "dwell", "alpha_a",
+                 "alpha_d", "T", "fi", "fj", "fscale", "spw")
 
 
 class ConsistentLearner:
@@ -340,10 +344,12 @@ class ConsistentLearner:
         Built once: the kernel and every method update these arrays in place, never replace them."""
         if self._args is None:
             tr = self.trig
-            consts = (self.M, self.R, self.gamma2, tr.lmin_M, tr.lmin_R, tr.denominator, tr.one_minus_beta2,
-                      tr.upper_bar, self.dwell, float(self.cfg.alpha_a), float(self.cfg.alpha_d),
-                      float(self.cfg.T), self.feat.i, self.feat.j, self.feat.feature_scale, int(self.spw))
-            self._args = consts, tuple(getattr(self, a) for a in KERNEL_STATE)
+            named = {"M": self.M, "R": self.R, "gamma2": self.gamma2, "lminM": tr.lmin_M, "lminR": tr.lmin_R,
+                     "denom": tr.denominator, "one_minus_beta2": tr.one_minus_beta2, "upper_bar": tr.upper_bar,
+                     "dwell": self.dwell, "alpha_a": float(self.cfg.alpha_a), "alpha_d": float(self.cfg.alpha_d),
+                     "T": float(self.cfg.T), "fi": self.feat.i, "fj": self.feat.j, "fscale": self.feat.feature_scale,
+                     "spw": int(self.spw)}
+            self._args = tuple(named[c] for c in KERNEL_CONSTS), tuple(getattr(self, a) for a in KERNEL_STATE)
         return self._args
 
     def observe(self, x: np.ndarray, u: np.ndarray, d: np.ndarray, h: float | None = None,
