@@ -164,12 +164,13 @@ class Ball:
         if not math.isfinite(r) or r < 0.0:
             raise ParameterError(f"{self.kind} {id!r}: expected a radius >= 0; found {radius!r}")
         c.flags.writeable = False  # an obstacle never moves: a moved one is a new obstacle
-        self.id = str(id)
-        self.center = c
-        self.radius = r
-        self._reach = max(abs(v) for v in c.tolist())  # the largest coordinate's modulus
+        self._set(str(id), c, r, max(abs(v) for v in c.tolist()))  # reach: the largest coordinate's modulus
+
+    def _set(self, id: str, center: np.ndarray, radius: float, reach: float) -> None:
+        """Fill the fields from a checked, read-only centre and a checked radius."""
+        self.id, self.center, self.radius, self._reach = id, center, radius, reach
         #: the radius the collision tests use: larger by the touching tolerance
-        self.hit_radius = r + TOUCH_TOL * (r + self._reach)
+        self.hit_radius = radius + TOUCH_TOL * (radius + reach)
 
     # bounding circle used by the spatial prefilter
     @property
@@ -213,9 +214,7 @@ class Ball:
         if not math.isfinite(r):
             return type(self)(self.id if new_id is None else new_id, self.center, r)  # which refuses it
         out = object.__new__(type(self))  # the centre is checked and read-only: the grown ball shares it
-        out.id, out.center, out.radius, out._reach = self.id if new_id is None else str(new_id), self.center, r, \
-            self._reach
-        out.hit_radius = r + TOUCH_TOL * (r + self._reach)
+        out._set(self.id if new_id is None else str(new_id), self.center, r, self._reach)
         return out
 
     def to_json(self) -> dict:
