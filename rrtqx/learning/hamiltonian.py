@@ -539,7 +539,7 @@ def _noisy_residual(rel: float | None, ratio: float | None) -> bool:
     return rel is not None and rel > NOISE_RESIDUAL and (ratio is None or ratio < SMOOTH_RATIO)
 
 
-def _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt, ratio=None) -> CriticSolution:
+def _solve(G, Hs, Y, rows, layout, M, R, gamma, P_T, T, nodes, iv, blocks, dt, ratio) -> CriticSolution:
     """:func:`solve_critic` on the sums as given (see there)."""
     G, Hs, Y = (np.asarray(a_, float) for a_ in (G, Hs, Y))
     out = CriticSolution(ok=False, rows=int(rows), nodes=nodes, difference_ratio=ratio)
