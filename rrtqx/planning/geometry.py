@@ -444,6 +444,12 @@ class ConvexPolytope:
         return f"ConvexPolytope({self.id!r}, vertices={self.vertices.tolist()})"
 
 
+#: a box's face normals in the order of its hull's equations (see :class:`Box`), shared and read-only
+_BOX_NORMALS = np.array([[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0],
+                         [1.0, 0.0, 0.0]])
+_BOX_NORMALS.flags.writeable = False
+
+
 class Box(ConvexPolytope):
     """A closed axis-aligned box (a building): ``min <= x <= max`` componentwise."""
 
@@ -456,7 +462,17 @@ class Box(ConvexPolytope):
         if not np.all(hi > lo):
             raise ParameterError(f"box {id!r}: expected min < max on every axis; found {lo.tolist()}, {hi.tolist()}")
         corners = np.array([[a, b, c] for a in (lo[0], hi[0]) for b in (lo[1], hi[1]) for c in (lo[2], hi[2])])
-        super().__init__(id, corners)
+        scale = float(np.max(np.abs(corners - corners.mean(axis=0)))) or 1.0
+        if float(np.prod(hi - lo)) <= _EPS_AREA * scale**3:
+            raise ParameterError(f"{self.kind} {id!r}: degenerate (the vertices span no volume)")
+        # the hull's own faces without computing it: -e_i . x <= -lo_i and e_i . x <= hi_i in the lexicographic
+        # order of their equations (n, -offset), and the eight corners in input order as its vertices: what
+        # scipy's hull gives for an axis-aligned box, bit for bit
+        self.id = str(id)
+        self.vertices = corners
+        self.normals = _BOX_NORMALS
+        self.offsets = np.array([-lo[0], -lo[1], -lo[2], hi[2], hi[1], hi[0]])
+        self.hit_offsets, self._bc = _tolerant_faces(self.vertices, self.offsets)
         self.lo, self.hi = lo, hi
 
     def distance(self, xyz) -> np.ndarray:

@@ -15,6 +15,8 @@ import json
 import cvxpy as cp
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.optimize import minimize_scalar
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
@@ -218,3 +220,18 @@ def test_box_distance_is_the_distance_to_its_nearest_point():
         pts = rng.uniform(-10, 10, (50, 3))
         want = np.linalg.norm(pts - np.clip(pts, lo, hi), axis=1)
         assert np.allclose(Box("b", lo, hi).distance(pts), want, atol=1e-12)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(-500, 500), min_size=3, max_size=3), st.lists(st.floats(1e-3, 100), min_size=3, max_size=3))
+def test_a_box_has_the_faces_of_its_corners_hull(lo, size):
+    """A box writes its faces without computing the hull: they are the hull's (scipy's, through
+    ConvexPolytope) bit for bit, in the same order, and so are its vertices, tolerant offsets and bounding ball."""
+    lo = np.array(lo)
+    hi = lo + np.array(size)
+    b = Box("b", lo, hi)
+    h = ConvexPolytope("b", np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]))
+    for f in ("vertices", "normals", "offsets", "hit_offsets"):
+        np.testing.assert_array_equal(getattr(b, f), getattr(h, f))
+    np.testing.assert_array_equal(b.bounding_circle[0], h.bounding_circle[0])
+    assert b.bounding_circle[1] == h.bounding_circle[1]
