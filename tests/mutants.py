@@ -12,7 +12,6 @@ sections exits 0, so a failure is the mutant's doing, not the copying's.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import shutil
@@ -132,11 +131,12 @@ def _copy(tmp: Path) -> Path:
 
 def _numba_cache_dir(src_dir: Path, cache_root: Path | None) -> Path:
     """Where numba keeps the cache of the source files in ``src_dir``: ``__pycache__`` beside them, or, under
-    NUMBA_CACHE_DIR, its folder named after the source folder (numba's ``get_suitable_cache_subpath``)."""
+    NUMBA_CACHE_DIR, the folder numba's own rule names after the source folder."""
+    from numba.core.caching import _CacheLocator
+
     if cache_root is None:
         return src_dir / "__pycache__"
-    path = os.path.abspath(src_dir)
-    return cache_root / f"{os.path.basename(path)}_{hashlib.sha1(path.encode()).hexdigest()}"
+    return cache_root / _CacheLocator.get_suitable_cache_subpath(str(Path(src_dir) / "_.py"))
 
 
 def _seed_cache(pkg: Path, cache_root: Path, packages: tuple[str, ...] = PACKAGES) -> None:
