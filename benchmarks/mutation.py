@@ -13,8 +13,10 @@ Surviving mutants are listed (file, line and column, operator, the span it rewri
 they change and the line the mutant makes of it, for a person to classify as equivalent or as a missing
 test. A survivor classified equivalent (it computes the same as the code on every input the code can
 see) goes into :data:`EQUIVALENT` (``benchmarks/mutation_equivalent.toml``: the file, the line, the
-mutant's line and why they agree); the benchmark then lists it apart and reports the score both with it
-(``raw``) and without it, the usual definition of a mutation score. A registry entry whose line is no
+mutant's line and why they agree), and so is, by rule, a survivor that rewrites an annotation of a
+module that postpones them (``from __future__ import annotations``: never evaluated). The benchmark
+lists them apart and reports the score both with them (``raw``) and without them, the usual definition
+of a mutation score. A registry entry whose line is no
 longer in its file is reported as stale.
 
 Each mutant's subset runs on one core (``-n 0``), ``--jobs`` of them side by side in copies of their own.
@@ -43,6 +45,9 @@ ROOT = Path(__file__).resolve().parents[1]
 #: a target is met at this score with the 95 % interval's lower end at least TARGET_LOW
 TARGET_SCORE, TARGET_LOW = 0.90, 0.85
 
+#: the key of a survivor that rewrites a postponed annotation (equivalent by rule, not by the registry)
+ANNOTATION = ("annotation",)
+
 #: the survivors classified equivalent, each with the reason
 EQUIVALENT = ROOT / "benchmarks" / "mutation_equivalent.toml"
 
@@ -69,7 +74,7 @@ TARGETS = {
                     "rrtqx/navigation/escape.py"),
                    "tests/test_fleet.py tests/test_encounters.py tests/test_escape.py tests/test_navigation.py "
                    "tests/test_learner_batch.py"),
-    "tuner": ("rrtqx_verify/tune", "tests/test_tune.py"),
+    "tuner": ("rrtqx_verify/tune", "tests/test_tune_units.py tests/test_tune.py"),
     "robustness": (("rrtqx_verify/certify", "rrtqx_verify/falsify"),
                    "tests/test_certify.py tests/test_tube.py tests/test_falsify.py"),
     "sensing": (("rrtqx/sim/sensing.py", "rrtqx/sim/disturbance.py"), "tests/test_sensing.py tests/test_disturbance.py"),
@@ -104,6 +109,33 @@ def stale_equivalent(registry: dict, root: Path = ROOT) -> list[tuple[str, str, 
         if not f.exists() or key[1] not in {ln.strip() for ln in f.read_text().splitlines()}:
             out.append(key)
     return out
+
+
+def annotation_spans(code: str) -> list[tuple[tuple[int, int], tuple[int, int]]]:
+    """The (start, end) positions (line, column) of every annotation of a module that postpones their
+    evaluation (``from __future__ import annotations``: they are kept as strings and never run); none
+    for a module that does not."""
+    import ast
+
+    tree = ast.parse(code)
+    future = any(isinstance(n, ast.ImportFrom) and n.module == "__future__" and
+                 any(a.name == "annotations" for a in n.names) for n in tree.body)
+    if not future:
+        return []
+    nodes = []
+    for n in ast.walk(tree):
+        if isinstance(n, ast.arg) and n.annotation is not None:
+            nodes.append(n.annotation)
+        elif isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)) and n.returns is not None:
+            nodes.append(n.returns)
+        elif isinstance(n, ast.AnnAssign):
+            nodes.append(n.annotation)
+    return [((a.lineno, a.col_offset), (a.end_lineno, a.end_col_offset)) for a in nodes]
+
+
+def in_annotation(code: str, start: tuple[int, int]) -> bool:
+    """Whether a mutation at ``start`` (line, column) rewrites a postponed annotation (never evaluated)."""
+    return any(a <= tuple(start) < b for a, b in annotation_spans(code))
 
 
 def _mutant_line(m) -> tuple[str, str]:
@@ -157,6 +189,8 @@ def _job(args) -> list[tuple[str, str | None, tuple | None]]:
             line = (f"{m.module_path}:{m.start_pos[0]}:{m.start_pos[1]} {m.operator_name} #{m.occurrence} "
                     f"on {span!r}: {text}\n        mutant: {mutant}")
             ekey = (str(Path(m.module_path).as_posix()), text, mutant)
+            if in_annotation(Path(m.module_path).read_text(), m.start_pos):
+                ekey = ANNOTATION
         out.append((key, line, ekey))
     return out
 
@@ -188,7 +222,10 @@ def run_target(work: Path, name: str, sample: int, seed: int, timeout: float, jo
     for res in results:
         for key, line, ekey in res:
             counts[key] += 1
-            if ekey is not None and ekey in registry:
+            if ekey == ANNOTATION:
+                counts["equivalent"] += 1
+                equivalent.append(f"{line}\n        why: an annotation, kept as a string and never evaluated")
+            elif ekey is not None and ekey in registry:
                 counts["equivalent"] += 1
                 equivalent.append(f"{line}\n        why: {registry[ekey]}")
             elif line is not None:

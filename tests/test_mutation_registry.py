@@ -31,3 +31,22 @@ def test_an_edited_line_makes_its_entry_stale(tmp_path):
     (tmp_path / "m.py").write_text("x = 1\n")
     reg = {("m.py", "x = 1", "x = 2"): "a", ("m.py", "y = 1", "y = 2"): "b", ("gone.py", "x = 1", "x = 0"): "c"}
     assert sorted(b.stale_equivalent(reg, tmp_path)) == [("gone.py", "x = 1", "x = 0"), ("m.py", "y = 1", "y = 2")]
+
+
+def test_a_mutant_inside_a_postponed_annotation_is_recognised():
+    """Only the annotation's own span counts, and only where annotations are postponed: a default value
+    beside it, the body, and a module that evaluates its annotations are not exempt."""
+    b = _benchmark()
+    code = ("from __future__ import annotations\n"
+            "def f(x: int | None = 1 | 2, *, y: dict[str, int | None] = None) -> list | None:\n"
+            "    z: int | None = 3 | 4\n"
+            "    return x | y\n")
+    line2 = code.splitlines()[1]
+    assert b.in_annotation(code, (2, line2.index("|")))
+    assert not b.in_annotation(code, (2, line2.index("1 | 2") + 2))
+    assert b.in_annotation(code, (2, line2.rindex("int | None") + 4))
+    assert b.in_annotation(code, (2, line2.rindex("|")))
+    assert b.in_annotation(code, (3, 11)) and not b.in_annotation(code, (3, 22))
+    assert not b.in_annotation(code, (4, 13))
+    eager = code.split("\n", 1)[1]
+    assert not b.in_annotation(eager, (1, eager.splitlines()[0].index("|")))

@@ -112,12 +112,12 @@ def pareto_table(out: dict[str, Any]) -> str:
     show = [by[i] for i in out["pareto_front"]]
     if out["defaults"] not in show:
         show.append(out["defaults"])
-    for c in sorted(show, key=lambda c: (c["score"] or {}).get("events_per_horizon") or 1e300):
-        s, k = c["score"] or {}, c["constants"]
+    for c in sorted(show, key=lambda c: c["score"]["events_per_horizon"]):  # the front and the defaults: all scored
+        s, k = c["score"], c["constants"]
         name = "defaults" if c["index"] == -1 else str(c["index"])
         if out.get("chosen") and c["index"] == out["chosen"]["index"]:
             name += " (chosen)"
-        rows.append(f"| {name} | {s.get('converged', 0)}/{s.get('seeds', 0)} | {_f(s.get('events_per_horizon'))} | "
+        rows.append(f"| {name} | {s['converged']}/{s['seeds']} | {_f(s.get('events_per_horizon'))} | "
                     f"{_f(s.get('min_inter_event_time'))} | {_f(s.get('time_to_converge'))} | "
                     f"{_f(s.get('cost_ratio'))} | {_f(s.get('gain_error'), '.3g')} | {k['beta']:.4g} | {k['L']:.4g} | "
                     f"{k['L1']:.4g} | {k['alpha_a']:.4g} | {k['alpha_d']:.4g} | {k['dwell']:.4g} |")

@@ -149,11 +149,22 @@ def scenario_constants(scenario: Scenario, learner: str) -> dict[str, Any]:
 
 def _effective_dwell(scenario: Scenario, learner: str) -> float:
     """The scenario's dwell, or the learner's default when it sets none (8 samples for the consistent learner,
-    0 for the paper's: :func:`rrtqx.learning.trigger.default_dwell`)."""
+    0 for the paper's: :func:`rrtqx.learning.trigger.default_dwell`), at the step the learner samples: the
+    game's, or the navigation's in a scenario without a game.
+
+    Raises
+    ------
+    ParameterError
+        A consistent learner's default dwell in a scenario with neither a game nor a navigation.
+    """
     dwell = scenario.trigger.dwell
     if dwell is not None or learner != "consistent":
         return float(dwell or 0.0)
-    return default_dwell(None, scenario.game.dt if scenario.game is not None else 1e-3)
+    step = scenario.game if scenario.game is not None else scenario.navigation
+    if step is None:
+        raise ParameterError(f"{scenario.name}: the learner's default dwell needs the sampling step of a [game] or "
+                             f"a [navigation]")
+    return default_dwell(None, step.dt)
 
 
 def with_constants(scenario: Scenario, constants: dict[str, Any], learner: str) -> Scenario:

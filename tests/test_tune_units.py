@@ -1,0 +1,187 @@
+"""The tuner's parts one at a time (rrtqx_verify.tune): the rounding of the drawn constants, the violation
+the optimiser is told, a candidate's scores, the evaluation's bookkeeping (which candidates run, which rows
+are whose), the verdict's ratio, zero control's comparison, the table and the TOML writer. No simulation
+runs here: where a part calls the learner, a stand-in returns rows that name their candidate and seed."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import optuna
+import pytest
+
+from rrtqx.errors import ParameterError
+from rrtqx.scenario import load_scenario
+from rrtqx_verify.tune import output, search, space
+from rrtqx_verify.tune.space import SearchSpace, round_sig
+from rrtqx_verify.truth.conditions import condition_truth
+
+LIMITS = {"gain_error": 0.10, "gain_error_integrated": 0.05, "disturbance_gain_error": 0.20}
+
+
+@pytest.mark.parametrize("v", [1.23441, 0.123441, 1.23456, 45.6712, 0.0098765, 7.0])
+def test_the_rounding_keeps_each_capped_constant_on_its_safe_side(v):
+    """Four digits, to the nearest when that is on the constant's safe side (below for beta, L1, alpha_d,
+    alpha_a; above for L and alpha_c), else just past it."""
+    out = space._rounded({k: v for k in ("beta", "L1", "alpha_d", "alpha_a", "L", "alpha_c", "dwell")})
+    near = round_sig(v)
+    for k in ("beta", "L1", "alpha_d", "alpha_a"):
+        assert out[k] <= v and out[k] >= v * (1 - 2e-3) and out[k] == round_sig(out[k])
+        assert out[k] == near or near > v
+    for k in ("L", "alpha_c"):
+        assert out[k] >= v and out[k] <= v * (1 + 2e-3) and out[k] == round_sig(out[k])
+        assert out[k] == near or near < v
+    assert out["dwell"] == near
+
+
+def test_the_probe_scale_and_the_fractions_are_drawn_on_a_log_scale():
+    """The probe's scale spans three decades: it is drawn log-uniformly, as are L1's, alpha_d's and L's."""
+    sc = load_scenario("rover-di-game")
+    sp = SearchSpace(sc, condition_truth(sc), "consistent")
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    trial = study.ask()
+    sp.sample(trial)
+    dist = trial.distributions
+    assert all(dist[k].log for k in ("probe_scale", "L1_fraction", "alpha_d_fraction", "L_over_K", "dwell"))
+    assert not dist["beta"].log and not dist["alpha_a_fraction"].log
+
+
+def _row(converged=False, **errors):
+    row = {"converged": converged, **{k: None for k in LIMITS}}
+    row.update(errors)
+    return row
+
+
+def test_the_violation_is_the_largest_relative_excess():
+    assert search._violation(_row(True, gain_error=5.0)) == 0.0
+    assert search._violation(_row()) == 100.0  # no gain: diverged
+    assert search._violation(_row(gain_error=0.2)) == pytest.approx(2.0)  # twice its limit, the others unmeasured
+    assert search._violation(_row(gain_error=0.05, gain_error_integrated=0.2)) == pytest.approx(4.0)
+    assert search._violation(_row(gain_error=1e6)) == pytest.approx(101.0)  # capped
+    # not converged for another reason, every error half its limit: 1, no credit for the slack
+    assert search._violation(_row(gain_error=0.05, gain_error_integrated=0.025, disturbance_gain_error=0.1)) == 1.0
+
+
+def _scored_row(seed, converged=True, events=10.0, cost_ratio=1.2):
+    return {"seed": seed, "converged": converged, "failures": [] if converged else ["gain error"],
+            "gain_error": 0.01, "gain_error_integrated": 0.01, "disturbance_gain_error": 0.01,
+            "events_per_horizon": events, "events_last_horizon": 3, "min_inter_event_time": 0.1,
+            "cost": 2.0 * cost_ratio, "cost_ratio": cost_ratio, "saddle_point_cost": 2.0, "zero_control_cost": 5.0,
+            "time_to_converge": 1.0}
+
+
+def test_a_candidates_scores_over_its_seeds():
+    rows = [_scored_row(0), _scored_row(1, converged=False, events=20.0), _scored_row(2, events=30.0)]
+    s = search.score_candidate(rows)
+    assert s["seeds"] == 3 and s["converged"] == 2 and s["convergence_share"] == pytest.approx(2 / 3)
+    assert s["events_per_horizon"] == pytest.approx(20.0) and s["failures"] == ["gain error"]
+
+
+def test_the_search_refuses_a_share_outside_zero_to_one():
+    sc = load_scenario("rover-di-game")
+    args = ("events", 4, 1, 2, 2, 4)
+    for share in (1.0, 0.5, 1e-9):
+        search._validate(*args, share, sc)
+    for share in (0.0, -0.5, 1.5):
+        with pytest.raises(ParameterError, match="--min-share"):
+            search._validate(*args, share, sc)
+
+
+def test_the_evaluation_runs_the_defaults_even_outside_the_conditions_and_gives_each_candidate_its_rows(monkeypatch):
+    """Candidates outside their conditions are not simulated, except the defaults (index -1, the
+    reference); each simulated candidate gets the rows of its own runs, one per seed in order."""
+    sc = load_scenario("rover-di-game")
+    monkeypatch.setattr(search, "map_tasks", lambda fn, tasks, **kw: [fn(t) for t in tasks])
+    monkeypatch.setattr(search, "_score_seed", lambda task: _scored_row(task[4], events=task[0].trigger.beta))
+    base = space.scenario_constants(sc, "consistent")
+    cands = [{"index": i, "constants": dict(base, beta=b), "conditions_hold": ok}
+             for i, b, ok in ((-1, 0.11, False), (0, 0.22, True), (1, 0.33, False), (2, 0.44, True))]
+    search._evaluate(cands, sc, "consistent", [5, 6], 2, "episodes", {}, keep_rows=True)
+    by = {c["index"]: c for c in cands}
+    assert by[1]["score"] is None and not by[1]["feasible"]
+    for i, b in ((-1, 0.11), (0, 0.22), (2, 0.44)):
+        rows = by[i]["score"]["rows"]
+        assert [r["seed"] for r in rows] == [5, 6] and all(r["events_per_horizon"] == b for r in rows)
+    assert by[0]["feasible"] and by[2]["feasible"] and not by[-1]["feasible"]
+
+
+def _learn_out(cost, saddle):
+    return {"status": "ok", "verdict": {"time_within_gain_threshold": 0.5, "converged": True, "failures": []},
+            "min_inter_event_time_per_episode": [0.2, None], "baselines": {"saddle_point_cost": saddle,
+                                                                           "zero_control_cost": 9.0},
+            "gain_error": 0.01, "gain_error_integrated": 0.02, "disturbance_gain_error": 0.03,
+            "events_per_episode": [4, 6], "events": 6, "cost": cost}
+
+
+@pytest.mark.parametrize("saddle, ratio", [(0.5, 6.0), (2.0, 1.5), (0.0, None), (None, None), (-1.0, None)])
+def test_a_runs_cost_ratio_is_to_a_positive_saddle_value(monkeypatch, saddle, ratio):
+    import rrtqx_verify.checks.learn as learn
+
+    monkeypatch.setattr(learn, "learn_summary", lambda *a, **k: _learn_out(3.0, saddle))
+    row = search._score_seed((None, "consistent", 2, "episodes", 7))
+    assert row["cost_ratio"] == ratio and row["events_per_horizon"] == 5.0 and row["min_inter_event_time"] == 0.2
+
+
+def _held(share=1.0, events=5.0):
+    return {"convergence_share": share, "converged": round(3 * share), "seeds": 3, "failures": ["x"],
+            "events_per_horizon": events}
+
+
+@pytest.mark.parametrize("dflt_events, ratio", [(1.0, 0.5), (2.0, 0.25), (0.0, None)])
+def test_the_verdicts_ratio_to_the_defaults(dflt_events, ratio):
+    v = search._verdict(_held(events=0.5), _held(events=dflt_events), "events", 0.95)
+    assert v["objective_ratio_to_defaults"] == ratio
+    assert v["holds"] == (dflt_events > 0.5)
+
+
+@pytest.mark.parametrize("zero, learner, same", [(1.0, 1.0, True), (1.009, 1.0, True), (1.02, 1.0, False),
+                                                 (0.5, 1.0, True), (None, 1.0, False), (1.0, None, False)])
+def test_zero_control_does_as_well_within_one_percent(zero, learner, same):
+    assert search._zero_as_well({"zero_control_cost": zero, "learner_cost": learner}) is same
+
+
+def test_the_table_shows_each_rows_scores():
+    k = {"beta": 0.9, "L": 3.0, "L1": 1.0, "alpha_a": 0.4, "alpha_d": 20.0, "dwell": 0.08}
+    score = {"converged": 3, "seeds": 3, "events_per_horizon": 12.0, "min_inter_event_time": 0.05,
+             "time_to_converge": 2.0, "cost_ratio": 1.1, "gain_error": 0.004}
+    out = {"candidates": [{"index": 0, "constants": k, "score": score}], "pareto_front": [0],
+           "defaults": {"index": -1, "constants": k, "score": dict(score, converged=1, events_per_horizon=30.0)},
+           "chosen": {"index": 0}}
+    rows = output.pareto_table(out).splitlines()[2:]
+    assert rows[0].startswith("| 0 (chosen) | 3/3 | 12 |") and rows[1].startswith("| defaults | 1/3 | 30 |")
+
+
+def test_booleans_are_written_as_toml_booleans():
+    assert output.dump_toml({"a": True, "b": False, "t": {"c": False}}) == "a = true\nb = false\n\n[t]\nc = false\n"
+
+
+def test_the_header_is_filled_greedily_to_its_width():
+    """Every comment line of the header is at most 99 characters and none could have taken the next
+    line's first word."""
+    lines = output._header().splitlines()
+    assert all(ln.startswith("#") and len(ln) <= 99 for ln in lines)
+    for a, b in zip(lines, lines[1:]):
+        assert len(a) + 1 + len(b.split()[1]) > 99
+    assert " ".join(w for ln in lines for w in ln.split()[1:]) == output.MODEL_KNOWLEDGE
+
+
+def test_the_default_dwell_is_eight_of_the_learners_steps():
+    """Without a dwell the consistent learner waits 8 sampling steps: the game's, or in a scenario without a
+    game the navigation's, as the navigating learner itself does."""
+    import numpy as np
+
+    from rrtqx.navigation.parts import build_parts
+
+    game = load_scenario("rover-di-game")
+    game = dataclasses.replace(game, trigger=dataclasses.replace(game.trigger, dwell=None))
+    assert space.scenario_constants(game, "consistent")["dwell"] == pytest.approx(8 * game.game.dt)
+    nav = load_scenario("rover-di")
+    nav = dataclasses.replace(nav, trigger=dataclasses.replace(nav.trigger, dwell=None))
+    assert nav.game is None
+    dwell = space.scenario_constants(nav, "consistent")["dwell"]
+    assert dwell == pytest.approx(8 * nav.navigation.dt)
+    learner = build_parts(nav, np.random.SeedSequence(0), controller="learner").controller.lrn
+    assert learner.dwell == pytest.approx(dwell)
+    assert space.scenario_constants(nav, "paper")["dwell"] == 0.0
+    with pytest.raises(ParameterError, match="sampling step"):
+        space.scenario_constants(dataclasses.replace(nav, navigation=None), "consistent")
