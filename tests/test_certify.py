@@ -149,10 +149,13 @@ def _scalar_escape(a, b, k, f, m, r, pT, g, T):
 
 
 @pytest.mark.parametrize("solver, tol", [("closed_loop_riccati", 4.0 / 400), ("_closed_loop_riccati_dop853", 2e-4)])
-def test_the_escape_time_is_the_scalar_closed_form(solver, tol):
+def test_the_escape_time_is_the_scalar_closed_form(solver, tol, monkeypatch):
     """Both integrators find a scalar game's escape where the closed form puts it, and certify a gamma
     without escape: the compiled RK4 to its step (the escape is the step where P passes the limit), the
-    DOP853 fallback to its event's location."""
+    DOP853 fallback to its event's location. The fixed grids agree on the escape by themselves (the
+    fallback is for what they cannot resolve in 2^18 steps), so the first solver never calls it."""
+    if solver == "closed_loop_riccati":
+        monkeypatch.setattr(att, "_closed_loop_riccati_dop853", lambda *a: pytest.fail("the fallback was needed"))
     sc = load_scenario("rover-di-game")
     a, b, k, f, m, r, pT, T = 0.3, 1.0, 0.5, 1.0, 1.0, 1.0, 0.5, 4.0
     p = sc.problem.with_(A=np.array([[a]]), B=np.array([[b]]), F=np.array([[f]]), M=np.array([[m]]),
@@ -173,3 +176,56 @@ def test_the_stage_times_are_those_of_classical_runge_kutta():
     np.testing.assert_allclose(st[:, 1], st[:, 0] + [0.15, 0.15, 0.15, 0.05])
     np.testing.assert_allclose(st[:, 2], st[:, 1])
     np.testing.assert_allclose(st[:, 3], [0.3, 0.6, 0.9, 1.0])
+
+
+def _rotating_game(w: float):
+    """A lightly damped rotation of ``w`` rad/s over 3 s (about 20 to 60 turns) with a constant gain and no
+    disturbance to speak of (gamma 1e7): its certificate is a Lyapunov equation with a closed form, and the
+    first Runge-Kutta grids are far from it (4e-4 relative at w = 40 when the first two grids are accepted)."""
+    n = 2
+    p = load_scenario("rover-di-game").problem.with_(A=np.array([[-0.3, w], [-w, -0.3]]), B=np.array([[0.0], [1.0]]),
+                                                      F=np.array([[1.0], [0.0]]), M=np.diag([1.0, 0.1]),
+                                                      R=np.eye(1), P_T=np.diag([1.0, 0.2]), T=3.0)
+    K = np.array([[0.5, 0.2]])
+    AK, Q = p.A - p.B @ K, p.M + K.T @ p.R @ K
+    L = np.kron(np.eye(n), AK.T) + np.kron(AK.T, np.eye(n))
+    Z = np.zeros((n * n + 1, n * n + 1))
+    Z[:n * n, :n * n], Z[:n * n, -1] = L, Q.ravel(order="F")
+    v = sla.expm(Z * p.T) @ np.concatenate([p.P_T.ravel(order="F"), [1.0]])
+    return p, att.GainSchedule.constant(K, p.T), v[:n * n].reshape(n, n, order="F")
+
+
+@pytest.mark.parametrize("w", [20.0, 40.0, 60.0])
+def test_a_fast_closed_loop_is_certified_to_its_relative_tolerance(w):
+    """The step is halved until two grids agree to 1e-8 of P's scale (the default): on a fast rotation the
+    first grids are far coarser than that, so an early acceptance shows as an error far above 1e-8."""
+    p, K, P0 = _rotating_game(w)
+    c = att.closed_loop_riccati(p, K, 1e7)
+    assert c.certified and np.max(np.abs(c.P_at(0.0) - P0)) <= 5e-8 * np.max(np.abs(P0))
+
+
+def test_the_adaptive_fallback_is_the_same_solution(rover):
+    """Beyond the fixed grids scipy's DOP853 integrates the same equation: the same P (symmetric) as the
+    Runge-Kutta grids on the saddle-point gain, and the same closed form on a fast closed loop."""
+    sc, sol, Kstar = rover
+    rk = att.certify(sc.problem, Kstar)
+    dp = att._closed_loop_riccati_dop853(sc.problem, Kstar, sc.problem.gamma, 401, 1e-10)
+    assert dp.certified and np.max(np.abs(dp.P - rk.P)) <= 1e-6 * np.max(np.abs(rk.P))
+    np.testing.assert_array_equal(dp.P, np.swapaxes(dp.P, 1, 2))
+    p, K, P0 = _rotating_game(40.0)
+    fast = att._closed_loop_riccati_dop853(p, K, 1e7, 401, 1e-10)
+    np.testing.assert_allclose(fast.P_at(0.0), P0, rtol=1e-7)
+
+
+def test_the_sampled_signals_take_every_family_at_one_scale_before_the_next():
+    """Signal k is family k mod 4, at the bound times SAMPLE_SCALES[k // 4 mod 3]: the first four families
+    at the bound, the next four at 3 times it, then 10 times."""
+    from rrtqx_verify.certify.learned import SAMPLE_SCALES
+
+    sc = load_scenario("rover-di-game")
+    bound = sc.disturbance.admissible or 1.0
+    sigs = signal_family(sc, 14, 0)
+    dist = [s.__defaults__[0] for s in sigs]
+    assert [d.kind for d in dist] == ["sine", "uniform", "bangbang", "bandlimited"] * 3 + ["sine", "uniform"]
+    want = [bound * SAMPLE_SCALES[(k // 4) % 3] for k in range(14)]
+    assert [d.amplitude for d in dist] == want

@@ -338,3 +338,41 @@ def test_the_objective_is_the_safety_margin_while_the_goal_is_reached():
     assert objective(Robustness(value=0.0, safety=1.5, reach=0.0, violation=None)) == 1.5
     assert objective(Robustness(value=0.5, safety=0.5, reach=2.0, violation=None)) == 0.5
     assert objective(Robustness(value=-0.2, safety=0.9, reach=-0.2, violation={"reach": -0.2})) == -0.2
+
+
+def test_cmaes_searches_the_whole_box_and_restarts_when_it_stalls(monkeypatch):
+    """CMA-ES works in [-1, 1]^dim (not only its positive half) and, on a flat objective where it stops
+    at once, restarts around a fresh vertex until the budget is spent."""
+    import cmaes
+
+    made = []
+
+    class Counted(cmaes.CMA):
+        def __init__(self, *a, **k):
+            made.append(k["bounds"].copy())
+            super().__init__(*a, **k)
+
+    monkeypatch.setattr(cmaes, "CMA", Counted)
+
+    def flat(z):
+        return Simulation(spec.Robustness(1.0, 1.0, 1.0, None), {}, 0.0)
+
+    log = search(flat, 3, SearchSettings(budget=400, starts=1), 2)
+    cm = np.array([z for z, ph in zip(log.z, log.phase) if ph == "cmaes"])
+    assert len(log.f) == 400 and len(cm) == 399
+    assert len(made) >= 2 and all(np.array_equal(b, np.tile([-1.0, 1.0], (3, 1))) for b in made)
+    assert np.all(np.abs(cm) <= 1.0) and np.any(cm < -0.5) and np.any(cm > 0.5)
+
+
+def test_the_number_of_starts_is_a_non_negative_integer():
+    assert SearchSettings(budget=3, starts=0).starts == 0
+    with pytest.raises(ParameterError, match="starts"):
+        SearchSettings(budget=3, starts=-1)
+
+
+def test_a_touch_at_zero_clearance_is_the_collision():
+    """The collision's time is the first sample whose clearance is at most 0 (touching counts)."""
+    c = np.array([0.5, 0.2, 0.0, -0.1, 0.3])
+    rob = spec.robustness(_trace(c, np.zeros(5), np.full(5, 0.4)), 1.0)
+    assert rob.violation["what"] == "collision" and rob.violation["time"] == pytest.approx(0.03)
+    assert rob.violation["least_clearance_time"] == pytest.approx(0.04)

@@ -221,3 +221,9 @@ def test_the_tableau_is_dormand_princes():
     assert b @ (c[:6] * (A[:6, :6] @ c[:6])) == pytest.approx(1.0 / 8.0, abs=1e-14)
     assert b @ (A[:6, :6] @ (A[:6, :6] @ c[:6])) == pytest.approx(1.0 / 24.0, abs=1e-14)
     assert abs(bh @ c ** 4 - 0.2) > 1e-6  # the embedded pair is of order 4, not 5
+    # the continuous extension's correction theta^2 (1 - theta)^2 h sum d_i k_i: it must leave the cubic
+    # Hermite interpolant exact for polynomial slopes of degree < 3 (sum d_i c_i^k = 0 for k < 3) and carry
+    # the fourth-order term (sum d_i c_i^3 = 1/4), as the rational coefficients do exactly
+    d = rk._D
+    for k, want in enumerate((0.0, 0.0, 0.0, 0.25)):
+        assert d @ c ** k == pytest.approx(want, abs=1e-14), k
