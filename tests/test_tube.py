@@ -179,3 +179,26 @@ def test_the_command_exits_1_on_an_uncertified_bvp_and_2_on_bad_flags(tmp_path, 
         assert main(["tube", "rover-di", *bad]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and bad[0] in err[0]
+
+
+def test_the_sampled_families_draw_their_parameters_from_the_stated_ranges(monkeypatch):
+    """disturbance_batch's sines take frequencies in [0.2, 5] rad/s, the held families holds in [dt, 1] s, the
+    band-limited family bandwidths in [0.5, 10] rad/s, each range spanned over 60 draws."""
+    import rrtqx.sim.disturbance as dm
+    from rrtqx_verify.certify.tube import disturbance_batch
+
+    made = []
+
+    class Recorded(dm.Disturbance):
+        def __init__(self, *a, **k):
+            super().__init__(*a, **k)
+            made.append(self)
+
+    monkeypatch.setattr(dm, "Disturbance", Recorded)
+    dt = 0.01
+    disturbance_batch("bandlimited", 1, 5, dt, 1.0, 60, np.random.default_rng(0))
+    for name, lo, hi in (("frequency", 0.2, 5.0), ("hold", dt, 1.0), ("bandwidth", 0.5, 10.0)):
+        v = np.array([getattr(d, name) for d in made])
+        span = hi - lo
+        assert v.min() >= lo and v.max() <= hi, name
+        assert v.min() < lo + 0.1 * span and v.max() > hi - 0.1 * span, name
