@@ -202,3 +202,30 @@ def test_the_sampled_families_draw_their_parameters_from_the_stated_ranges(monke
         span = hi - lo
         assert v.min() >= lo and v.max() <= hi, name
         assert v.min() < lo + 0.1 * span and v.max() > hi - 0.1 * span, name
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_figures_polygons_are_the_tubes_planar_outline(seed):
+    """The figure's polygon at a step is {y: u_j . y <= h_j} over directions all around the plane: convex,
+    each vertex on its two neighbouring lines and inside every other, and holding the planar position of
+    every vertex-disturbance trajectory (the tube's exact hull) at that step."""
+    from rrtqx_verify.certify.flown import FIGURE_DIRECTIONS, _tube_polygons
+
+    rng = np.random.default_rng(seed)
+    plant, fl = _synthetic(rng)
+    N = fl["u"].shape[0]
+    V = np.array(list(itertools.product((-BOUND, BOUND), repeat=N)))[:, :, None]
+    X = T.simulate_flight(plant, fl, V)
+    polys = _tube_polygons(plant, fl, BOUND, [0.0, 0.0], 1)
+    th = 2 * np.pi * np.arange(FIGURE_DIRECTIONS) / FIGURE_DIRECTIONS
+    U = np.stack([np.cos(th), np.sin(th)], axis=1)
+    for k, P in enumerate(polys):
+        h = np.max(X[:, k, :2] @ U.T, axis=0)  # the hull's support in each direction
+        scale = 1.0 + np.max(np.abs(P))
+        assert np.all(P @ U.T <= h + 1e-9 * scale)  # every vertex inside every half-plane
+        edges = np.roll(P, -1, axis=0) - P
+        turn = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
+        assert np.all(turn >= -1e-9 * scale**2)  # convex, counter-clockwise
+        for y in X[:, k, :2]:  # every trajectory's position inside
+            cross = edges[:, 0] * (y[1] - P[:, 1]) - edges[:, 1] * (y[0] - P[:, 0])
+            assert np.all(cross >= -1e-9 * scale**2)
