@@ -229,3 +229,10 @@ def test_the_figures_polygons_are_the_tubes_planar_outline(seed):
         for y in X[:, k, :2]:  # every trajectory's position inside
             cross = edges[:, 0] * (y[1] - P[:, 1]) - edges[:, 1] * (y[0] - P[:, 0])
             assert np.all(cross >= -1e-9 * scale**2)
+
+
+def test_the_tubes_default_seed_is_zero():
+    """navigation_tubes without a seed flies the seed-0 navigation (another seed another world)."""
+    sc = _short("rover-di", 2.0)
+    nav = [navigation_tubes(sc, *s, per_family=1, check=False)["navigation"] for s in ((), (0,), (1,))]
+    assert nav[0] == nav[1] != nav[2]
