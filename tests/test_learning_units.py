@@ -584,3 +584,47 @@ def test_a_noisy_residual_needs_a_rough_signal():
     assert _noisy_residual(big, 1.0) and _noisy_residual(big, None) and _noisy_residual(big, 0.99 * SMOOTH_RATIO)
     assert not _noisy_residual(big, 16.0) and not _noisy_residual(big, SMOOTH_RATIO)
     assert not _noisy_residual(0.5 * NOISE_RESIDUAL, 1.0) and not _noisy_residual(None, 1.0)
+
+
+def test_a_jackknifed_gain_bound_carries_the_quadrature_bias(monkeypatch):
+    """On noisy windows whose group errors pass JACKKNIFE_GAIN_FROM, the reported bound of the control gain is
+    its own jackknife error through the Riccati ODE (11) plus the quadrature's bias bound, the two added."""
+    import rrtqx.learning.hamiltonian as ham
+
+    rng = np.random.default_rng(0)
+    lay = ham.RegressionLayout(1, 1, 1)
+    theta = np.array([[-0.6], [1.0], [0.5]])  # a scalar game's map with a saddle point at gamma = 3
+    J, rows = 8, 50
+    Gb, Hb, Yb = np.zeros((J, 3, 3)), np.zeros((J, 3, 1)), np.zeros((J, 1, 1))
+    for j in range(J):
+        F = rng.normal(size=(rows, 3))
+        D = F @ theta + 0.02 * rng.normal(size=(rows, 1))
+        Gb[j], Hb[j], Yb[j] = F.T @ F, F.T @ D, D.T @ D
+    seen = []
+    real = ham._jackknife_gain
+    monkeypatch.setattr(ham, "_jackknife_gain", lambda *a: seen.append(real(*a)) or seen[-1])
+    sol = ham.solve_critic(Gb.sum(0), Hb.sum(0), Yb.sum(0), J * rows, lay, np.eye(1), np.eye(1), 3.0,
+                           0.4 * np.eye(1), 2.0, np.linspace(0.0, 2.0, 21), blocks=(Gb, Hb, Yb), dt=0.01)
+    assert sol.ok and len(seen) == 1 and max(sol.groups[g]["predicted_error"] for g in "PK") > ham.JACKKNIFE_GAIN_FROM
+    assert sol.quadrature_bias > 0 and sol.gain_error_bound == pytest.approx(seen[0] + sol.quadrature_bias, rel=1e-12)
+
+
+def test_a_paper_learner_without_a_batch_size_is_one_game():
+    from test_learning import tiny_config
+
+    from rrtqx.learning.paper import PaperLearner
+
+    assert PaperLearner(tiny_config()).B == 1
+
+
+def test_the_learners_default_window_is_the_scenarios():
+    """LearnerConfig's Bellman window defaults to the scenario's default, 0.01 s (two places, one value)."""
+    import dataclasses
+
+    from rrtqx.learning.config import LearnerConfig
+    from rrtqx.scenario import LearningSpec
+
+    def default(cls):
+        return {f.name: f.default for f in dataclasses.fields(cls)}["bellman_window"]
+
+    assert default(LearnerConfig) == default(LearningSpec) == 0.01
