@@ -185,3 +185,48 @@ def test_the_default_dwell_is_eight_of_the_learners_steps():
     assert space.scenario_constants(nav, "paper")["dwell"] == 0.0
     with pytest.raises(ParameterError, match="sampling step"):
         space.scenario_constants(dataclasses.replace(nav, navigation=None), "consistent")
+
+
+@pytest.mark.parametrize("v, want", [(1.23456, 1.235), (-0.000123456, -0.0001235), (98766.0, 98770.0), (7.0, 7.0),
+                                     (0.0, 0.0), (float("inf"), float("inf"))])
+def test_round_sig_keeps_four_significant_digits(v, want):
+    assert space.round_sig(v) == want
+
+
+def test_a_paper_search_draws_the_paper_learners_constants():
+    """The paper learner's candidates draw alpha_c freely and a paper time basis; no probe, no hat basis."""
+    sc = load_scenario("rover-di-game")
+    sp = SearchSpace(sc, condition_truth(sc), "paper")
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=1))
+    for _ in range(4):
+        trial = study.ask()
+        c = sp.sample(trial)
+        assert "probe_scale" not in c and c["time_basis"] in ("constant", "legendre:2", "legendre:3")
+        assert "alpha_c_over_alpha_a" in trial.distributions
+        study.tell(trial, 0.0)
+
+
+def test_the_nothing_line_says_why_nothing_converged():
+    ok = [{"conditions_hold": True, "conditions_failed": []}]
+    assert "every run diverged" in search._nothing_line("consistent", None, 3, ok)
+    best = {"index": 4, "score": {"failures": ["gain error 0.3 > 0.1"], "gain_error": 0.3,
+                                  "gain_error_integrated": 0.2, "converged": 1, "seeds": 3}}
+    line = search._nothing_line("consistent", best, 3, ok)
+    assert "best reached gain error 0.3" in line and "1/3 seeds (candidate 4: gain error 0.3 > 0.1)" in line
+
+
+def test_reaching_the_share_the_defaults_miss_is_better_at_the_share_itself():
+    """Defaults below the share and the chosen constants exactly at it: better whatever the objective."""
+    v = search._verdict(_held(share=0.95, events=9.0), _held(share=0.5, events=1.0), "events", 0.95)
+    assert v["holds"] and v["failures"] == []
+
+
+def test_a_tune_draws_exactly_its_candidates_in_batches(monkeypatch):
+    """candidates = 5 in batches of 4: 5 drawn (4, then the 1 left), numbered 0-4 once; the search's time
+    lies within the whole run's. The simulations are stand-ins (every run converges)."""
+    monkeypatch.setattr(search, "map_tasks", lambda fn, tasks, **kw: [fn(t) for t in tasks])
+    monkeypatch.setattr(search, "_score_seed", lambda task: _scored_row(task[4], events=task[0].trigger.beta))
+    out = search.tune(load_scenario("rover-di-game"), candidates=5, batch=4, seeds=1, held_out=1, horizons=1,
+                      executor="serial")
+    assert out["drawn"] == 5 and [c["index"] for c in out["candidates"]] == [0, 1, 2, 3, 4]
+    assert 0.0 <= out["timing"]["search_s"] <= out["timing"]["total_s"]
