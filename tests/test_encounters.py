@@ -64,3 +64,39 @@ def test_every_encounter_is_named_by_its_speed():
     """"... at v m/s" names the intruder's speed (the gate reads the speed, a reader the name)."""
     for nm, (kind, speed) in enc.ENCOUNTERS.items():
         assert nm.startswith(kind) and nm.endswith(f" at {speed:g} m/s"), nm
+
+
+@pytest.mark.parametrize("crossing", [None, (30.0, -70.0)])
+def test_the_route_runs_straight_through_the_crossing(sc, monkeypatch, crossing):
+    """Start and goal lie LEG either side of the central crossing along x, at the encounters' height (the
+    city's own crossing, and one off the diagonal, x != y)."""
+    if crossing is not None:
+        monkeypatch.setattr(enc, "central_crossing", lambda scenario: np.array(crossing))
+    start, goal, c = enc._route(sc)
+    np.testing.assert_allclose((start[:2] + goal[:2]) / 2, c[:2])
+    np.testing.assert_allclose(goal[:3] - start[:3], [2 * enc.LEG, 0.0, 0.0])
+    assert start[2] == goal[2] == enc.HEIGHT
+
+
+def test_the_blind_record_starts_at_zero_and_its_separation_is_the_surface_distance(sc, blind):
+    """The record's clock starts at 0 and steps by dt; the least separation is min |x - x_other| - 2 r over
+    the flown steps (the other vehicle parked far away, unseen)."""
+    dt, r = sc.navigation.dt, sc.navigation.robot_radius
+    t = blind["t"]
+    assert t[0] == 0.0 and np.allclose(np.diff(t), dt)
+    far = np.asarray(sc.world.bounds, float)[:, 1] + 1e3
+    want = float(np.min(np.linalg.norm(blind["x"][1:] - far, axis=1))) - 2.0 * r
+    assert blind["min_separation"] == pytest.approx(want, rel=1e-12)
+
+
+def test_a_crossing_intruder_flies_square_to_the_route():
+    """The crossing intruder's velocity is the route's heading turned a quarter left, whatever the heading."""
+    t = np.linspace(0.0, 20.0, 201)
+    for ang in (0.3, 2.0, -1.1):
+        h = np.array([np.cos(ang), np.sin(ang), 0.0])
+        blind = {"t": t, "t_star": 10.0, "x": t[:, None] * h[None] + np.array([1.0, 2.0, 30.0]),
+                 "p_star": 10.0 * h + np.array([1.0, 2.0, 30.0])}
+        name = next(nm for nm, (kind, _) in enc.ENCOUNTERS.items() if kind == "crossing")
+        e = enc._intruder(name, blind)
+        v = e.at(0.0)[3:] / enc.ENCOUNTERS[name][1]
+        np.testing.assert_allclose(v, [-h[1], h[0], 0.0], atol=1e-12)

@@ -153,3 +153,31 @@ def test_off_the_lattice_the_escape_leaves_straight_away_from_the_centre():
     d = q - p
     assert np.allclose(np.cross(d, w), 0.0, atol=1e-9) and float(d @ w) > 0.0
     assert np.linalg.norm(d) == pytest.approx((s.hit_radius - np.linalg.norm(w) + 0.2) / 0.9, rel=1e-9)
+
+
+def test_a_direction_that_leaves_the_world_is_passed_over_for_the_next():
+    """Straight away from the centre (+x) the exit point lies past the world's edge: that direction is
+    skipped and another, inside the world, is taken."""
+    s = Sphere("s", [0.0, 0.0, 0.0], 2.0)
+    edge = np.array([[-20.0, 2.0], [-20.0, 20.0], [-20.0, 20.0]])
+    q = escape_waypoint(np.array([0.5, 0.0, 0.0]), [s], edge, margin=0.25)
+    assert q is not None and q[0] <= 2.0 and not s.contains(q[None])[0]
+
+
+def test_the_nearest_face_wins_over_the_direction_away_from_the_centre():
+    """In a box whose centre is off the point's nearest face normal, the shortest way out is along the axis
+    to that face (1.0), not away from the centre (1.2): the axis directions must be among the candidates."""
+    b = Box("b", [-1.0, -3.0, -3.0], [4.0, 3.0, 5.0])
+    q = escape_waypoint(np.array([0.0, 0.0, 0.0]), [b], BOUNDS, margin=0.1)
+    np.testing.assert_allclose(q, [-1.1, 0.0, 0.0], atol=1e-6)
+
+
+def test_the_kinodynamic_distance_of_many_start_states_to_one_is_each_ones():
+    from rrtqx.navigation.augmentation import kinodynamic_distance
+
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(size=(5, 6)), rng.normal(size=6)
+    for dim in (2, 3):
+        many = kinodynamic_distance(a, b, dim)
+        assert np.shape(many) == (5,)
+        np.testing.assert_allclose(many, [kinodynamic_distance(r, b, dim) for r in a], rtol=1e-12)
