@@ -16,8 +16,7 @@ see) goes into :data:`EQUIVALENT` (``benchmarks/mutation_equivalent.toml``: the 
 mutant's line and why they agree), and so is, by rule, a survivor that rewrites an annotation of a
 module that postpones them (``from __future__ import annotations``: never evaluated). The benchmark
 lists them apart and reports the score both with them (``raw``) and without them, the usual definition
-of a mutation score. A registry entry whose line is no
-longer in its file is reported as stale.
+of a mutation score. A registry entry whose line is no longer in its file is reported as stale.
 
 Each mutant's subset runs on one core (``-n 0``), ``--jobs`` of them side by side in copies of their own.
 
@@ -47,6 +46,7 @@ TARGET_SCORE, TARGET_LOW = 0.90, 0.85
 
 #: the key of a survivor that rewrites a postponed annotation (equivalent by rule, not by the registry)
 ANNOTATION = ("annotation",)
+ANNOTATION_WHY = "an annotation, kept as a string and never evaluated"
 
 #: the survivors classified equivalent, each with the reason
 EQUIVALENT = ROOT / "benchmarks" / "mutation_equivalent.toml"
@@ -138,12 +138,11 @@ def in_annotation(code: str, start: tuple[int, int]) -> bool:
     return any(a <= tuple(start) < b for a, b in annotation_spans(code))
 
 
-def _mutant_line(m) -> tuple[str, str]:
-    """The line a survivor changes and the line the mutant makes of it, both stripped."""
+def _mutant_line(m, code: str) -> tuple[str, str]:
+    """The line a survivor of the module ``code`` changes and the line the mutant makes of it, both stripped."""
     import cosmic_ray.plugins
     from cosmic_ray.mutating import mutate_code
 
-    code = Path(m.module_path).read_text()
     op = cosmic_ray.plugins.get_operator(m.operator_name)(**(getattr(m, "operator_args", None) or {}))
     mutated = mutate_code(code, op, m.occurrence) or code
     k = m.start_pos[0] - 1
@@ -183,14 +182,13 @@ def _job(args) -> list[tuple[str, str | None, tuple | None]]:
         line = ekey = None
         if key == "survived":
             m = item.mutations[0]
-            lines = Path(m.module_path).read_text().splitlines()
-            text, mutant = _mutant_line(m)
-            span = lines[m.start_pos[0] - 1][m.start_pos[1]:m.end_pos[1]] if m.start_pos[0] == m.end_pos[0] else "..."
+            code = Path(m.module_path).read_text()
+            text, mutant = _mutant_line(m, code)
+            row = code.splitlines()[m.start_pos[0] - 1]
+            span = row[m.start_pos[1]:m.end_pos[1]] if m.start_pos[0] == m.end_pos[0] else "..."
             line = (f"{m.module_path}:{m.start_pos[0]}:{m.start_pos[1]} {m.operator_name} #{m.occurrence} "
                     f"on {span!r}: {text}\n        mutant: {mutant}")
-            ekey = (str(Path(m.module_path).as_posix()), text, mutant)
-            if in_annotation(Path(m.module_path).read_text(), m.start_pos):
-                ekey = ANNOTATION
+            ekey = ANNOTATION if in_annotation(code, m.start_pos) else (Path(m.module_path).as_posix(), text, mutant)
         out.append((key, line, ekey))
     return out
 
@@ -222,12 +220,10 @@ def run_target(work: Path, name: str, sample: int, seed: int, timeout: float, jo
     for res in results:
         for key, line, ekey in res:
             counts[key] += 1
-            if ekey == ANNOTATION:
+            why = ANNOTATION_WHY if ekey == ANNOTATION else registry.get(ekey)
+            if why is not None:
                 counts["equivalent"] += 1
-                equivalent.append(f"{line}\n        why: an annotation, kept as a string and never evaluated")
-            elif ekey is not None and ekey in registry:
-                counts["equivalent"] += 1
-                equivalent.append(f"{line}\n        why: {registry[ekey]}")
+                equivalent.append(f"{line}\n        why: {why}")
             elif line is not None:
                 survivors.append(line)
     counts["total_mutants"] = len(items)
