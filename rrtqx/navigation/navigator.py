@@ -251,9 +251,10 @@ class Navigator:
         seen = self.world.perceive(xy, nav.perception_radius)
         add = [s_ for oid, s_ in seen.items() if oid not in self.known]
         rep = [s_ for oid, s_ in seen.items() if oid in self.known and self.known[oid] is not s_]
-        truth = self.world.present
-        rem = [oid for oid, s_ in self.known.items() if oid not in seen and truth.get(oid) is not s_
-               and float(s_.distance(xy[None])[0]) <= nav.perception_radius]
+        unseen = [oid for oid in self.known if oid not in seen]
+        truth = self.world.present if unseen else {}  # (built only when a known tree went unseen)
+        rem = [oid for oid in unseen if truth.get(oid) is not self.known[oid]
+               and float(self.known[oid].distance(xy[None])[0]) <= nav.perception_radius]
         for s_ in add + rep:
             self.known[s_.id] = s_
             self.perceived_ids.add(s_.id)

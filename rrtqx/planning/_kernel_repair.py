@@ -99,6 +99,63 @@ def restore_pairs(S, P, st, prm, O, pids):
     return m // 2
 
 
+# ====================================================================== Algorithms 11 and 12 for moved balls
+@_NJ
+def restore_balls(S, P, st, prm, O, slots, centres, radii, pids, off):
+    """removeObstacle with a replacement (Algorithm 11) for balls that moved, one after another, as
+    :func:`restore_pairs` one ball at a time: ball i takes its new centre and hit radius in its own slot
+    ``slots[i]`` of ``O`` (the balls after it are still where they were), then the blocked pairs it met
+    (``pids[off[i]:off[i + 1]]``) that no obstacle meets are restored (when any pair is blocked)."""
+    cc, cr = O[0], O[1]
+    for i in range(slots.shape[0]):
+        k = slots[i]
+        for c in range(cc.shape[1]):
+            cc[k, c] = centres[i, c]
+        cr[k] = radii[i]
+        if off[i + 1] > off[i] and st[5] != 0:
+            restore_pairs(S, P, st, prm, O, pids[off[i]:off[i + 1]])
+
+
+@_NJ
+def _room_for(buf, size, keep):
+    """``buf`` with room for ``size`` entries, its first ``keep`` kept (at least doubled when it grows)."""
+    if size <= buf.shape[0]:
+        return buf
+    out = np.empty(max(2 * buf.shape[0], size), dtype=buf.dtype)
+    out[:keep] = buf[:keep]
+    return out
+
+
+@_NJ
+def cut_balls(S, P, G, st, prm, centres, radii, none, robot, bot, test_robot):
+    """addNewObstacle (Algorithm 12) for balls, one after another, as :func:`_rrtx_kernel.pairs_hit` and
+    :func:`cut_pairs` one ball at a time: ball i (centre ``centres[i]``, hit radius ``radii[i]``; with the
+    empty polytope arrays ``none``, the shape arrays of that one ball) blocks the pairs it meets and
+    orphans the ends whose parent edge they are.  Returns the pairs each met (concatenated, with the
+    offsets ``off``), the new orphans (concatenated in the balls' order) and whether a ball meets the
+    robot's segment to ``bot`` (tested when ``test_robot``)."""
+    nb = centres.shape[0]
+    off = np.zeros(nb + 1, dtype=np.int64)
+    met = np.empty(16 * nb, dtype=np.int64)
+    orphans = np.empty(16, dtype=np.int64)
+    m = 0
+    hit_robot = False
+    for i in range(nb):
+        one = (centres[i:i + 1], radii[i:i + 1], none[0], none[1], none[2], none[3])
+        pid = _rrtx_kernel.pairs_hit(S, P, G, st, prm, one, centres[i], radii[i], False)
+        off[i + 1] = off[i] + pid.shape[0]
+        met = _room_for(met, off[i + 1], off[i])
+        met[off[i]:off[i + 1]] = pid
+        if pid.shape[0]:
+            cut = cut_pairs(S, P, st, pid)
+            orphans = _room_for(orphans, m + cut.shape[0], m)
+            orphans[m:m + cut.shape[0]] = cut
+            m += cut.shape[0]
+        if test_robot and segment_hits(one, robot, bot):
+            hit_robot = True
+    return met[:off[nb]].copy(), off, orphans[:m].copy(), hit_robot
+
+
 # ====================================================================== Algorithm 9, batch repair
 @_NJ
 def orphan_closure(S, seeds):

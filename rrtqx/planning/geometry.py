@@ -676,6 +676,26 @@ class ObstacleSet:
         self._grid_cells(o, k, kind, add=False)
         return o
 
+    def swap_balls(self, balls) -> np.ndarray | None:
+        """The slots of ``balls``, each the new shape of a ball of the set with its id, swapped in place of
+        the old one: the set's objects and grid now hold the new balls, and the caller writes their centres
+        and hit radii into the slot arrays (:func:`rrtqx.planning._kernel_repair.restore_balls`, one ball
+        after another).  None, with nothing changed, unless every one is a ball of the set's dimension
+        replacing a ball (then :meth:`remove` and :meth:`add` do it)."""
+        slots = np.empty(len(balls), dtype=np.int64)
+        for i, o in enumerate(balls):
+            old = self._slot.get(o.id)
+            if old is None or old[0] != 0 or not isinstance(o, Ball) or o.dim != self.dim:
+                return None
+            slots[i] = old[1]
+        for o, k in zip(balls, slots.tolist()):
+            self._grid_cells(self._obs.pop(o.id), k, 0, add=False)
+            self._obs[o.id] = o  # last, as remove and add would place it
+            self._circles[k] = o
+            self._cpy[k] = (float(o.center[0]), float(o.center[1]), o.hit_radius)
+            self._grid_cells(o, k, 0, add=True)
+        return slots
+
     # Obstacles live in stable slots of flat arrays (a removed obstacle leaves a NaN slot that the
     # next addition reuses; NaN compares false, so a free slot never hits), and the grid lists
     # slots per cell: adding or removing one obstacle touches its own cells only.

@@ -181,6 +181,7 @@ class RRTX(TreeCore, ObstacleEvents, Robot, ExportAndAudit):
         self._orphans: list[int] = []
         self._met: dict[str, np.ndarray] = {}  # per added obstacle, the pairs it met (Algorithm 11's E_O)
         self.batch_repair = True
+        self.batch_balls = True  # moved balls replaced in one compiled call (else one at a time)
         self.samples = 0
         self._blk_pts = np.zeros((0, d))
         self._blk_j = 0

@@ -21,6 +21,8 @@ __all__ = ["ObstacleEvents"]
 
 #: the polytope arrays of a ball's :func:`_single`, per dimension: empty (no element to write), so shared
 _NO_POLYTOPES = {d: (np.zeros((0, 1, d)), np.zeros((0, 1)), np.zeros((0, d)), np.zeros(0)) for d in (2, 3)}
+#: the pairs an initial obstacle met (none: extend never made an edge through it)
+_NO_PAIRS = np.zeros(0, dtype=np.int64)
 
 
 def _single(obs, d: int) -> tuple:
@@ -77,6 +79,38 @@ class ObstacleEvents:
         pid = self._met.pop(obs_id, None)
         if pid is not None and len(pid) and self._n_blocked:
             rep.restore_pairs(self._SS, self._PP, self._st, self._prm, self._O(), pid)
+
+    def _restore_balls(self, balls: list) -> bool:
+        """removeObstacle with a replacement for moved balls (each the new shape of a ball with its id), in
+        one compiled call that does what :meth:`_remove_obstacle` does for each in turn
+        (:func:`rrtqx.planning._kernel_repair.restore_balls`).  False, with nothing done, unless every one
+        replaces a ball (the caller then takes them one at a time)."""
+        slots = self.obstacles.swap_balls(balls)
+        if slots is None:
+            return False
+        met = [self._met.pop(o.id, _NO_PAIRS) for o in balls]
+        off = np.zeros(len(met) + 1, dtype=np.int64)
+        np.cumsum([len(m) for m in met], out=off[1:])
+        rep.restore_balls(self._SS, self._PP, self._st, self._prm, self._O(), slots,
+                          np.array([o.center for o in balls]), np.array([o.hit_radius for o in balls]),
+                          np.concatenate(met), off)
+        return True
+
+    def _cut_balls(self, balls: list) -> None:
+        """addNewObstacle for balls already in the set, in one compiled call that does what
+        :meth:`_add_new_obstacle` does for each in turn (:func:`rrtqx.planning._kernel_repair.cut_balls`)."""
+        d = self.dim
+        test = self._robot is not None and not self._at_node
+        robot, bot = (self._robot, self._X[self._bot]) if test else (np.zeros(d), np.zeros(d))
+        met, off, orphans, hit = rep.cut_balls(self._SS, self._PP, self._G, self._st, self._prm,
+                                               np.array([o.center for o in balls]),
+                                               np.array([o.hit_radius for o in balls]), _NO_POLYTOPES[d],
+                                               robot, bot, test)
+        for i, o in enumerate(balls):
+            self._met[o.id] = met[off[i]:off[i + 1]]
+        self._orphans.extend(orphans.tolist())
+        if hit:
+            self._bot_edge_valid = False
 
     def _propagate_descendants(self) -> None:
         """Algorithm 9: orphan every descendant of an orphan; re-queue their out-neighbours.
@@ -179,18 +213,24 @@ class ObstacleEvents:
         for o in add:
             if o.id in self.obstacles and o.id not in remove:
                 raise ParameterError(f"add: duplicate obstacle id {o.id!r}")
+        balls = False
         if remove or replace:
             for oid in remove:
                 self._remove_obstacle(oid)
-            for o in replace:
-                self._remove_obstacle(o.id, replacement=o)
+            balls = self.batch_balls and bool(replace) and self._restore_balls(replace)
+            if not balls:
+                for o in replace:
+                    self._remove_obstacle(o.id, replacement=o)
             self.reduce_inconsistency()
         if add or replace:
             self._bot_edge_valid = True
             for o in add:
                 self._add_new_obstacle(o)
-            for o in replace:
-                self._add_new_obstacle(o, in_set=True)
+            if balls:
+                self._cut_balls(replace)
+            else:
+                for o in replace:
+                    self._add_new_obstacle(o, in_set=True)
             self._propagate_descendants()
             if self._bot is not None:
                 self._verify_queue(self._bot)
