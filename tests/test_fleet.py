@@ -259,3 +259,43 @@ def test_the_fleet_seed_defaults_to_zero(sc):
     short = with_navigation_overrides(sc, max_time=3 * sc.navigation.dt)
     first = [navigate_fleet(short, *s, robots=2).min_separation for s in ((), (0,), (1,))]
     assert first[0] == first[1] != first[2]
+
+
+def _reference_refresh(pos, vel, centre, reach, active, i, radius, period):
+    """The renewal and the proximity test in numpy (the fleet's formulas, vectorised): due vehicles, new arrays."""
+    r = radius + np.sqrt(np.einsum("ij,ij->i", vel, vel)) * period + SPHERE_QUANTUM
+    dc = pos - centre
+    need = ((np.sqrt(np.einsum("ij,ij->i", dc, dc)) >= SPHERE_QUANTUM) | (r > reach)) & active
+    need[i] = False
+    centre, reach = centre.copy(), reach.copy()
+    centre[need], reach[need] = pos[need], r[need]
+    return np.flatnonzero(need), centre, reach
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_compiled_sphere_renewal_and_proximity_are_the_formulas(seed):
+    """renew_spheres and spheres_near against the formulas in numpy, bit for bit, over random fleets with
+    vehicles at exactly the quantum from their centre, at exactly their reach, landed, and never seen."""
+    from rrtqx.navigation.fleet import renew_spheres, spheres_near
+
+    rng = np.random.default_rng(seed)
+    for _ in range(40):
+        k = int(rng.integers(1, 40))
+        pos = rng.uniform(-50, 50, (k, 3))
+        vel = rng.normal(0, 2, (k, 3)) * (rng.random((k, 1)) < 0.8)
+        centre = pos + rng.normal(0, 0.2, (k, 3))
+        edge = rng.random(k) < 0.3  # exactly the quantum away along x
+        centre[edge] = pos[edge] - [SPHERE_QUANTUM, 0.0, 0.0]
+        reach = 0.5 + np.sqrt(np.einsum("ij,ij->i", vel, vel)) * 0.1 + SPHERE_QUANTUM
+        reach[rng.random(k) < 0.3] -= 1e-3  # outgrown
+        reach[rng.random(k) < 0.1] = -np.inf  # no sphere yet
+        active = rng.random(k) < 0.85
+        i = int(rng.integers(k))
+        want, c_ref, r_ref = _reference_refresh(pos, vel, centre, reach, active, i, 0.5, 0.1)
+        got = renew_spheres(pos, vel, centre, reach, active, i, 0.5, 0.1, SPHERE_QUANTUM)
+        assert np.array_equal(got, want) and np.array_equal(centre, c_ref) and np.array_equal(reach, r_ref)
+        xyz, radius = rng.uniform(-50, 50, 3), float(rng.uniform(0, 30))
+        dc = centre - xyz
+        hit = (np.sqrt(np.einsum("ij,ij->i", dc, dc)) - reach <= radius) & active
+        hit[i] = False
+        assert np.array_equal(spheres_near(centre, reach, active, i, xyz, radius), np.flatnonzero(hit))

@@ -69,10 +69,9 @@ class LearnerBatch:
         self._stepping = np.zeros(K, dtype=bool)
         n, m, q = self.learners[0].n, self.learners[0].m, self.learners[0].q
         self.t, self.x, self.u, self.d = np.zeros(K), np.zeros((K, n)), np.zeros((K, m)), np.zeros((K, q))
-
-    def _state(self) -> tuple:
-        """The kernel's state arguments: the shared arrays, with ``active`` restricted to the games stepping."""
-        return tuple(self._stepping if name == "active" else getattr(self, "_" + name) for name in KERNEL_STATE)
+        #: the kernel's state arguments: the shared arrays (never replaced), with ``active`` restricted to the
+        #: games stepping (``_stepping``, written in place)
+        self._state = tuple(self._stepping if name == "active" else getattr(self, "_" + name) for name in KERNEL_STATE)
 
     def observe(self, samples: dict, h: float) -> dict:
         """One sample of the learners in ``samples`` (index -> (x, u, d), one game's arrays) over a step ``h``.
@@ -87,7 +86,7 @@ class LearnerBatch:
             self.t[j] = lr.t + h
             self.x[j], self.u[j], self.d[j] = x, u, d
         consistent_observe(self.t, float(h), False, self.x, self.u, self.d, self._x_prev, *self.consts,
-                           *self._state())
+                           *self._state)
         out = {}
         for j in samples:
             lr = self.learners[j]

@@ -190,15 +190,9 @@ class Fleet:
 
     def _refresh(self, i: int) -> None:
         """Renew the spheres of the active vehicles other than ``i`` that moved by the quantum or outgrew theirs."""
-        reach = self.radius + np.sqrt(np.einsum("ij,ij->i", self.vel, self.vel)) * self.period + SPHERE_QUANTUM
-        dc = self.pos - self.centre
-        need = (np.sqrt(np.einsum("ij,ij->i", dc, dc)) >= SPHERE_QUANTUM) | (reach > self.reach)
-        need &= self.active
-        need[i] = False
-        for j in np.flatnonzero(need):
-            self.centre[j] = self.pos[j]
-            self.reach[j] = reach[j]
-            self._sphere[j] = Sphere(f"vehicle{j}", self.pos[j].copy(), float(reach[j]))
+        for j in renew_spheres(self.pos, self.vel, self.centre, self.reach, self.active, i, self.radius, self.period,
+                               SPHERE_QUANTUM).tolist():
+            self._sphere[j] = Sphere(f"vehicle{j}", self.pos[j].copy(), float(self.reach[j]))
 
     def spheres(self, i: int) -> dict:
         """Every other active vehicle's sphere, by obstacle id."""
@@ -208,14 +202,51 @@ class Fleet:
     def near(self, i: int, xyz, radius: float) -> dict:
         """The other active vehicles' spheres within ``radius`` of the point (surface distance)."""
         self._refresh(i)
-        dc = self.centre - np.asarray(xyz, float)[:3]
-        hit = (np.sqrt(np.einsum("ij,ij->i", dc, dc)) - self.reach <= radius) & self.active
-        hit[i] = False
-        return {f"vehicle{j}": self._sphere[j] for j in np.flatnonzero(hit)}
+        hit = spheres_near(self.centre, self.reach, self.active, i, np.asarray(xyz, float), float(radius))
+        return {f"vehicle{j}": self._sphere[j] for j in hit.tolist()}
 
     def land(self, j: int) -> None:
         """Vehicle j reached its goal and landed: it leaves the sky, nobody's obstacle from now on."""
         self.active[j] = False
+
+
+@njit(cache=True)
+def _sq3(a, j, b=None):
+    """``|a[j]|^2`` (``|a[j] - b|^2`` with ``b``) summed as ``(x^2 + z^2) + y^2``: the order in which numpy's
+    einsum sums three products on this project's machines, kept so that the fleets fly as they were
+    measured and fixed from now on by this code, not by numpy's dispatch."""
+    e0, e1, e2 = (a[j, 0], a[j, 1], a[j, 2]) if b is None else (a[j, 0] - b[0], a[j, 1] - b[1], a[j, 2] - b[2])
+    return (e0 * e0 + e2 * e2) + e1 * e1
+
+
+@njit(cache=True)
+def renew_spheres(pos, vel, centre, reach, active, i, radius, period, quantum):
+    """The active vehicles other than ``i`` whose sphere is due (moved ``quantum`` from its centre, or its reach
+    ``radius + |v| period + quantum`` grew), in ascending order; their centres and reaches are renewed."""
+    k = pos.shape[0]
+    out = np.empty(k, dtype=np.int64)
+    m = 0
+    for j in range(k):
+        r = radius + math.sqrt(_sq3(vel, j)) * period + quantum
+        if (math.sqrt(_sq3(pos, j, centre[j])) >= quantum or r > reach[j]) and active[j] and j != i:
+            centre[j, :] = pos[j, :]
+            reach[j] = r
+            out[m] = j
+            m += 1
+    return out[:m]
+
+
+@njit(cache=True)
+def spheres_near(centre, reach, active, i, xyz, radius):
+    """The active vehicles other than ``i`` whose sphere's surface is within ``radius`` of the point, ascending."""
+    k = centre.shape[0]
+    out = np.empty(k, dtype=np.int64)
+    m = 0
+    for j in range(k):
+        if math.sqrt(_sq3(centre, j, xyz)) - reach[j] <= radius and active[j] and j != i:
+            out[m] = j
+            m += 1
+    return out[:m]
 
 
 @njit(cache=True)
