@@ -43,6 +43,8 @@ def test_city_layout(seed):
     for p in pts[:20]:
         seen = city.perceive(p, 15.0)
         assert set(seen) == {o.id for o in boxes if _clip_distance(p, [o]) <= 15.0}
+        ids = list(city.present)  # and exactly the buildings of the distance table, in the city's order
+        assert list(seen) == [ids[k] for k in np.flatnonzero(city.distances(p)[0] <= 15.0)]
 
 
 def test_kinodynamic_distance_in_space_is_the_distance_to_the_line():

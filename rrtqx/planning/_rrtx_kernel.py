@@ -512,6 +512,22 @@ def children_of(S, v):
 
 
 @_NJ
+def parent_chain(parent, v, steps):
+    """v and its ancestors up the tree, at most ``steps`` parent steps (the path's nodes when it ends at the goal)."""
+    out = np.empty(steps + 1, dtype=np.int64)
+    out[0] = v
+    m = 1
+    for _ in range(steps):
+        p = parent[v]
+        if p < 0:
+            break
+        out[m] = p
+        m += 1
+        v = p
+    return out[:m]
+
+
+@_NJ
 def detach_orphans(S, O):
     """Lines 4-7 of Algorithm 9 on the tree's links: every orphan leaves its parent's children
     (orphan parents' lists are dropped whole) and has no parent."""

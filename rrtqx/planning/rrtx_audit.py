@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from rrtqx.planning import _rrtx_kernel as K
 from rrtqx.planning.rrtx_core import GOAL, INF, _nz
 
 __all__ = ["ExportAndAudit"]
@@ -30,19 +31,11 @@ class ExportAndAudit:
         b = self._bot
         if self._lmc[b] == INF:
             return None
-        pts = [self._robot.copy()]
-        if not self._at_node:
-            pts.append(self._X[b].copy())
-        v = b
-        for _ in range(self.n + 1):
-            p = self._parent[v]
-            if p < 0:
-                break
-            pts.append(self._X[p].copy())
-            v = int(p)
-        if v != GOAL:
+        chain = K.parent_chain(self._parent, b, self.n + 1)
+        if chain[-1] != GOAL:
             return None
-        return np.array(pts)
+        first = (self._robot[None],) if self._at_node else (self._robot[None], self._X[b][None])
+        return np.concatenate(first + (self._X[chain[1:]],))
 
     @property
     def robot_edge_free(self) -> bool:

@@ -76,8 +76,8 @@ class City:
         """The buildings within ``radius`` of the point."""
         if not self._ids:
             return {}
-        d = self.distances(xyz)[0]
-        return {self._ids[i]: self.present[self._ids[i]] for i in np.flatnonzero(d <= radius)}
+        near = boxes_within(np.ascontiguousarray(np.asarray(xyz, float).reshape(3)), self._lo, self._hi, float(radius))
+        return {self._ids[i]: self.present[self._ids[i]] for i in near.tolist()}
 
     def to_json(self) -> dict:
         """Bounds and the buildings (a WORLD file of ``rrtqx plan``)."""
@@ -154,3 +154,15 @@ def box_clearance(p, lo, hi):
     for k in range(lo.shape[0]):
         best = min(best, _box_distance(p, lo, hi, k))
     return best
+
+
+@njit(cache=True)
+def boxes_within(p, lo, hi, radius):
+    """The boxes whose :func:`box_distances` from one point p (3,) is at most ``radius``, ascending."""
+    out = np.empty(lo.shape[0], dtype=np.int64)
+    m = 0
+    for k in range(lo.shape[0]):
+        if _box_distance(p, lo, hi, k) <= radius:
+            out[m] = k
+            m += 1
+    return out[:m]

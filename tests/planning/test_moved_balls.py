@@ -141,3 +141,28 @@ def test_a_list_with_a_polytope_takes_the_one_at_a_time_route(monkeypatch):
     assert not calls and pl.obstacles.get("p") is mixed[1]
     pl.update_obstacles(replace=mixed[:1])
     assert calls == [mixed[:1]]
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_the_path_is_the_parent_walk_from_the_robot(dim):
+    """path() is the robot's position, v_bot when the robot is off it, then v_bot's ancestors to the goal (a
+    walk up the parents here), and None when the walk ends elsewhere."""
+    rng, (a, _), shapes, robot, goal, far, lo, hi = _walk(dim, 7)
+    for step in range(6):
+        robot = np.clip(robot + (goal - robot) * 0.2, lo, hi)
+        if all(not s.contains(robot[None])[0] for s in shapes.values()):
+            a.update_robot(robot)
+        path = a.path()
+        want = [a._robot]
+        if not a._at_node:
+            want.append(a._X[a._bot])
+        v = a._bot
+        while a._parent[v] >= 0:
+            v = int(a._parent[v])
+            want.append(a._X[v])
+        assert v == 0 and path is not None and np.array_equal(path, np.array(want))
+        assert path.shape == (len(want), dim)
+    b = a._bot
+    assert b != 0 and np.isfinite(a._lmc[b])
+    a._parent[b] = -1  # the walk now ends at v_bot, not at the goal
+    assert a.path() is None
