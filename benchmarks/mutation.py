@@ -68,7 +68,7 @@ TARGETS = {
                          "rrtqx/planning/_kernel_queue.py", "rrtqx/planning/_kernel_grid.py"),
                         "tests/planning/test_kernel.py tests/planning/test_independent.py "
                         "tests/planning/test_rrtx_properties.py tests/planning/test_one_repair_semantics.py "
-                        "tests/planning/test_checker_can_fail.py"),
+                        "tests/planning/test_checker_can_fail.py tests/planning/test_moved_balls.py"),
     "conditions": ("rrtqx_verify/truth/conditions.py", "-n 0 tests/test_conditions_independent.py"),
     "navigation": (("rrtqx/navigation/fleet.py", "rrtqx/navigation/encounters.py", "rrtqx/navigation/augmentation.py",
                     "rrtqx/navigation/escape.py"),
