@@ -117,15 +117,21 @@ def test_a_fleet_flies_the_same_with_its_learners_batched_or_alone(monkeypatch):
     calls = []
     real_observe = LearnerBatch.observe
     monkeypatch.setattr(LearnerBatch, "observe", lambda self, s, h: calls.append(len(s)) or real_observe(self, s, h))
+    together = []
+    real_act = fl._FleetRows.act
+    monkeypatch.setattr(fl._FleetRows, "act", lambda self, r, n: together.append(len(r)) or real_act(self, r, n))
     batched = fl.navigate_fleet(sc, 5, 4).summary()
     assert made and made[0] is not None and max(calls) == 4  # the fleet's learners were batched, all four at once
+    assert max(together) == 4  # and the four stepped in one call (line 7: control, plant, cost)
+    monkeypatch.setattr(fl._FleetRows, "of", classmethod(lambda cls, navs, batch: None))
+    learners_only = fl.navigate_fleet(sc, 5, 4).summary()  # batched learners, each vehicle acting alone
     monkeypatch.setattr(fl, "_learner_batch", lambda navs: None)
     alone = fl.navigate_fleet(sc, 5, 4).summary()
-    for s in (batched, alone):
+    for s in (batched, learners_only, alone):
         s.pop("timing")
         for v in s["vehicles"]:
             v.pop("timing")
-    assert batched == alone
+    assert batched == alone and learners_only == alone
     assert sum(v["control_updates"] for v in alone["vehicles"]) > 0
 
 

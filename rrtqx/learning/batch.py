@@ -3,7 +3,7 @@
 The vehicles of a fleet each own a :class:`~rrtqx.learning.consistent.ConsistentLearner` of one game:
 its own clock (the game time of its BVP), probe, critic and solve schedule. Stepped one by one, every
 vehicle pays the call of the compiled kernel, whose arguments number sixty. The batch makes the
-arrays the kernel reads and writes (``KERNEL_STATE`` and ``x_prev``) rows of shared ``(K, ...)``
+arrays the kernel reads and writes (``KERNEL_STATE`` and ``x_prev``, and the probe's) rows of shared ``(K, ...)``
 arrays, each learner keeping a view of its row, and steps every learner that observes at this step
 in one call of :func:`~rrtqx.learning._consistent_kernel.consistent_observe` with a clock per game.
 Everything else a learner does (its checkpoint, solves, resets) stays its own, so a learner in a
@@ -17,7 +17,11 @@ import numpy as np
 from rrtqx.learning._consistent_kernel import consistent_observe
 from rrtqx.learning.consistent import KERNEL_CONSTS, KERNEL_STATE, ConsistentLearner
 
-__all__ = ["LearnerBatch", "batchable"]
+__all__ = ["LearnerBatch", "batchable", "PROBE_STATE"]
+
+#: the probe's arrays, shared too, so that a fleet computes every vehicle's control in one call
+#: (:func:`rrtqx.navigation._fleet_kernel.act_rows`)
+PROBE_STATE = ("amp", "omega", "phase")
 
 #: the kernel's constants that are per game (the trigger's 1 - beta^2), by their place among
 #: ``KERNEL_CONSTS``; the others must agree
@@ -55,7 +59,7 @@ class LearnerBatch:
         if not batchable(self.learners):
             raise ValueError("learners: expected two or more consistent learners of one game with equal constants")
         K = len(self.learners)
-        for name in KERNEL_STATE + ("x_prev",):
+        for name in KERNEL_STATE + ("x_prev",) + PROBE_STATE:
             big = np.ascontiguousarray(np.concatenate([getattr(lr, name) for lr in self.learners]))
             for j, lr in enumerate(self.learners):
                 setattr(lr, name, big[j:j + 1])

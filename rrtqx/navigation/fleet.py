@@ -42,6 +42,7 @@ from numba import njit
 from rrtqx.controllers import LearnerController
 from rrtqx.errors import ParameterError
 from rrtqx.learning.batch import LearnerBatch, batchable
+from rrtqx.navigation._fleet_kernel import act_rows
 from rrtqx.navigation.navigator import Navigator
 from rrtqx.navigation.parts import as_seedseq, build_parts
 from rrtqx.navigation.result import collect_result
@@ -371,8 +372,9 @@ def _fly(navs: dict, fleet: Fleet, nav, record: bool, arrived: str = "land") -> 
     hist: dict = {"t": [], "separation": []}
     stride = max(1, int(round(0.05 / nav.dt)))
     batch = _learner_batch(navs)
+    rows = _FleetRows.of(navs, batch)
     for _ in range(int(math.ceil(nav.max_time / nav.dt))):
-        acted = _act_together(navs, done, batch) if batch is not None else {}
+        acted = _act_together(navs, done, batch, rows) if batch is not None else {}
         for j, nv in navs.items():
             if done[j]:
                 continue
@@ -408,28 +410,73 @@ def _learner_batch(navs: dict):
     return LearnerBatch([c.lrn for c in ctls])
 
 
-def _act_together(navs: dict, done: dict, batch) -> dict:
-    """Line 7 of every flying vehicle with a BVP: each acts (:meth:`Navigator.act`), the batch of learners
-    observes all their samples in one call, each learner's controller and navigator take the result
-    (:meth:`Navigator.learned`). Returns the vehicles that acted: their step goes on with
-    :meth:`Navigator.finish_step`, in the fleet's order, as a step of each alone would.
+class _FleetRows:
+    """The arrays of :func:`~rrtqx.navigation._fleet_kernel.act_rows` for a fleet whose learners share ``batch``:
+    every vehicle's plant and cost matrices (fixed for the flight), and room for its step. None-like
+    (:meth:`of`) unless every vehicle runs its batched learner without actuator or sensor imperfections on
+    the error dynamics and records no flight: the only step of :meth:`Navigator.act` the kernel repeats."""
+
+    def __init__(self, nvs: list, batch):
+        self.batch = batch
+        n, m, q = nvs[0].p.n, nvs[0].p.m, nvs[0].p.q
+        self.Ad, self.Bd, self.Fd = (np.ascontiguousarray(np.stack([getattr(nv.plant, a) for nv in nvs]))
+                                     for a in ("Ad", "Bd", "Fd"))
+        self.M, self.R = np.stack([nv._M for nv in nvs]), np.stack([nv._R for nv in nvs])
+        self.g2, self.bound = np.array([nv._g2 for nv in nvs]), np.array([nv.bound for nv in nvs])
+        K = len(nvs)
+        self.t, self.D, self.XB, self.XR = np.zeros(K), np.zeros((K, q)), np.zeros((K, n)), np.zeros((K, n))
+        self.U, self.X, self.XN = np.zeros((K, m)), np.zeros((K, n)), np.zeros((K, n))
+        self.ok, self.cost, self.energy = np.zeros(K, np.bool_), np.zeros(K), np.zeros(K)
+
+    @classmethod
+    def of(cls, navs: dict, batch):
+        nvs = list(navs.values())
+        if batch is None or not all(type(nv.ctl) is LearnerController and nv.imp is None and nv.dyn == "error"
+                                    and not nv.record_flight and nv.dt == nvs[0].dt for nv in nvs):
+            return None
+        return cls(nvs, batch)
+
+    def act(self, rows: list, nvs: list) -> list:
+        """Line 7 of the vehicles ``nvs`` (their rows ``rows``): each one's disturbance in the fleet's order,
+        then every control and step in one call; returns what each learner observes (or None), as
+        :meth:`Navigator.act` would."""
+        for a, nv in zip(rows, nvs):
+            self.D[a] = nv.dist.sample(nv.t, nv.t_bvp, nv.xbar)[0]
+            self.XB[a], self.XR[a], self.t[a] = nv.xbar, nv.x_r, nv.ctl.lrn.t
+        b = self.batch
+        act_rows(np.array(rows, dtype=np.int64), self.t, b._u_hold, b._amp, b._omega, b._phase, self.D, self.XB,
+                 self.XR, self.Ad, self.Bd, self.Fd, self.M, self.R, self.g2, nvs[0].dt, self.bound, self.U, self.X,
+                 self.XN, self.ok, self.cost, self.energy)
+        out = []
+        for a, nv in zip(rows, nvs):
+            nv.x = self.X[a].copy()
+            out.append(nv.stepped(self.XN[a].copy(), self.U[a].copy(), self.D[a].copy(), bool(self.ok[a]),
+                                  float(self.cost[a]), float(self.energy[a])))
+        return out
+
+
+def _act_together(navs: dict, done: dict, batch, rows: _FleetRows | None = None) -> dict:
+    """Line 7 of every flying vehicle with a BVP: each acts (:meth:`Navigator.act`, or all in one call with
+    ``rows``: :meth:`_FleetRows.act`), the batch of learners observes all their samples in one call, each
+    learner's controller and navigator take the result (:meth:`Navigator.learned`). Returns the vehicles
+    that acted: their step goes on with :meth:`Navigator.finish_step`, in the fleet's order, as a step of
+    each alone would.
 
     Acting first changes nothing a vehicle computes: line 7 reads only the vehicle's own state, and the
     others' positions, which it does not read, are moved in the fleet's order after each one's step."""
-    acted, samples, slot = [], {}, {}
-    for a, (j, nv) in enumerate(navs.items()):
-        if done[j] or nv.bvp is None:
-            continue
-        acted.append(j)
-        sample = nv.act()
-        if sample is not None:
-            samples[a], slot[a] = sample, j
+    live = [(a, j, nv) for a, (j, nv) in enumerate(navs.items()) if not done[j] and nv.bvp is not None]
+    if rows is not None and live:
+        acts = rows.act([a for a, _, _ in live], [nv for _, _, nv in live])
+    else:
+        acts = [nv.act() for _, _, nv in live]
+    samples = {a: sample for (a, _, _), sample in zip(live, acts) if sample is not None}
+    slot = {a: j for a, j, _ in live}
     if samples:
         h = next(iter(navs.values())).dt
         for a, ev in batch.observe(samples, h).items():
             nv = navs[slot[a]]
             nv.learned(nv.ctl.observed(ev, h))
-    return set(acted)
+    return {j for _, j, _ in live}
 
 
 def fleet_delays(scenario: Scenario, seed, robots: int, result: FleetResult, controller="learner") -> list:

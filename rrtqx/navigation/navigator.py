@@ -305,7 +305,14 @@ class Navigator:
         else:
             self.x = new
             xbar = self.x - self.x_r
-        ok, cost, energy = stage(self.x, self.xbar, xbar, u, d, self._M, self._R, self._g2, h, self.bound)
+        return self.stepped(xbar, u, d,
+                            *stage(self.x, self.xbar, xbar, u, d, self._M, self._R, self._g2, h, self.bound))
+
+    def stepped(self, xbar, u, d, ok: bool, cost: float, energy: float):
+        """The end of :meth:`act` once the plant stepped to ``self.x`` (error state ``xbar``) under ``u`` and ``d``
+        with the step's check and running cost (:func:`~rrtqx.navigation._step_kernel.stage`): the BVP's cost,
+        and what the learner observes (None when the state diverged)."""
+        h = self.dt
         if not ok:
             self.failure = (f"diverged in BVP {self.bvp['index'] + 1} at t = {self.t + h:.4g} s: |x| > "
                             f"{DIVERGENCE_FACTOR:.0e} times the world's extent")

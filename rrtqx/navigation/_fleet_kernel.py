@@ -1,0 +1,37 @@
+"""Line 7 of a fleet's vehicles in one compiled call (:func:`act_rows`).
+
+Each vehicle's step is what :meth:`rrtqx.navigation.navigator.Navigator.act` computes alone, by the same
+compiled routines: its learner's held control and probe (:func:`~rrtqx.learning._consistent_kernel.probe_into`),
+the plant's step (:func:`~rrtqx.sim.plant.zoh_step`) and the step's check and running cost
+(:func:`~rrtqx.navigation._step_kernel.stage`). Only the call is shared: one for the fleet instead of three
+per vehicle.
+"""
+
+from __future__ import annotations
+
+from rrtqx._jit import cached_njit
+from rrtqx.learning import _consistent_kernel
+from rrtqx.learning._consistent_kernel import probe_into
+from rrtqx.navigation import _step_kernel
+from rrtqx.navigation._step_kernel import stage
+from rrtqx.sim import plant as _plant
+from rrtqx.sim.plant import zoh_step
+
+__all__ = ["act_rows"]
+
+_NJ = cached_njit(deps=(_consistent_kernel, _step_kernel, _plant))
+
+
+@_NJ
+def act_rows(rows, t, u_hold, amp, omega, phase, D, XB, XR, Ad, Bd, Fd, M, R, g2, h, bound, U, X, XN, ok, cost,
+             energy):
+    """For each vehicle r of ``rows`` (its learner's clock ``t[r]`` and probe rows, its disturbance ``D[r]``,
+    error state ``XB[r]``, waypoint state ``XR[r]``, its plant's and cost's matrices): the control
+    ``U[r]``, the error state reached ``XN[r] = Ad XB + Bd U + Fd D``, the state ``X[r] = XN[r] + XR[r]``,
+    and the step's ``ok[r], cost[r], energy[r]``."""
+    for r in rows:
+        probe_into(U[r:r + 1], u_hold[r:r + 1], amp[r:r + 1], omega[r:r + 1], phase[r:r + 1], t[r])
+        zoh_step(XB[r], U[r], D[r], Ad[r], Bd[r], Fd[r], XN[r])
+        for i in range(X.shape[1]):
+            X[r, i] = XN[r, i] + XR[r, i]
+        ok[r], cost[r], energy[r] = stage(X[r], XB[r], XN[r], U[r], D[r], M[r], R[r], g2[r], h, bound[r])
