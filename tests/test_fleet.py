@@ -299,3 +299,17 @@ def test_the_compiled_sphere_renewal_and_proximity_are_the_formulas(seed):
         hit = (np.sqrt(np.einsum("ij,ij->i", dc, dc)) - reach <= radius) & active
         hit[i] = False
         assert np.array_equal(spheres_near(centre, reach, active, i, xyz, radius), np.flatnonzero(hit))
+
+
+def test_the_fleet_kernels_kinodynamic_distance_is_the_navigators():
+    """The fleet's compiled (7) in space is the one-state floats of kinodynamic_distance, bit for bit (zero
+    position included)."""
+    from rrtqx.navigation._fleet_kernel import kinodynamic_distance_3d
+    from rrtqx.navigation.augmentation import kinodynamic_distance
+
+    rng = np.random.default_rng(4)
+    for k in range(500):
+        a, b = rng.normal(0, 10 ** rng.uniform(-3, 2), 6), rng.normal(0, 10 ** rng.uniform(-3, 2), 6)
+        if k % 50 == 0:
+            a[:3] = 0.0
+        assert kinodynamic_distance_3d(a, b) == float(kinodynamic_distance(a, b, 3))

@@ -378,7 +378,7 @@ def _fly(navs: dict, fleet: Fleet, nav, record: bool, arrived: str = "land") -> 
         for j, nv in navs.items():
             if done[j]:
                 continue
-            if nv.finish_step() if j in acted else nv.step():
+            if nv.finish_step(acted[j]) if j in acted else nv.step():
                 done[j], reached_t[j] = True, nv.t
             elif nv.failure is not None:
                 done[j] = True
@@ -423,44 +423,50 @@ class _FleetRows:
                                      for a in ("Ad", "Bd", "Fd"))
         self.M, self.R = np.stack([nv._M for nv in nvs]), np.stack([nv._R for nv in nvs])
         self.g2, self.bound = np.array([nv._g2 for nv in nvs]), np.array([nv.bound for nv in nvs])
+        city = nvs[0].world.city
+        self.lo, self.hi = city._lo, city._hi
         K = len(nvs)
         self.t, self.D, self.XB, self.XR = np.zeros(K), np.zeros((K, q)), np.zeros((K, n)), np.zeros((K, n))
-        self.U, self.X, self.XN = np.zeros((K, m)), np.zeros((K, n)), np.zeros((K, n))
+        self.XB0, self.U, self.X, self.XN = np.zeros((K, n)), np.zeros((K, m)), np.zeros((K, n)), np.zeros((K, n))
         self.ok, self.cost, self.energy = np.zeros(K, np.bool_), np.zeros(K), np.zeros(K)
+        self.dist, self.drob = np.zeros(K), np.zeros(K)
 
     @classmethod
     def of(cls, navs: dict, batch):
         nvs = list(navs.values())
         if batch is None or not all(type(nv.ctl) is LearnerController and nv.imp is None and nv.dyn == "error"
-                                    and not nv.record_flight and nv.dt == nvs[0].dt for nv in nvs):
+                                    and not nv.record_flight and nv.dt == nvs[0].dt and nv.pd == 3
+                                    and type(nv.world) is FleetView and nv.world.city is nvs[0].world.city
+                                    for nv in nvs):
             return None
         return cls(nvs, batch)
 
     def act(self, rows: list, nvs: list) -> list:
         """Line 7 of the vehicles ``nvs`` (their rows ``rows``): each one's disturbance in the fleet's order,
-        then every control and step in one call; returns what each learner observes (or None), as
-        :meth:`Navigator.act` would."""
+        then every control and step in one call. Returns, per vehicle, what its learner observes (or None)
+        as :meth:`Navigator.act` would, and the distances its :meth:`Navigator.finish_step` measures."""
         for a, nv in zip(rows, nvs):
             self.D[a] = nv.dist.sample(nv.t, nv.t_bvp, nv.xbar)[0]
-            self.XB[a], self.XR[a], self.t[a] = nv.xbar, nv.x_r, nv.ctl.lrn.t
+            self.XB[a], self.XR[a], self.XB0[a], self.t[a] = nv.xbar, nv.x_r, nv.xbar0, nv.ctl.lrn.t
         b = self.batch
         act_rows(np.array(rows, dtype=np.int64), self.t, b._u_hold, b._amp, b._omega, b._phase, self.D, self.XB,
-                 self.XR, self.Ad, self.Bd, self.Fd, self.M, self.R, self.g2, nvs[0].dt, self.bound, self.U, self.X,
-                 self.XN, self.ok, self.cost, self.energy)
+                 self.XR, self.XB0, self.Ad, self.Bd, self.Fd, self.M, self.R, self.g2, nvs[0].dt, self.bound,
+                 self.lo, self.hi, self.U, self.X, self.XN, self.ok, self.cost, self.energy, self.dist, self.drob)
         out = []
         for a, nv in zip(rows, nvs):
             nv.x = self.X[a].copy()
-            out.append(nv.stepped(self.XN[a].copy(), self.U[a].copy(), self.D[a].copy(), bool(self.ok[a]),
-                                  float(self.cost[a]), float(self.energy[a])))
+            out.append((nv.stepped(self.XN[a].copy(), self.U[a].copy(), self.D[a].copy(), bool(self.ok[a]),
+                                   float(self.cost[a]), float(self.energy[a])),
+                        (float(self.dist[a]), float(self.drob[a]))))
         return out
 
 
-def _act_together(navs: dict, done: dict, batch, rows: _FleetRows | None = None) -> dict:
+def _act_together(navs: dict, done: dict, batch, rows: "_FleetRows | None" = None) -> dict:
     """Line 7 of every flying vehicle with a BVP: each acts (:meth:`Navigator.act`, or all in one call with
     ``rows``: :meth:`_FleetRows.act`), the batch of learners observes all their samples in one call, each
     learner's controller and navigator take the result (:meth:`Navigator.learned`). Returns the vehicles
-    that acted: their step goes on with :meth:`Navigator.finish_step`, in the fleet's order, as a step of
-    each alone would.
+    that acted, each with the distances its kernel measured (None without ``rows``): their step goes on
+    with :meth:`Navigator.finish_step`, in the fleet's order, as a step of each alone would.
 
     Acting first changes nothing a vehicle computes: line 7 reads only the vehicle's own state, and the
     others' positions, which it does not read, are moved in the fleet's order after each one's step."""
@@ -468,15 +474,15 @@ def _act_together(navs: dict, done: dict, batch, rows: _FleetRows | None = None)
     if rows is not None and live:
         acts = rows.act([a for a, _, _ in live], [nv for _, _, nv in live])
     else:
-        acts = [nv.act() for _, _, nv in live]
-    samples = {a: sample for (a, _, _), sample in zip(live, acts) if sample is not None}
+        acts = [(nv.act(), None) for _, _, nv in live]
+    samples = {a: sample for (a, _, _), (sample, _) in zip(live, acts) if sample is not None}
     slot = {a: j for a, j, _ in live}
     if samples:
         h = next(iter(navs.values())).dt
         for a, ev in batch.observe(samples, h).items():
             nv = navs[slot[a]]
             nv.learned(nv.ctl.observed(ev, h))
-    return {j for _, j, _ in live}
+    return {j: measured for (_, j, _), (_, measured) in zip(live, acts)}
 
 
 def fleet_delays(scenario: Scenario, seed, robots: int, result: FleetResult, controller="learner") -> list:

@@ -334,10 +334,13 @@ class Navigator:
         self.t += self.dt
         self.t_bvp += self.dt
 
-    def measure_truth(self) -> float:
-        """The world's scheduled changes, and the true clearance (distance minus the robot radius)."""
+    def measure_truth(self, distance: float | None = None) -> float:
+        """The world's scheduled changes, and the true clearance (distance minus the robot radius; ``distance``:
+        the world's distance, already measured at this state)."""
         self.world.advance(self.t, self.x[:self.pd])
-        c = self.world.clearance(self.x[:self.pd]) - self.nav.robot_radius
+        if distance is None:
+            distance = self.world.clearance(self.x[:self.pd])
+        c = distance - self.nav.robot_radius
         self.min_clear = min(self.min_clear, c)
         if c <= 0.0:
             self.stats["collision_steps"] += 1
@@ -346,9 +349,11 @@ class Navigator:
         return c
 
     # -- lines 8-13: kinodynamic distance (7) and augmentation (8) ---------------------------------
-    def augment_obstacles(self) -> float:
-        """Update D_rob^kin; when the augmentation radius grows, inflate every known tree and replan."""
-        drob = float(kinodynamic_distance(self.xbar0, self.xbar, self.pd))
+    def augment_obstacles(self, drob: float | None = None) -> float:
+        """Update D_rob^kin; when the augmentation radius grows, inflate every known tree and replan (``drob``:
+        the kinodynamic distance (7), already measured at this state)."""
+        if drob is None:
+            drob = float(kinodynamic_distance(self.xbar0, self.xbar, self.pd))
         if drob > self.d_kin:
             self.d_kin = drob
             r_new = self._inflation()
@@ -493,13 +498,15 @@ class Navigator:
         self.act_and_learn()
         return self.finish_step()
 
-    def finish_step(self) -> bool:
+    def finish_step(self, measured: tuple | None = None) -> bool:
         """Lines 8-20 of a step whose line 7 has run (:meth:`act_and_learn`, or :meth:`act`, a batch of
-        learners and :meth:`learned`); True when the goal is reached."""
+        learners and :meth:`learned`); True when the goal is reached. ``measured``: the world's distance and
+        the kinodynamic distance (7) at the state line 7 reached, when a fleet measured them with its step."""
         if self.failure is not None:
             return False
-        c = self.measure_truth()
-        drob = self.augment_obstacles()
+        distance, drob = (None, None) if measured is None else measured
+        c = self.measure_truth(distance)
+        drob = self.augment_obstacles(drob)
         if self.failure is not None:
             return False
         self.perceive_and_replan()
