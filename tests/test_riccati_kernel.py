@@ -149,6 +149,24 @@ def test_scalar_escape_time_matches_the_closed_form():
     assert out[0] is None and out[4] == pytest.approx(T - tau_star, rel=1e-8)
 
 
+@pytest.mark.parametrize("ratio", [1.5, 3.0])
+def test_an_escape_inside_a_long_step_is_timed_on_that_steps_extension(ratio):
+    """The scalar game of the closed form, stopped when |P| reaches ``ratio`` P_T: the threshold is crossed
+    inside a step of normal length (0.014 and 0.008 s), where the bisection runs on that step's continuous
+    extension, and the time it finds is the closed form's to 2e-8 (measured: 2.3e-9 and 3e-10; with the
+    first step's extension coefficients instead of the last one's, 2.3e-7 and 9.2e-8)."""
+    a, b, f, r, g2, Mv, PT, T = 0.3, 1.0, 2.0, 1.0, 1.0, 1.0, 0.5, 20.0
+    c = f * f / g2 - b * b / r
+    disc = math.sqrt(c * Mv - a * a)
+    thr = ratio * PT
+    tau_thr = (math.atan((c * thr + a) / disc) - math.atan((c * PT + a) / disc)) / disc
+    consts = (np.array([[2 * a]]), np.array([[b]]), np.array([[f]]), np.array([Mv]), np.array([[1.0 / r]]), 1.0 / g2,
+              np.array([0]), np.array([0]))
+    out = rk.dopri_backward(np.array([PT]), T, ham.RTOL, ham.ATOL, thr, ham.MAX_RHS_CALLS, *consts)
+    assert out[0] == rk.ESCAPE and out[5] >= 3  # several steps before the crossing, not the first one
+    assert out[6] == pytest.approx(tau_thr, rel=2e-8)
+
+
 def test_a_stiff_map_goes_to_the_stiff_solver_and_stays_right():
     rng = np.random.default_rng(11)
     args = _game(rng)
