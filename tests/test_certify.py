@@ -53,6 +53,23 @@ def test_without_a_disturbance_it_is_the_lyapunov_equation_solved_by_a_matrix_ex
     np.testing.assert_allclose(c.P_at(0.0), P0, rtol=1e-6)
 
 
+def test_a_large_bounded_solution_is_no_escape():
+    """Without a disturbance P cannot escape; an unstable closed loop over a long horizon grows it to 1.2e9,
+    beyond 1e8 but within the escape limit ESCAPE_FACTOR max(1, |P_T|, |M| T) = 5e9: certified, with the
+    closed form's P (the escape limit scales with the horizon's accumulated cost, not with |M| alone)."""
+    import math
+
+    sc = load_scenario("rover-di-game")
+    al, T = 0.2, 50.0
+    p = sc.problem.with_(A=np.array([[al]]), B=np.array([[1.0]]), F=np.zeros((1, 1)), M=np.eye(1), R=np.eye(1),
+                         P_T=1e-3 * np.eye(1), T=T)
+    K = att.GainSchedule.constant(np.zeros((1, 1)), T)
+    want = (math.exp(2 * al * T) - 1.0) / (2 * al) + 1e-3 * math.exp(2 * al * T)
+    assert 1e8 < want < att.ESCAPE_FACTOR * T
+    for c in (att.closed_loop_riccati(p, K, 1.0, 401, 1e-8), att._closed_loop_riccati_dop853(p, K, 1.0, 401, 1e-8)):
+        assert c.certified and float(c.P_at(0.0)[0, 0]) == pytest.approx(want, rel=1e-6)
+
+
 def test_no_gain_certifies_below_the_games_threshold(rover):
     from rrtqx_verify.truth.gamma import gamma_horizon
 
@@ -168,6 +185,24 @@ def test_the_escape_time_is_the_scalar_closed_form(solver, tol, monkeypatch):
         c = run(p, K, g, 401, 1e-8)
         assert not c.certified and c.escape_time == pytest.approx(t_esc, abs=tol)
     assert run(p, K, 3.0, 401, 1e-8).certified
+
+
+def test_an_escape_is_settled_by_the_first_two_passes_that_agree_on_its_step(monkeypatch):
+    """The scalar games of the closed form escape at the same step (to 1 %) on 400 and on 800 steps: those two
+    passes settle the escape, to within one coarse step of the closed form, without refining further (a check
+    that never saw the escape step would refine until P alone agreed: 7 to 11 passes, up to 409,600 steps)."""
+    sc = load_scenario("rover-di-game")
+    a, b, k, f, m, r, pT, T = 0.3, 1.0, 0.5, 1.0, 1.0, 1.0, 0.5, 4.0
+    p = sc.problem.with_(A=np.array([[a]]), B=np.array([[b]]), F=np.array([[f]]), M=np.array([[m]]),
+                         R=np.array([[r]]), P_T=np.array([[pT]]), T=T)
+    K = att.GainSchedule.constant(np.array([[k]]), T)
+    real, steps = att._rk4_pass, []
+    monkeypatch.setattr(att, "_rk4_pass", lambda *args: steps.append(args[3]) or real(*args))
+    for g in (0.5, 0.6, 0.8, 1.0):
+        steps.clear()
+        c = att.closed_loop_riccati(p, K, g, 401, 1e-8)
+        assert not c.certified and steps == [400, 800], (g, steps)
+        assert abs(c.escape_time - _scalar_escape(a, b, k, f, m, r, pT, g, T)) <= T / 400
 
 
 def test_the_stage_times_are_those_of_classical_runge_kutta():
