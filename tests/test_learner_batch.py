@@ -149,3 +149,45 @@ def test_the_named_constants_are_the_kernels_arguments_in_order():
     assert params[start:start + len(KERNEL_CONSTS)] == list(KERNEL_CONSTS)
     assert len(params) == start + len(KERNEL_CONSTS) + len(KERNEL_STATE)
     assert [KERNEL_CONSTS[i] for i in batch._PER_GAME_CONSTS] == ["one_minus_beta2"]
+
+
+def test_a_vehicle_that_diverges_fails_alike_batched_or_alone(monkeypatch):
+    """A disturbance of 1e40 hits the second vehicle after 1 s: it diverges, in the fleet's one-call step as
+    when it steps alone, with the same failure and the same flights for all."""
+    from rrtqx.experiments.montecarlo import with_navigation_overrides
+    from rrtqx.navigation import fleet as fl
+
+    class Blow:
+        def __init__(self, d):
+            self.d = d
+
+        def __getattr__(self, name):
+            return getattr(self.d, name)
+
+        def sample(self, t, t_bvp, xbar):
+            out = self.d.sample(t, t_bvp, xbar)
+            return out * 1e40 if t > 1.0 else out
+
+    def run():
+        built = []
+        real = fl.build_parts
+
+        def parts(*a, **kw):
+            p = real(*a, **kw)
+            built.append(p)
+            if len(built) == 2:
+                p.disturbance = Blow(p.disturbance)
+            return p
+
+        with monkeypatch.context() as m:
+            m.setattr(fl, "build_parts", parts)
+            s = fl.navigate_fleet(with_navigation_overrides(load_scenario("uam-city"), max_time=3.0), 2, 3).summary()
+        s.pop("timing")
+        for v in s["vehicles"]:
+            v.pop("timing")
+        return s
+
+    batched = run()
+    monkeypatch.setattr(fl, "_learner_batch", lambda navs: None)
+    alone = run()
+    assert "diverged" in str(batched["vehicles"][1]) and batched == alone
