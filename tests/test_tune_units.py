@@ -202,7 +202,8 @@ def test_a_paper_search_draws_the_paper_learners_constants():
         trial = study.ask()
         c = sp.sample(trial)
         assert "probe_scale" not in c and c["time_basis"] in ("constant", "legendre:2", "legendre:3")
-        assert "alpha_c_over_alpha_a" in trial.distributions
+        d = trial.distributions["alpha_c_over_alpha_a"]
+        assert d.log and d.low == pytest.approx(1.01 * space.ALPHA_RATIO) and d.high == 1000.0  # up to 1000 alpha_a
         study.tell(trial, 0.0)
 
 
@@ -230,3 +231,79 @@ def test_a_tune_draws_exactly_its_candidates_in_batches(monkeypatch):
                       executor="serial")
     assert out["drawn"] == 5 and [c["index"] for c in out["candidates"]] == [0, 1, 2, 3, 4]
     assert 0.0 <= out["timing"]["search_s"] <= out["timing"]["total_s"]
+
+
+def _scored(events, feasible=True, cost=1.5, gain=0.02):
+    return {"score": {"events_per_horizon": events, "cost_ratio": cost, "gain_error": gain,
+                      "time_to_converge": 1.0}, "feasible": feasible}
+
+
+def test_identical_candidates_both_stay_on_the_pareto_front():
+    """Equal in every objective, neither dominates the other (domination needs one strict improvement)."""
+    cands = [dict(_scored(10.0), index=0), dict(_scored(10.0), index=1), dict(_scored(12.0), index=2)]
+    assert search.pareto_front(cands) == [0, 1]
+
+
+@pytest.mark.parametrize("flag", ["candidates", "seeds", "held_out", "horizons", "batch"])
+def test_a_count_of_zero_is_refused(flag):
+    kw = dict(objective="events", candidates=4, seeds=1, held_out=1, horizons=1, batch=4, min_share=0.9,
+              scenario=load_scenario("rover-di-game"))
+    search._validate(**kw)
+    with pytest.raises(ParameterError, match="--" + flag.replace("_", "-")):
+        search._validate(**dict(kw, **{flag: 0}))
+
+
+def test_the_dwell_default_reads_a_learner_named_at_run_time():
+    """A learner's name read from a command line is a string built at run time: it is the consistent learner."""
+    sc = load_scenario("rover-di-game")
+    sc = dataclasses.replace(sc, trigger=dataclasses.replace(sc.trigger, dwell=None))
+    name = "".join(["consis", "tent"])
+    assert space._effective_dwell(sc, name) == space._effective_dwell(sc, "consistent") > 0.0
+
+
+def test_every_candidate_is_told_to_the_optimiser_with_its_value_and_constraints(monkeypatch):
+    """Each drawn trial is told: complete, with the candidate's objective value and its two constraints."""
+    monkeypatch.setattr(search, "map_tasks", lambda fn, tasks, **kw: [fn(t) for t in tasks])
+    monkeypatch.setattr(search, "_score_seed", lambda task: _scored_row(task[4], events=task[0].trigger.beta))
+    studies = []
+    real = optuna.create_study
+    monkeypatch.setattr(optuna, "create_study", lambda **kw: studies.append(real(**kw)) or studies[-1])
+    out = search.tune(load_scenario("rover-di-game"), candidates=5, batch=4, seeds=1, held_out=1, horizons=1,
+                      executor="serial")
+    trials = studies[0].trials
+    assert len(trials) == 5 and all(t.state == optuna.trial.TrialState.COMPLETE for t in trials)
+    for t, c in zip(trials, out["candidates"]):
+        want = search._objective_value(c["score"], "events") if c["score"] else search._PENALTY
+        assert t.value == want and set(t.constraints) == {"conditions_failed", "not_converged"}
+        assert t.constraints["conditions_failed"] == float(len(c["conditions_failed"]))
+
+
+@pytest.mark.parametrize("chosen", [True, False])
+def test_the_held_out_line_counts_its_runs(monkeypatch, capsys, chosen):
+    """The progress line counts the held-out runs: the defaults on each seed, and the chosen constants too."""
+    monkeypatch.setattr(search, "map_tasks", lambda fn, tasks, **kw: [fn(t) for t in tasks])
+    monkeypatch.setattr(search, "_score_seed", lambda task: _scored_row(task[4], converged=chosen))
+    search.tune(load_scenario("rover-di-game"), candidates=2, batch=2, seeds=1, held_out=3, horizons=1,
+                executor="serial", progress=True)
+    err = capsys.readouterr().err
+    assert f"3 held-out seeds ({6 if chosen else 3} runs)" in err
+
+
+def test_the_pareto_plot_draws_each_group_and_the_front_where_it_says(monkeypatch, tmp_path):
+    """Left: cost ratio, right: gain error, the candidates that did not converge and those that did each in
+    their own scatter, and the front (the defaults on it) as the line of the left axes."""
+    figs = []
+    monkeypatch.setattr(output, "save_png", lambda fig, path, dpi=None: figs.append(fig))
+    cands = [dict(_scored(10.0, False, 2.0, 0.5), index=0), dict(_scored(20.0, True, 1.2, 0.03), index=1),
+             dict(_scored(30.0, True, 1.1, 0.04), index=2)]
+    out = {"scenario": "s", "learner": "consistent", "drawn": 3, "candidates": cands,
+           "defaults": dict(_scored(15.0, True, 1.3, 0.05), index=-1), "pareto_front": [-1, 1, 2],
+           "chosen": {"search_score": cands[1]["score"]}}
+    output.plot_pareto(out, str(tmp_path / "p.png"))
+    ax0, ax1 = figs[0].axes
+    assert ax0.collections[0].get_offsets().tolist() == [[10.0, 2.0]]
+    assert ax0.collections[1].get_offsets().tolist() == [[20.0, 1.2], [30.0, 1.1]]
+    assert ax1.collections[0].get_offsets().tolist() == [[10.0, 0.5]]
+    assert ax1.collections[1].get_offsets().tolist() == [[20.0, 0.03], [30.0, 0.04]]
+    line = [ln for ln in ax0.lines if ln.get_label().startswith("Pareto")][0]
+    assert line.get_xydata().tolist() == [[15.0, 1.3], [20.0, 1.2], [30.0, 1.1]]
