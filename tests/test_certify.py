@@ -264,3 +264,11 @@ def test_the_sampled_signals_take_every_family_at_one_scale_before_the_next():
     assert [d.kind for d in dist] == ["sine", "uniform", "bangbang", "bandlimited"] * 3 + ["sine", "uniform"]
     want = [bound * SAMPLE_SCALES[(k // 4) % 3] for k in range(14)]
     assert [d.amplitude for d in dist] == want
+
+
+@pytest.mark.parametrize("T, dt, steps", [(4.0, 0.01, 400), (1.0, 0.1, 10), (1.05, 0.1, 11)])
+def test_the_stage_times_cover_the_horizon_in_whole_steps(T, dt, steps):
+    """A horizon of whole steps (T / dt an integer up to rounding) takes exactly those steps, the last stage
+    at T; a horizon that is not ends with a shorter step."""
+    st = att._stage_times(T, dt).reshape(-1, 4)
+    assert st.shape[0] == steps and st[-1, 3] == pytest.approx(T, abs=1e-12) and np.all(np.diff(st[:, 0]) > 0)

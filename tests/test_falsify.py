@@ -376,3 +376,12 @@ def test_a_touch_at_zero_clearance_is_the_collision():
     rob = spec.robustness(_trace(c, np.zeros(5), np.full(5, 0.4)), 1.0)
     assert rob.violation["what"] == "collision" and rob.violation["time"] == pytest.approx(0.03)
     assert rob.violation["least_clearance_time"] == pytest.approx(0.04)
+
+
+def test_a_rover_that_never_moved_has_not_reached_its_goal():
+    """An empty trace (no path was ever found, the rover never moved): the goal is not reached by the deadline,
+    with the least robustness, before any monitor runs."""
+    empty = spec.Trace(np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0), dt=0.01)
+    r = spec.robustness(empty, 5.0)
+    assert r.value == -math.inf and r.violation["what"] == "goal not reached" and r.violation["time"] == 5.0
+    assert "never moved" in r.violation["line"]

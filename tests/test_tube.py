@@ -146,6 +146,7 @@ def test_navigation_tubes_summary_and_figure(tmp_path):
     c, s = out["counts"], out["soundness"]
     assert sum(c.values()) == out["navigation"]["bvps"] >= 2 and s["outside"] == 0
     assert s["trajectories"] == s["bvps"] * (3 + len(T.SAMPLED_FAMILIES))
+    assert s["tightness_max"] is not None and s["tightness_max"] >= s["tightness_median"] > 0.0
     assert out["bvps"][0]["verdict"] == "no" and out["bvps"][0]["allowed"] == 0.0  # the first plan had no margin
     save_tube_figure(out, tmp_path / "tube.png")
     assert (tmp_path / "tube.png").stat().st_size > 10_000
@@ -182,8 +183,9 @@ def test_the_command_exits_1_on_an_uncertified_bvp_and_2_on_bad_flags(tmp_path, 
 
 
 def test_the_sampled_families_draw_their_parameters_from_the_stated_ranges(monkeypatch):
-    """disturbance_batch's sines take frequencies in [0.2, 5] rad/s, the held families holds in [dt, 1] s, the
-    band-limited family bandwidths in [0.5, 10] rad/s, each range spanned over 60 draws."""
+    """disturbance_batch's sines take frequencies in [0.2, 5] rad/s and phases on the whole circle, the held
+    families holds in [dt, 1] s, the band-limited family bandwidths in [0.5, 10] rad/s, each range spanned
+    over 60 draws."""
     import rrtqx.sim.disturbance as dm
     from rrtqx_verify.certify.tube import disturbance_batch
 
@@ -197,7 +199,8 @@ def test_the_sampled_families_draw_their_parameters_from_the_stated_ranges(monke
     monkeypatch.setattr(dm, "Disturbance", Recorded)
     dt = 0.01
     disturbance_batch("bandlimited", 1, 5, dt, 1.0, 60, np.random.default_rng(0))
-    for name, lo, hi in (("frequency", 0.2, 5.0), ("hold", dt, 1.0), ("bandwidth", 0.5, 10.0)):
+    for name, lo, hi in (("frequency", 0.2, 5.0), ("hold", dt, 1.0), ("bandwidth", 0.5, 10.0),
+                         ("phase", 0.0, 2 * np.pi)):
         v = np.array([getattr(d, name) for d in made])
         span = hi - lo
         assert v.min() >= lo and v.max() <= hi, name
@@ -236,3 +239,13 @@ def test_the_tubes_default_seed_is_zero():
     sc = _short("rover-di", 2.0)
     nav = [navigation_tubes(sc, *s, per_family=1, check=False)["navigation"] for s in ((), (0,), (1,))]
     assert nav[0] == nav[1] != nav[2]
+
+
+@pytest.mark.parametrize("n, dim", [(4, 2), (6, 3)])
+def test_a_bvp_without_a_segment_takes_the_position_axes_both_ways(n, dim):
+    """A zero position (no segment to measure (7) from): the signed unit vectors of the position axes."""
+    d = T.kinodynamic_directions(np.zeros(n), n, dim)
+    want = np.zeros((2 * dim, n))
+    for i in range(dim):
+        want[2 * i, i], want[2 * i + 1, i] = 1.0, -1.0
+    assert np.array_equal(d, want)
