@@ -385,3 +385,13 @@ def test_a_rover_that_never_moved_has_not_reached_its_goal():
     r = spec.robustness(empty, 5.0)
     assert r.value == -math.inf and r.violation["what"] == "goal not reached" and r.violation["time"] == 5.0
     assert "never moved" in r.violation["line"]
+
+
+def test_without_a_counterexample_the_best_is_the_least_objective_simulation(small):
+    """Four simulations, none violating: the reported best is the one the optimiser scored lowest (here the
+    second), not the last one run."""
+    r = falsify_navigation(small[0], 0.05, 4, 0)
+    f = r["objective_history"]
+    assert not r["counterexample"] and len(f) == 4
+    assert int(np.argmin(f)) != len(f) - 1  # the case that tells the two apart
+    assert r["best"]["index"] == int(np.argmin(f)) and r["values"] is None

@@ -336,7 +336,7 @@ def disturbance_batch(kind: str, q: int, N: int, dt: float, bound: float, count:
     return out
 
 
-def tube_soundness(plant, flight: dict, bound: float, rng: np.random.Generator, per_family: int = 8) -> dict:
+def tube_soundness(plant, flight: dict, bound: float, rng: np.random.Generator, per_family: int) -> dict:
     """Fly sampled admissible disturbances through the BVP as flown and check they stay in its tube.
 
     First the record itself: the flown disturbance simulated with the recorded schedule must give the
