@@ -141,7 +141,11 @@ def test_a_flight_recorded_wrongly_is_caught(rover, damage):
     assert any(caught)
 
 
-def test_navigation_tubes_summary_and_figure(tmp_path):
+def test_navigation_tubes_summary_and_figure(tmp_path, monkeypatch):
+    import rrtqx.io
+
+    figs, real_save = [], rrtqx.io.save_png
+    monkeypatch.setattr(rrtqx.io, "save_png", lambda fig, path, **kw: figs.append(fig) or real_save(fig, path, **kw))
     out = navigation_tubes(_short("rover-di", 6.0), 2, per_family=1, keep=True)
     c, s = out["counts"], out["soundness"]
     assert sum(c.values()) == out["navigation"]["bvps"] >= 2 and s["outside"] == 0
@@ -150,6 +154,18 @@ def test_navigation_tubes_summary_and_figure(tmp_path):
     assert out["bvps"][0]["verdict"] == "no" and out["bvps"][0]["allowed"] == 0.0  # the first plan had no margin
     save_tube_figure(out, tmp_path / "tube.png")
     assert (tmp_path / "tube.png").stat().st_size > 10_000
+    # the right panel: each BVP's flown distance on its own times, from its start by the plant's step
+    ax, bx = figs[-1].axes[:2]
+    flown = [ln.get_xdata() for ln in bx.lines if ln.get_color() == "black"]
+    starts = [rec["t_start"] for fl, rec in zip(out["result"].flights, out["result"].bvp_records) if fl is not None]
+    assert len(flown) == len(starts) >= 2
+    for x, t0 in zip(flown, starts):
+        assert x[0] == t0 and np.allclose(np.diff(x), out["plant"].dt)
+    # the left panel: the trees under the tubes, the tubes under the flown path
+    trees = [p.get_zorder() for p in ax.patches if p.get_fill() and p.get_alpha() is None]
+    tubes = [p.get_zorder() for p in ax.patches if p.get_alpha() == 0.5]
+    path = [ln.get_zorder() for ln in ax.lines if ln.get_label() == "flown path"]
+    assert trees and tubes and path and max(trees) < min(tubes) and max(tubes) < path[0]
 
 
 def test_zero_control_and_the_oracle_keep_their_schedules():
