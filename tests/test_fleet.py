@@ -301,15 +301,23 @@ def test_the_compiled_sphere_renewal_and_proximity_are_the_formulas(seed):
         assert np.array_equal(spheres_near(centre, reach, active, i, xyz, radius), np.flatnonzero(hit))
 
 
-def test_the_fleet_kernels_kinodynamic_distance_is_the_navigators():
-    """The fleet's compiled (7) in space is the one-state floats of kinodynamic_distance, bit for bit (zero
-    position included)."""
-    from rrtqx.navigation._fleet_kernel import kinodynamic_distance_3d
+def test_the_compiled_kinodynamic_distance_in_space_is_the_float_formula():
+    """(7) in space, compiled (the navigator's and the fleet's step), is the cross product's norm over the
+    position's in Python floats, bit for bit (zero position included), and kinodynamic_distance gives it."""
+    import math
+
+    from rrtqx.navigation._step_kernel import kinodynamic_distance_3d
     from rrtqx.navigation.augmentation import kinodynamic_distance
+
+    def floats(a, b):
+        ax, ay, az, bx, by, bz = (float(v) for v in (*a[:3], *b[:3]))
+        cross = math.sqrt((ay * bz - az * by) ** 2 + (az * bx - ax * bz) ** 2 + (ax * by - ay * bx) ** 2)
+        d0 = math.sqrt(ax * ax + ay * ay + az * az)
+        return cross / d0 if d0 > 0 else 0.0
 
     rng = np.random.default_rng(4)
     for k in range(500):
         a, b = rng.normal(0, 10 ** rng.uniform(-3, 2), 6), rng.normal(0, 10 ** rng.uniform(-3, 2), 6)
         if k % 50 == 0:
             a[:3] = 0.0
-        assert kinodynamic_distance_3d(a, b) == float(kinodynamic_distance(a, b, 3))
+        assert kinodynamic_distance_3d(a, b) == floats(a, b) == float(kinodynamic_distance(a, b, 3))

@@ -5,36 +5,26 @@ compiled routines: its learner's held control and probe (:func:`~rrtqx.learning.
 the plant's step (:func:`~rrtqx.sim.plant.zoh_step`) and the step's check and running cost
 (:func:`~rrtqx.navigation._step_kernel.stage`), and at the state reached the distance to the city's
 buildings (:func:`~rrtqx.sim.city.box_clearance`) and the kinodynamic distance (7) in floats as
-:func:`~rrtqx.navigation.augmentation.kinodynamic_distance` computes it for one state. Only the call is
+:func:`~rrtqx.navigation.augmentation.kinodynamic_distance` computes it for one state
+(:func:`~rrtqx.navigation._step_kernel.kinodynamic_distance_3d`). Only the call is
 shared: one for the fleet instead of five per vehicle.
 """
 
 from __future__ import annotations
 
-import math
-
 from rrtqx._jit import cached_njit
 from rrtqx.learning import _consistent_kernel
 from rrtqx.learning._consistent_kernel import probe_into
 from rrtqx.navigation import _step_kernel
-from rrtqx.navigation._step_kernel import stage
+from rrtqx.navigation._step_kernel import kinodynamic_distance_3d, stage
 from rrtqx.sim import city as _city
 from rrtqx.sim import plant as _plant
 from rrtqx.sim.city import box_clearance
 from rrtqx.sim.plant import zoh_step
 
-__all__ = ["act_rows", "kinodynamic_distance_3d"]
+__all__ = ["act_rows"]
 
 _NJ = cached_njit(deps=(_consistent_kernel, _step_kernel, _plant, _city))
-
-
-@_NJ
-def kinodynamic_distance_3d(a, b):
-    """The kinodynamic distance (7) in space, as :func:`rrtqx.navigation.augmentation._one_distance` computes it."""
-    cx, cy, cz = a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
-    cross = math.sqrt(cx * cx + cy * cy + cz * cz)
-    d0 = math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
-    return cross / d0 if d0 > 0 else 0.0
 
 
 @_NJ

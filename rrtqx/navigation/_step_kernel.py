@@ -10,7 +10,7 @@ import math
 
 from numba import njit
 
-__all__ = ["stage", "norm"]
+__all__ = ["stage", "norm", "kinodynamic_distance_3d"]
 
 
 @njit(cache=True)
@@ -55,3 +55,13 @@ def norm(v):
     for i in range(v.shape[0]):
         s += v[i] * v[i]
     return math.sqrt(s)
+
+
+@njit(cache=True)
+def kinodynamic_distance_3d(a, b):
+    """The kinodynamic distance (7) in space for one pair of states: ``|a x b| / |a|`` on the positions (0
+    when ``a`` has none)."""
+    cx, cy, cz = a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
+    cross = math.sqrt(cx * cx + cy * cy + cz * cz)
+    d0 = math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+    return cross / d0 if d0 > 0 else 0.0

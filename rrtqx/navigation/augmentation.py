@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from rrtqx.navigation._step_kernel import kinodynamic_distance_3d
 from rrtqx.planning.geometry import grown
 
 __all__ = ["kinodynamic_distance", "augmentation_radius", "augment"]
@@ -63,15 +64,12 @@ def kinodynamic_distance(xbar0, xbar, dim: int = 2) -> np.ndarray:
 
 
 def _one_distance(a: np.ndarray, b: np.ndarray, dim: int) -> float:
-    """(7) for one pair of states, in floats."""
-    ax, ay, bx, by = float(a[0]), float(a[1]), float(b[0]), float(b[1])
+    """(7) for one pair of states, in floats (in space compiled: the fleet's step uses the same routine)."""
     if dim == 3:
-        az, bz = float(a[2]), float(b[2])
-        cross = math.sqrt((ay * bz - az * by) ** 2 + (az * bx - ax * bz) ** 2 + (ax * by - ay * bx) ** 2)
-        d0 = math.sqrt(ax * ax + ay * ay + az * az)
-    else:
-        cross = abs(ax * by - ay * bx)
-        d0 = math.hypot(ax, ay)
+        return kinodynamic_distance_3d(a, b)
+    ax, ay, bx, by = float(a[0]), float(a[1]), float(b[0]), float(b[1])
+    cross = abs(ax * by - ay * bx)
+    d0 = math.hypot(ax, ay)
     return cross / d0 if d0 > 0 else 0.0
 
 

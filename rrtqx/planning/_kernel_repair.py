@@ -34,12 +34,12 @@ _INLINE = cached_njit(deps=_DEPS, inline="always")
 
 
 @_NJ
-def _room(buf, m):
-    """``buf`` with room for an entry at index m (doubled when full)."""
-    if m < buf.shape[0]:
+def _room_for(buf, size, keep):
+    """``buf`` with room for ``size`` entries, its first ``keep`` kept (at least doubled when it grows)."""
+    if size <= buf.shape[0]:
         return buf
-    out = np.empty(2 * buf.shape[0] + 1, dtype=buf.dtype)
-    out[:m] = buf[:m]
+    out = np.empty(max(2 * buf.shape[0], size), dtype=buf.dtype)
+    out[:keep] = buf[:keep]
     return out
 
 
@@ -117,16 +117,6 @@ def restore_balls(S, P, st, prm, O, slots, centres, radii, pids, off):
 
 
 @_NJ
-def _room_for(buf, size, keep):
-    """``buf`` with room for ``size`` entries, its first ``keep`` kept (at least doubled when it grows)."""
-    if size <= buf.shape[0]:
-        return buf
-    out = np.empty(max(2 * buf.shape[0], size), dtype=buf.dtype)
-    out[:keep] = buf[:keep]
-    return out
-
-
-@_NJ
 def cut_balls(S, P, G, st, prm, centres, radii, none, robot, bot, test_robot):
     """addNewObstacle (Algorithm 12) for balls, one after another, as :func:`_rrtx_kernel.pairs_hit` and
     :func:`cut_pairs` one ball at a time: ball i (centre ``centres[i]``, hit radius ``radii[i]``; with the
@@ -167,7 +157,7 @@ def orphan_closure(S, seeds):
     for v in seeds:
         if v != GOAL:
             orph[v] = True
-            out = _room(out, m)
+            out = _room_for(out, m + 1, m)
             out[m] = v
             m += 1
     k = 0
@@ -176,7 +166,7 @@ def orphan_closure(S, seeds):
         while c >= 0:
             if not orph[c]:
                 orph[c] = True
-                out = _room(out, m)
+                out = _room_for(out, m + 1, m)
                 out[m] = c
                 m += 1
             c = nxt[c]

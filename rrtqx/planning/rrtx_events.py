@@ -80,32 +80,31 @@ class ObstacleEvents:
         if pid is not None and len(pid) and self._n_blocked:
             rep.restore_pairs(self._SS, self._PP, self._st, self._prm, self._O(), pid)
 
-    def _restore_balls(self, balls: list) -> bool:
+    def _restore_balls(self, balls: list) -> tuple | None:
         """removeObstacle with a replacement for moved balls (each the new shape of a ball with its id), in
         one compiled call that does what :meth:`_remove_obstacle` does for each in turn
-        (:func:`rrtqx.planning._kernel_repair.restore_balls`).  False, with nothing done, unless every one
-        replaces a ball (the caller then takes them one at a time)."""
+        (:func:`rrtqx.planning._kernel_repair.restore_balls`).  Returns the balls' centres and hit radii (for
+        :meth:`_cut_balls`); None, with nothing done, unless every one replaces a ball (the caller then takes
+        them one at a time)."""
         slots = self.obstacles.swap_balls(balls)
         if slots is None:
-            return False
+            return None
         met = [self._met.pop(o.id, _NO_PAIRS) for o in balls]
         off = np.zeros(len(met) + 1, dtype=np.int64)
         np.cumsum([len(m) for m in met], out=off[1:])
-        rep.restore_balls(self._SS, self._PP, self._st, self._prm, self._O(), slots,
-                          np.array([o.center for o in balls]), np.array([o.hit_radius for o in balls]),
-                          np.concatenate(met), off)
-        return True
+        shape = np.array([o.center for o in balls]), np.array([o.hit_radius for o in balls])
+        rep.restore_balls(self._SS, self._PP, self._st, self._prm, self._O(), slots, *shape, np.concatenate(met), off)
+        return shape
 
-    def _cut_balls(self, balls: list) -> None:
-        """addNewObstacle for balls already in the set, in one compiled call that does what
-        :meth:`_add_new_obstacle` does for each in turn (:func:`rrtqx.planning._kernel_repair.cut_balls`)."""
+    def _cut_balls(self, balls: list, shape: tuple) -> None:
+        """addNewObstacle for balls already in the set (``shape``: their centres and hit radii), in one compiled
+        call that does what :meth:`_add_new_obstacle` does for each in turn
+        (:func:`rrtqx.planning._kernel_repair.cut_balls`)."""
         d = self.dim
         test = self._robot is not None and not self._at_node
         robot, bot = (self._robot, self._X[self._bot]) if test else (np.zeros(d), np.zeros(d))
-        met, off, orphans, hit = rep.cut_balls(self._SS, self._PP, self._G, self._st, self._prm,
-                                               np.array([o.center for o in balls]),
-                                               np.array([o.hit_radius for o in balls]), _NO_POLYTOPES[d],
-                                               robot, bot, test)
+        met, off, orphans, hit = rep.cut_balls(self._SS, self._PP, self._G, self._st, self._prm, *shape,
+                                               _NO_POLYTOPES[d], robot, bot, test)
         for i, o in enumerate(balls):
             self._met[o.id] = met[off[i]:off[i + 1]]
         self._orphans.extend(orphans.tolist())
@@ -213,12 +212,13 @@ class ObstacleEvents:
         for o in add:
             if o.id in self.obstacles and o.id not in remove:
                 raise ParameterError(f"add: duplicate obstacle id {o.id!r}")
-        balls = False
+        balls = None  # the moved balls' centres and radii, when they were replaced in one call
         if remove or replace:
             for oid in remove:
                 self._remove_obstacle(oid)
-            balls = self.batch_balls and bool(replace) and self._restore_balls(replace)
-            if not balls:
+            if self.batch_balls and replace:
+                balls = self._restore_balls(replace)
+            if balls is None:
                 for o in replace:
                     self._remove_obstacle(o.id, replacement=o)
             self.reduce_inconsistency()
@@ -226,8 +226,8 @@ class ObstacleEvents:
             self._bot_edge_valid = True
             for o in add:
                 self._add_new_obstacle(o)
-            if balls:
-                self._cut_balls(replace)
+            if balls is not None:
+                self._cut_balls(replace, balls)
             else:
                 for o in replace:
                     self._add_new_obstacle(o, in_set=True)

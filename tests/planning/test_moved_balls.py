@@ -136,7 +136,7 @@ def test_a_list_with_a_polytope_takes_the_one_at_a_time_route(monkeypatch):
     after = _store(pl)
     assert all(_equal(before[k], after[k]) for k in before)
     calls = []
-    monkeypatch.setattr(type(pl), "_cut_balls", lambda self, balls: calls.append(balls))
+    monkeypatch.setattr(type(pl), "_cut_balls", lambda self, balls, shape: calls.append(balls))
     pl.update_obstacles(replace=mixed)
     assert not calls and pl.obstacles.get("p") is mixed[1]
     pl.update_obstacles(replace=mixed[:1])
