@@ -122,8 +122,8 @@ def segments_hit_polygon(p: np.ndarray, q: np.ndarray, normals: np.ndarray, offs
     d = q - p
     num = offsets[None, :] - p @ normals.T  # (n, k): b - n.p
     den = d @ normals.T  # (n, k): n.d
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = num / den
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        ratio = num / den  # a near-parallel edge gives +-inf, which the interval reads rightly
     lower = np.where(den < 0.0, ratio, -np.inf).max(axis=1)
     upper = np.where(den > 0.0, ratio, np.inf).min(axis=1)
     parallel_out = ((den == 0.0) & (num < 0.0)).any(axis=1)

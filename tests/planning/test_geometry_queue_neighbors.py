@@ -39,6 +39,19 @@ def test_segment_polygon_matches_shapely(x0, y0, x1, y1, cx, cy, r, k, ph):
     assert S.free_from((x0, y0), np.array([[x1, y1]]), 30.0)[0] == (not seg.intersects(poly))
 
 
+def test_near_parallel_segment_is_exact_and_silent():
+    """A segment almost parallel to an edge makes ``(b - n.p) / n.d`` overflow to +-inf; the clip reads it rightly."""
+    from rrtqx.planning.geometry import segments_hit_polygon
+
+    p, q = np.array([[-1.0, 0.0]]), np.array([[2.0, 1e-310]])  # n.d is subnormal: 1 / n.d overflows
+    got = []
+    for y0, y1 in [(1.0, 2.0), (-1.0, 1.0), (0.0, 1.0), (-2.0, -1.0)]:  # above, across, touching, below
+        sq = ConvexPolygon("s", [[0, y0], [1, y0], [1, y1], [0, y1]])
+        with np.errstate(all="raise"):
+            got.append(bool(segments_hit_polygon(p, q, sq.normals, sq.offsets)[0]))
+    assert got == [False, True, True, False]
+
+
 def test_polygon_validation():
     with pytest.raises(ParameterError, match="convex"):
         ConvexPolygon("a", [[0, 0], [4, 0], [2, 1], [4, 4], [0, 4]])
