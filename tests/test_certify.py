@@ -95,6 +95,20 @@ def test_the_worst_case_is_reproduced_and_nothing_sampled_does_worse(rover):
     assert not out["zero"]["certified"] and out["zero"]["escape_time"] > 0
 
 
+def test_the_worst_case_is_reproduced_to_its_tolerance_included(rover, monkeypatch):
+    """``|simulated - predicted| <= WORST_CASE_RTOL max(1, |predicted|)``: at the tolerance (exact in binary) it
+    holds, a hair beyond it does not, on a cost below 1 (absolute) and of 10^4 (relative); and the report's row
+    is that test's verdict."""
+    from rrtqx_verify.certify import learned
+    from rrtqx_verify.certify.learned import WORST_CASE_RTOL, reproduced
+
+    assert reproduced(WORST_CASE_RTOL, 0.0) and not reproduced(WORST_CASE_RTOL * (1 + 1e-12), 0.0)
+    assert reproduced(1e4 + 1.0, 1e4) and reproduced(1e4 - 1.0, 1e4) and not reproduced(1e4 + 1.0 + 1e-9, 1e4)
+    sc, _, Kstar = rover
+    monkeypatch.setattr(learned, "reproduced", lambda sim, v: False)
+    assert not certify_policies(sc, {"saddle_point": Kstar}, samples=1)["saddle_point"]["worst_case_reproduced"]
+
+
 def test_the_sampled_families_are_admissible_and_varied():
     sc = load_scenario("rover-di-game")
     sig = signal_family(sc, 12, 0)
@@ -203,6 +217,57 @@ def test_an_escape_is_settled_by_the_first_two_passes_that_agree_on_its_step(mon
         c = att.closed_loop_riccati(p, K, g, 401, 1e-8)
         assert not c.certified and steps == [400, 800], (g, steps)
         assert abs(c.escape_time - _scalar_escape(a, b, k, f, m, r, pT, g, T)) <= T / 400
+
+
+def _fast_feedback_game(kv: float):
+    """A double integrator under the stabilising gain ``u = -(0, kv) x`` over 3 s: the closed loop's fast pole
+    is -kv, the gain's norm kv, while A, B and the rest are of unit size."""
+    p = load_scenario("rover-di-game").problem.with_(A=np.array([[0.0, 1.0], [0.0, 0.0]]), B=np.array([[0.0], [1.0]]),
+                                                      F=np.array([[1.0], [0.0]]), M=np.eye(2), R=np.eye(1),
+                                                      P_T=np.eye(2), T=3.0)
+    return p, att.GainSchedule.constant(np.array([[0.0, kv]]), p.T)
+
+
+def test_the_first_grid_resolves_the_closed_loops_fastest_pole(monkeypatch):
+    """The first Runge-Kutta grid takes at least two steps per time constant of ``A - B K``'s fastest pole
+    (``h |lambda| <= 1/2``): a gain of norm 200 on a plant of unit norm needs 1200 steps on 3 s, three times the
+    401-point output grid's 400. (A first grid sized by A alone would start at 400 and refine its way up.)"""
+    p, K = _fast_feedback_game(200.0)
+    real, steps = att._rk4_pass, []
+    monkeypatch.setattr(att, "_rk4_pass", lambda *args: steps.append(args[3]) or real(*args))
+    c = att.closed_loop_riccati(p, K, 1e7)
+    lam = np.max(np.abs(np.linalg.eigvals(p.A - p.B @ K.K[0])))
+    assert c.certified and lam == pytest.approx(200.0)
+    assert p.T / steps[0] * lam <= 0.5 and steps[0] % 400 == 0
+
+
+def test_the_grids_are_refined_past_two_to_the_eighteen_steps_then_dop853_takes_over(monkeypatch):
+    """With grids that never agree, the steps per output interval double while they are at most
+    ``2^18 // (points - 1)``: on 64 points (63 intervals, 2^18 // 63 = 4161) from 63 steps to 63 x 8192 (the
+    first grid past 2^18 steps), then the adaptive DOP853 integrates once."""
+    p, K = _fast_feedback_game(1.0)
+    real, steps, fallback = att._rk4_pass, [], []
+    monkeypatch.setattr(att, "_rk4_pass", lambda *args: steps.append(args[3]) or real(*args))
+    monkeypatch.setattr(att, "_agree", lambda *args: False)
+    monkeypatch.setattr(att, "_closed_loop_riccati_dop853", lambda *args: fallback.append(args[3]) or "dop853")
+    assert att.closed_loop_riccati(p, K, 1e7, points=64) == "dop853" and fallback == [64]
+    assert steps == [63 * 2**k for k in range(14)] and steps[-2] <= 2**18 < steps[-1]
+
+
+def test_two_grids_agree_when_the_fine_ones_richardson_error_is_within_the_tolerance():
+    """Fourth order: the finer grid's error is ``|P_coarse - P_fine| / 15``; it must be within ``rtol`` of P's
+    scale (at least 1). Differences of 14.9 and 15.1 times the tolerance fall on either side."""
+    rtol, every, Pf = 1e-8, 2, np.full((5, 2, 2), 0.5)
+    steps = (Pf.shape[0] - 1) * every
+    for f, agree in ((14.9, True), (15.1, False)):
+        Pc = Pf.copy()
+        Pc[2, 1, 0] += f * rtol
+        assert att._agree((Pc, steps // 2), (Pf, steps), every, rtol) is agree, f
+    big = 4.0 * Pf  # entries of 2: P's scale is 2, and so twice the tolerance in absolute terms
+    for f, agree in ((29.8, True), (30.2, False)):
+        Pc = big.copy()
+        Pc[1, 0, 0] += f * rtol
+        assert att._agree((Pc, steps // 2), (big, steps), every, rtol) is agree, f
 
 
 def test_the_stage_times_are_those_of_classical_runge_kutta():

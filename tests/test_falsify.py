@@ -395,3 +395,11 @@ def test_without_a_counterexample_the_best_is_the_least_objective_simulation(sma
     assert not r["counterexample"] and len(f) == 4
     assert int(np.argmin(f)) != len(f) - 1  # the case that tells the two apart
     assert r["best"]["index"] == int(np.argmin(f)) and r["values"] is None
+
+
+def test_a_goal_window_reached_exactly_at_its_edge_is_reached():
+    """``goal_distance == reach_radius`` is the navigation's own test ``D <= window`` holding: reach robustness
+    exactly 0, and no violation (the goal reached on the last sample, clear throughout)."""
+    rob = spec.robustness(_trace(np.ones(3), [2.0, 1.0, 0.5], np.full(3, 0.5)), 1.0)
+    assert rob.reach == 0.0 and rob.value == 0.0
+    assert rob.violation is None and not rob.violated

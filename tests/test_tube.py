@@ -156,6 +156,9 @@ def test_navigation_tubes_summary_and_figure(tmp_path, monkeypatch):
     assert (tmp_path / "tube.png").stat().st_size > 10_000
     # the right panel: each BVP's flown distance on its own times, from its start by the plant's step
     ax, bx = figs[-1].axes[:2]
+    # the report's size, 14 x 6.5 in, the time panel 1.2 times the map's width (its BVPs side by side in time)
+    assert tuple(figs[-1].get_size_inches()) == (14.0, 6.5)
+    assert list(ax.get_subplotspec().get_gridspec().get_width_ratios()) == [1.0, 1.2]
     flown = [ln.get_xdata() for ln in bx.lines if ln.get_color() == "black"]
     starts = [rec["t_start"] for fl, rec in zip(out["result"].flights, out["result"].bvp_records) if fl is not None]
     assert len(flown) == len(starts) >= 2

@@ -31,7 +31,7 @@ from rrtqx_verify.certify.attenuation import (
     worst_case_cost,
 )
 
-__all__ = ["certify_policies", "certify_learned", "signal_family", "WORST_CASE_RTOL"]
+__all__ = ["certify_policies", "certify_learned", "signal_family", "reproduced", "WORST_CASE_RTOL"]
 
 #: Relative agreement asked of the simulated worst case and the certificate's value.
 WORST_CASE_RTOL = 1e-4
@@ -57,6 +57,12 @@ def signal_family(scenario: Scenario, samples: int, seed: int) -> list:
     return out
 
 
+def reproduced(simulated: float, predicted: float) -> bool:
+    """The simulated worst-case cost is the certificate's ``x0' P(0) x0`` to :data:`WORST_CASE_RTOL` of its size
+    (at least 1), the tolerance included."""
+    return bool(abs(simulated - predicted) <= WORST_CASE_RTOL * max(1.0, abs(predicted)))
+
+
 def certify_policies(scenario: Scenario, policies: dict[str, GainSchedule], samples: int = 24,
                      seed: int = 0) -> dict[str, Any]:
     """The certificate of every policy, with its two checks (see the module docstring)."""
@@ -73,7 +79,7 @@ def certify_policies(scenario: Scenario, policies: dict[str, GainSchedule], samp
             sim = worst_case_cost(p, K, c, x0)
             costs = sampled_costs(p, K, p.gamma, x0, signals)
             row.update(worst_case_cost=v, worst_case_simulated=sim,
-                       worst_case_reproduced=bool(abs(sim - v) <= WORST_CASE_RTOL * max(1.0, abs(v))),
+                       worst_case_reproduced=reproduced(sim, v),
                        sampled=len(costs), sampled_max_cost=float(max(costs)),
                        nothing_sampled_does_worse=bool(max(costs) <= v * (1 + 1e-9) + 1e-12))
         out[name] = row
