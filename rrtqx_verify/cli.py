@@ -442,6 +442,12 @@ def _cmd_falsify(args: argparse.Namespace) -> int:
     return finish(out, not out["counterexample"], verdict_line(out), args.json, print_falsify)
 
 
+def _cmd_compile(args: argparse.Namespace) -> int:
+    from rrtqx_verify.compile import main as compile_main
+
+    return compile_main(args.jobs)
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from rrtqx.errors import ParameterError
     from rrtqx_verify.report.registry import names
@@ -590,6 +596,10 @@ def build_parser() -> OneLineParser:
     pr.add_argument("--seed", type=seed, default=0, metavar="S", help="seed of the random instances the checks draw (default 0)")
     pr.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     pr.set_defaults(func=_cmd_proofs)
+
+    co = sub.add_parser("compile", help="compile every kernel into numba's on-disk cache (once per install or edit)")
+    co.add_argument("--jobs", type=count, default=2, metavar="N", help="processes the workloads run in (default 2)")
+    co.set_defaults(func=_cmd_compile)
 
     rep = sub.add_parser("report", help="run the verification and write report.md, report.json, JUnit XML")
     mode = rep.add_mutually_exclusive_group()

@@ -68,6 +68,26 @@ def pytest_configure_node(node):
     node.workerinput["hypothesis_seed"] = node.config._rrtqx_hypothesis_seed
 
 
+def pytest_sessionstart(session):
+    """Under CI, in the controlling process, before any worker starts: compile every kernel once
+    (``rrtqx-verify compile``, two processes), so that the workers, the reports and pools they start and
+    the mutants' copies load machine code instead of each compiling the same kernels side by side on a
+    fresh clone. ``RRTQX_COMPILE=0`` skips it. Its line goes in the summary; a failure there is only
+    reported (the tests that run the same code say what broke)."""
+    config = session.config
+    config._rrtqx_compile_line = None
+    if not os.environ.get("CI") or os.environ.get("RRTQX_COMPILE") == "0" or hasattr(config, "workerinput"):
+        return
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    r = subprocess.run([sys.executable, "-m", "rrtqx_verify.cli", "compile"], capture_output=True, text=True,
+                       cwd=Path(__file__).resolve().parents[1])
+    lines = (r.stdout.strip() or r.stderr.strip() or "no output").splitlines()
+    config._rrtqx_compile_line = lines[-1] + ("" if r.returncode == 0 else f" (exit {r.returncode})")
+
+
 def _seed_line(config) -> str:
     return (f"hypothesis seed {config._rrtqx_hypothesis_seed} (profile ci; replay: CI=1 pytest "
             f"--hypothesis-seed={config._rrtqx_hypothesis_seed})")
@@ -82,6 +102,8 @@ def pytest_terminal_summary(terminalreporter, config):
     """The seed at the end when -q hid the header (CI runs ``pytest -q``)."""
     if config._rrtqx_hypothesis_seed is not None and not terminalreporter.showheader:
         terminalreporter.write_line(_seed_line(config))
+    if getattr(config, "_rrtqx_compile_line", None):
+        terminalreporter.write_line(config._rrtqx_compile_line)
 
 
 @pytest.fixture
