@@ -172,6 +172,7 @@ def _job(args) -> list[tuple[str, str | None, tuple | None]]:
     os.environ["PYTHONPATH"] = str(work)
     os.environ["NUMBA_CACHE_DIR"] = str(work / ".numba-cache")
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    os.environ["RRTQX_COMPILE"] = "0"  # under CI the suite would compile every kernel again for each mutant
     os.chdir(work)
     out = []
     for item in items:
