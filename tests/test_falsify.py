@@ -403,3 +403,38 @@ def test_a_goal_window_reached_exactly_at_its_edge_is_reached():
     rob = spec.robustness(_trace(np.ones(3), [2.0, 1.0, 0.5], np.full(3, 0.5)), 1.0)
     assert rob.reach == 0.0 and rob.value == 0.0
     assert rob.violation is None and not rob.violated
+
+
+def test_the_printed_report_and_the_figure_hold_the_results_numbers(found, small, capsys, monkeypatch, tmp_path):
+    """``print_falsify``'s four lines carry the result's own numbers (the best simulation counted from 1, the
+    augmentation's state), and the figure draws, over simulations 1..N, each one's safety and specification
+    robustness and the optimiser's best so far (a step after each), with the zero line."""
+    import rrtqx_verify.falsify.output as fo
+
+    out, _ = found
+    fo.print_falsify(out)
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 4
+    assert lines[0] == f"specification: {out['specification']} on [0, {out['deadline']:g}] s (rtamt)"
+    assert f"|d_i| <= {out['bound']:g}, held {out['hold']:g} s (N = {out['dimension']}); augmentation OFF" in lines[1]
+    assert lines[2].startswith(f"search: {out['simulations']} of {out['budget']} simulations in ")
+    assert f"least robustness {out['least_robustness']:.4g}, least clearance {out['least_safety']:.4g}" in lines[2]
+    b = out["best"]
+    assert lines[3].startswith(f"best simulation {b['index'] + 1}: robustness {b['robustness']:.4g}, collisions "
+                               f"{b['navigation']['collisions']}, ")
+    none = falsify_navigation(small[0], 0.05, 1, 0)
+    fo.print_falsify(none)
+    assert "augmentation on" in capsys.readouterr().out.splitlines()[1]
+
+    figs = []
+    monkeypatch.setattr(fo, "save_png", lambda fig, path, **kw: figs.append(fig))
+    for res, verdict in ((out, "counterexample"), (none, "none found")):
+        fo.plot_robustness(res, tmp_path / "r.png")
+        ax = figs[-1].axes[0]
+        each, spec_, best, zero = ax.lines
+        k = np.arange(1, res["simulations"] + 1)
+        for line, ys in ((each, res["safety_history"]), (spec_, res["history"]), (best, res["best_so_far"])):
+            np.testing.assert_array_equal(line.get_xdata(), k)
+            np.testing.assert_array_equal(line.get_ydata(), [np.nan if y is None else y for y in ys])
+        assert best.get_drawstyle() == "steps-post" and list(zero.get_ydata()) == [0.0, 0.0]
+        assert ax.get_title().endswith(verdict)
