@@ -69,7 +69,8 @@ TARGETS = {
                         "tests/planning/test_kernel.py tests/planning/test_independent.py "
                         "tests/planning/test_rrtx_properties.py tests/planning/test_one_repair_semantics.py "
                         "tests/planning/test_checker_can_fail.py tests/planning/test_moved_balls.py"),
-    "conditions": ("rrtqx_verify/truth/conditions.py", "-n 0 tests/test_conditions_independent.py"),
+    "conditions": ("rrtqx_verify/truth/conditions.py",
+                   "-n 0 tests/test_conditions_independent.py tests/test_proofs_and_gains.py -k 'not proofs_cli_json'"),
     "navigation": (("rrtqx/navigation/fleet.py", "rrtqx/navigation/encounters.py", "rrtqx/navigation/augmentation.py",
                     "rrtqx/navigation/escape.py"),
                    "tests/test_fleet.py tests/test_encounters.py tests/test_escape.py tests/test_navigation.py "
