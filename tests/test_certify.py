@@ -109,6 +109,19 @@ def test_the_worst_case_is_reproduced_to_its_tolerance_included(rover, monkeypat
     assert not certify_policies(sc, {"saddle_point": Kstar}, samples=1)["saddle_point"]["worst_case_reproduced"]
 
 
+def test_the_commands_default_sample_count_is_the_functions():
+    """``rrtqx-verify certify --samples`` (documented as 24) and ``certify_learned``'s default are one number."""
+    import argparse
+    import inspect
+
+    from rrtqx_verify.certify.learned import SAMPLES, certify_learned
+    from rrtqx_verify.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    flag = next(a for a in sub.choices["certify"]._actions if "--samples" in a.option_strings)
+    assert flag.default == SAMPLES == inspect.signature(certify_learned).parameters["samples"].default == 24
+
+
 def test_the_sampled_families_are_admissible_and_varied():
     sc = load_scenario("rover-di-game")
     sig = signal_family(sc, 12, 0)
@@ -198,6 +211,9 @@ def test_the_escape_time_is_the_scalar_closed_form(solver, tol, monkeypatch):
         assert t_esc is not None and 0.0 < t_esc < T
         c = run(p, K, g, 401, 1e-8)
         assert not c.certified and c.escape_time == pytest.approx(t_esc, abs=tol)
+        # the grid runs down from T by the output step and stops at the escape
+        assert c.t[0] == T and np.allclose(np.diff(c.t), -T / 400) and c.t[-1] >= c.escape_time - tol
+        assert c.P.shape[0] == c.t.size
     assert run(p, K, 3.0, 401, 1e-8).certified
 
 

@@ -4,6 +4,7 @@ every obstacle kind, every report section, and every file the docs and the READM
 from __future__ import annotations
 
 import argparse
+import math
 import re
 from pathlib import Path
 
@@ -72,6 +73,20 @@ def test_the_documented_choices_are_the_parsers(command):
         if a.choices and a.option_strings:
             want = "{" + ",".join(map(str, a.choices)) + "}"
             assert want in rows[a.option_strings[0]], (a.option_strings[0], want, rows[a.option_strings[0]])
+
+
+@pytest.mark.parametrize("command", sorted(COMMANDS))
+def test_every_numeric_default_of_a_flag_is_the_documented_one(command):
+    """A flag with a number for its default states that number in its row's default column."""
+    body = _sections((DOCS / "commands.md").read_text())[command]
+    rows = {re.findall(r"--[a-z][a-z0-9-]*", r.split("|")[1])[0]: r.split("|")[2]
+            for r in body.splitlines() if r.startswith("| `--")}
+    for a in COMMANDS[command]._actions:
+        d = a.default
+        if a.option_strings and isinstance(d, (int, float)) and not isinstance(d, bool):
+            cell = rows[a.option_strings[0]]
+            numbers = [float(v) for v in re.findall(r"\d+(?:\.\d+)?(?:e-?\d+)?", cell)]
+            assert any(math.isclose(v, d, rel_tol=1e-12) for v in numbers), (a.option_strings[0], d, cell)
 
 
 def test_every_key_of_the_scenario_schema_is_documented_with_its_default():

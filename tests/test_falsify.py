@@ -438,3 +438,18 @@ def test_the_printed_report_and_the_figure_hold_the_results_numbers(found, small
             np.testing.assert_array_equal(line.get_ydata(), [np.nan if y is None else y for y in ys])
         assert best.get_drawstyle() == "steps-post" and list(zero.get_ydata()) == [0.0, 0.0]
         assert ax.get_title().endswith(verdict)
+
+
+def test_the_monitor_samples_in_the_coarsest_whole_unit_and_keeps_a_sample_a_rounding_after_the_deadline():
+    """A step of 1 ms is one millisecond (not 1000 us), of 2.5 ms 2500 us; and a sample whose time is the
+    deadline plus 1e-9 (the steps' accumulated rounding) still belongs to the trace cut at the deadline."""
+    assert spec._sampling(0.001) == (1, "ms") and spec._sampling(0.0025) == (2500, "us")
+    hist = {"signals": {"t": [0.5, 1.0 + 1e-9, 1.5], "clearance": [1.0] * 3, "goal_distance": [1.0] * 3,
+                        "reach_radius": [0.0] * 3}}
+    assert len(spec.Trace.from_history(hist, 0.5, 1.0)) == 2
+
+
+def test_a_negative_initial_step_size_is_refused():
+    for bad in (-0.5, 0.0, math.nan, math.inf):
+        with pytest.raises(ParameterError, match="sigma0"):
+            SearchSettings(budget=3, sigma0=bad)

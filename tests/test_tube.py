@@ -69,6 +69,38 @@ def test_the_tube_is_the_exact_hull_of_every_vertex_disturbance(seed):
     assert np.allclose(T.simulate_flight(plant, fl, np.zeros((1, N, 1)))[0], tube.centre)
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_with_two_disturbance_channels_the_tube_is_the_hull_and_the_worst_is_a_vertex_that_attains_it(seed):
+    """q = 2 (the presets have one channel): every vertex of the 2 N disturbance values, the tube their hull,
+    and the worst disturbance (one value per channel and step, of the bound's size) attains its largest
+    kinodynamic support."""
+    rng = np.random.default_rng(100 + seed)
+    plant, fl = _synthetic(rng, q=2, N=5)
+    N, q = fl["u"].shape[0], 2
+    V = np.array(list(itertools.product((-BOUND, BOUND), repeat=N * q))).reshape(-1, N, q)
+    X = T.simulate_flight(plant, fl, V)
+    tube = T.reach_tube(plant, fl, BOUND)
+    proj = np.einsum("bkn,an->bka", X, tube.directions)
+    assert np.allclose(np.max(proj, axis=0), tube.support, rtol=1e-9, atol=1e-12)
+    w = T.worst_disturbance(plant, fl, tube)
+    assert w.shape == (N, q) and np.all(np.isin(np.abs(w), (0.0, BOUND)))
+    kin = T.kinodynamic_of(fl, T.simulate_flight(plant, fl, w[None]))[0]
+    assert np.max(kin) == pytest.approx(tube.max_kinodynamic, rel=1e-9)
+
+
+def test_the_soundness_tolerance_is_relative_to_the_tubes_size():
+    """A BVP a billion times larger: the worst disturbance reaches the tube's support up to rounding (about
+    1e-16 of 1e9), which the check's tolerance, 1e-9 of the tube's size, must absorb; nothing is outside."""
+    rng = np.random.default_rng(7)
+    plant, fl = _synthetic(rng)
+    big = 1e9
+    fl = {**fl, "xbar0": fl["xbar0"] * big, "offset": fl["offset"] * big, "u": fl["u"] * big, "v": fl["v"] * big,
+          "events": fl["events"]}
+    fl["x"] = T.simulate_flight(plant, fl, fl["d"][None])[0]
+    c = T.tube_soundness(plant, fl, BOUND * big, np.random.default_rng(0), per_family=2)
+    assert c["recording_error"] <= 1e-12 and c["outside"] == 0 and c["worst_attains"] == pytest.approx(1.0, rel=1e-9)
+
+
 def test_the_flight_as_recorded_is_reproduced_by_its_schedule(rover, city):
     for plant, flights in (rover, city):
         assert len(flights) >= 2
@@ -164,6 +196,9 @@ def test_navigation_tubes_summary_and_figure(tmp_path, monkeypatch):
     assert len(flown) == len(starts) >= 2
     for x, t0 in zip(flown, starts):
         assert x[0] == t0 and np.allclose(np.diff(x), out["plant"].dt)
+    # each BVP's band runs from 0 (a distance) up to its tube's bound
+    bands = [c.get_paths()[0].vertices[:, 1] for c in bx.collections]
+    assert len(bands) == len(starts) and all(b.min() == 0.0 < b.max() for b in bands)
     # the left panel: the trees under the tubes, the tubes under the flown path
     trees = [p.get_zorder() for p in ax.patches if p.get_fill() and p.get_alpha() is None]
     tubes = [p.get_zorder() for p in ax.patches if p.get_alpha() == 0.5]

@@ -31,10 +31,12 @@ from rrtqx_verify.certify.attenuation import (
     worst_case_cost,
 )
 
-__all__ = ["certify_policies", "certify_learned", "signal_family", "reproduced", "WORST_CASE_RTOL"]
+__all__ = ["certify_policies", "certify_learned", "signal_family", "reproduced", "WORST_CASE_RTOL", "SAMPLES"]
 
 #: Relative agreement asked of the simulated worst case and the certificate's value.
 WORST_CASE_RTOL = 1e-4
+#: Admissible disturbances simulated against each certificate by default (``rrtqx-verify certify --samples``).
+SAMPLES = 24
 #: Scales of the sampled disturbances, in units of the scenario's bound.
 SAMPLE_SCALES = (1.0, 3.0, 10.0)
 
@@ -87,7 +89,7 @@ def certify_policies(scenario: Scenario, policies: dict[str, GainSchedule], samp
 
 
 def certify_learned(scenario: Scenario, learner: str = "consistent", episodes: int = 4, seed: int = 0,
-                    samples: int = 24) -> dict[str, Any]:
+                    samples: int = SAMPLES) -> dict[str, Any]:
     """Learn the scenario's game, then certify the learned gain beside K* and zero control.
 
     Returns
