@@ -64,11 +64,16 @@ def test_every_flag_of_the_command_is_documented_and_every_documented_flag_exist
     assert flags and flags == doc, (sorted(flags - doc), sorted(doc - flags))
 
 
+def _flag_cells(command: str, column: int) -> dict[str, str]:
+    """The command's table: each row's first flag and its ``column``-th cell (1: the flag, 2: the default)."""
+    body = _sections((DOCS / "commands.md").read_text())[command]
+    return {re.findall(r"--[a-z][a-z0-9-]*", r.split("|")[1])[0]: r.split("|")[column]
+            for r in body.splitlines() if r.startswith("| `--")}
+
+
 @pytest.mark.parametrize("command", sorted(COMMANDS))
 def test_the_documented_choices_are_the_parsers(command):
-    body = _sections((DOCS / "commands.md").read_text())[command]
-    rows = {re.findall(r"--[a-z][a-z0-9-]*", r.split("|")[1])[0]: r.split("|")[1]
-            for r in body.splitlines() if r.startswith("| `--")}
+    rows = _flag_cells(command, 1)
     for a in COMMANDS[command]._actions:
         if a.choices and a.option_strings:
             want = "{" + ",".join(map(str, a.choices)) + "}"
@@ -78,9 +83,7 @@ def test_the_documented_choices_are_the_parsers(command):
 @pytest.mark.parametrize("command", sorted(COMMANDS))
 def test_every_numeric_default_of_a_flag_is_the_documented_one(command):
     """A flag with a number for its default states that number in its row's default column."""
-    body = _sections((DOCS / "commands.md").read_text())[command]
-    rows = {re.findall(r"--[a-z][a-z0-9-]*", r.split("|")[1])[0]: r.split("|")[2]
-            for r in body.splitlines() if r.startswith("| `--")}
+    rows = _flag_cells(command, 2)
     for a in COMMANDS[command]._actions:
         d = a.default
         if a.option_strings and isinstance(d, (int, float)) and not isinstance(d, bool):
