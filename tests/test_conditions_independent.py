@@ -341,3 +341,35 @@ def test_the_threshold_margin_does_not_depend_on_the_state_scale():
     near = dataclasses.replace(sc, game=dataclasses.replace(g, x0=g.x_r + 1e-2 * (g.x0 - g.x_r)))
     a, b = ({c.id: c for c in co.check_conditions(s_)}["eq41.positive"] for s_ in (sc, near))
     assert a.lhs == pytest.approx(b.lhs, rel=1e-9) and a.margin == pytest.approx(b.margin, rel=1e-9) and a.holds == b.holds
+
+
+def test_a_suggested_constant_has_six_digits_on_its_safe_side():
+    """``_round6``: six significant digits, never above the value rounded down nor below it rounded up (also
+    just under a six-digit boundary, where the 1e-12 nudge must go the safe way), within two units of the sixth
+    digit; zero and infinities are returned as they are."""
+    rng = np.random.default_rng(0)
+    vals = list(10.0 ** rng.uniform(-8, 8, 300) * rng.choice((-1.0, 1.0), 300)) + [1.23456 - 1e-13, 1.23456 + 1e-13]
+    for v in vals:
+        for down in (True, False):
+            r = co._round6(v, down)
+            assert (r <= v) if down else (r >= v), (v, down, r)
+            assert abs(r - v) <= 2e-5 * abs(v)
+            assert float(f"{r:.6g}") == r, (v, r)  # six significant digits, as TOML reads it back
+    assert co._round6(0.0, True) == 0.0 and co._round6(math.inf, False) == math.inf
+
+
+def test_a_condition_without_a_number_fails_and_an_equality_holds_where_it_may():
+    """``_cond``: a missing side (None) or a non-finite one fails with no margin; ``<=`` holds at equality and
+    ``<`` does not."""
+    for small, large in ((None, 1.0), (1.0, None), (None, None), (math.nan, 1.0), (1.0, math.inf)):
+        c = co._cond("x", "ref", "claim", small, large)
+        assert not c.holds and c.margin is None
+    assert co._cond("x", "ref", "claim", 2.0, 2.0, strict=False).holds
+    assert not co._cond("x", "ref", "claim", 2.0, 2.0, strict=True).holds
+
+
+def test_the_models_truth_is_computed_once_and_cannot_be_changed():
+    """A ConditionTruth is shared by every check of a game: it is frozen."""
+    truth = co.condition_truth(load_scenario("rover-di-game"))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        truth.g_star = 0.0
