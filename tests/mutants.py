@@ -8,6 +8,12 @@ Every mutant is a textual edit of one source file in a temporary copy of ``rrtqx
 copy (``PYTHONPATH`` first, one numba cache that the copies share, see ``shared``) over the sections that hold the checks meant to
 catch it, and must exit 1 naming at least one of them. An unmutated copy over the same kind of
 sections exits 0, so a failure is the mutant's doing, not the copying's.
+
+A mutant whose sections are all in :data:`INTERPRETED` runs the package's numba kernels as Python
+(``NUMBA_DISABLE_JIT=1``): the planner section takes as long interpreted as compiled (measured: 11 s
+against 10 s, the same checks with the same numbers), while compiling a mutated planner kernel file and
+its dependants takes 30-90 s per mutant. The unmutated copy passes that section interpreted with the
+compiled run's numbers (``test_the_unmutated_copy_passes``).
 """
 
 from __future__ import annotations
@@ -31,6 +37,15 @@ class Mutant:
     new: str
     sections: str
     caught_by: tuple[str, ...]
+
+    @property
+    def interpreted(self) -> bool:
+        """Whether the report on this mutant runs the kernels as Python (:data:`INTERPRETED`)."""
+        return set(self.sections.split(",")) <= INTERPRETED
+
+
+#: The sections whose mutants run the kernels interpreted: as fast as compiled, without a compile per mutant.
+INTERPRETED = frozenset({"planner"})
 
 
 MUTANTS = {
@@ -166,8 +181,13 @@ def _seed_cache(pkg: Path, cache_root: Path, packages: tuple[str, ...] = PACKAGE
                     shutil.copy2(f, into / f.name)
 
 
-def _report(tmp: Path, pkg: Path, sections: str) -> tuple[int, dict, str]:
+def _report(tmp: Path, pkg: Path, sections: str, interpreted: bool = False) -> tuple[int, dict, str]:
+    """The quick report on the copy ``pkg`` over ``sections``: its exit code, its JSON and its stderr
+    (``interpreted``: the kernels run as Python, ``NUMBA_DISABLE_JIT=1``)."""
     env = {**os.environ, "PYTHONPATH": str(pkg), "NUMBA_CACHE_DIR": str(tmp / "numba-cache")}
+    env.pop("NUMBA_DISABLE_JIT", None)
+    if interpreted:
+        env["NUMBA_DISABLE_JIT"] = "1"
     out = tmp / "out"
     if out.exists():
         shutil.rmtree(out)

@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from mutants import MUTANTS, PACKAGES, ROOT, _copy, _kept, _report, catalogue_half
+from mutants import INTERPRETED, MUTANTS, PACKAGES, ROOT, _copy, _kept, _report, catalogue_half
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +29,8 @@ def test_the_unmutated_copy_passes(shared):
     """A copy is the checkout's packages byte for byte (so it can differ only by where it lives; its numba
     cache starts from the checkout's compiled kernels, which numba reuses only where the source stamps
     match), and the report's subprocess pipeline on it (PYTHONPATH, the shared numba cache) passes the sections of the
-    compiled learner and planner kernels. That every section passes on the checkout itself, and gives the
+    compiled learner and planner kernels, and the planner's again with its kernels interpreted (the interpreted
+    mutants' control), with the same numbers. That every section passes on the checkout itself, and gives the
     same data from another path and process, is tests/test_verify_cli.py's determinism test."""
     pkg = _copy(shared)
     for name in PACKAGES:
@@ -40,6 +41,15 @@ def test_the_unmutated_copy_passes(shared):
     rc, rep, err = _report(shared, pkg, "proofs,planner")
     assert rc == 0, err[-2000:]
     assert rep["summary"]["failed"] == 0 and rep["summary"]["checks"] >= 8
+    # the interpreted mutants' control: the same copy, its kernels run as Python, passes every section of
+    # INTERPRETED with the compiled run's checks, number for number
+    rc, rep_py, err = _report(shared, pkg, ",".join(sorted(INTERPRETED)), interpreted=True)
+    assert rc == 0, err[-2000:]
+    compiled = {c["id"]: c for c in rep["checks"]}
+    assert len(rep_py["checks"]) >= 2 and {c["verdict"] for c in rep_py["checks"]} == {"PASS"}
+    for c in rep_py["checks"]:
+        assert (c["measured"], c["evidence"]) == (compiled[c["id"]]["measured"], compiled[c["id"]]["evidence"]), c["id"]
+    assert any(MUTANTS[n].interpreted for n in MUTANTS) and not all(MUTANTS[n].interpreted for n in MUTANTS)
 
 
 @pytest.mark.slow
@@ -51,7 +61,7 @@ def test_mutant_is_caught_by_the_quick_report(name, shared):
     text = f.read_text()
     assert text.count(m.old) == 1, f"{name}: the mutated text must occur exactly once in {m.path}"
     f.write_text(text.replace(m.old, m.new))
-    rc, rep, err = _report(shared, pkg, m.sections)
+    rc, rep, err = _report(shared, pkg, m.sections, m.interpreted)
     failed = {c["id"] for c in rep.get("checks", []) if c["verdict"] == "FAIL"}
     assert rc == 1, (name, err[-2000:])
     assert failed & set(m.caught_by), (name, sorted(failed))

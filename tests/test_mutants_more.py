@@ -27,7 +27,7 @@ def test_mutant_is_caught_by_the_quick_report(name, shared):
     text = f.read_text()
     assert text.count(m.old) == 1, f"{name}: the mutated text must occur exactly once in {m.path}"
     f.write_text(text.replace(m.old, m.new))
-    rc, rep, err = _report(shared, pkg, m.sections)
+    rc, rep, err = _report(shared, pkg, m.sections, m.interpreted)
     failed = {c["id"] for c in rep.get("checks", []) if c["verdict"] == "FAIL"}
     assert rc == 1, (name, err[-2000:])
     assert failed & set(m.caught_by), (name, sorted(failed))
