@@ -275,9 +275,10 @@ def _placed_inside(sc, sug):
     s_cap = q.lmin_M * b2 / (2.0 * q.lmax_R)
     a_cap = (8.0 * q.lmax_R - 2.0) / (q.lmax_R + 2.0)
     d_lo, d_hi = t * b2 * q.lmin_M * q.gamma**2, (1 - t) * (b2 * q.lmin_M - 2.0 * q.lmax_R * s) * q.gamma**2
-    for v, lo, hi in ((s, t * s_cap, (1 - t) * s_cap), (sug["alpha_a"], t * a_cap, (1 - t) * a_cap),
-                      (sug["alpha_d"], d_lo, d_hi)):
-        assert lo * (1 - rel) <= v <= hi * (1 + rel), (v, lo, hi)
+    # six significant digits move a constant by at most 1e-5 of itself, and L1^2 by twice that
+    for v, lo, hi, r in ((s, t * s_cap, (1 - t) * s_cap, 2 * rel), (sug["alpha_a"], t * a_cap, (1 - t) * a_cap, rel),
+                         (sug["alpha_d"], d_lo, d_hi, rel)):
+        assert lo * (1 - r) <= v <= hi * (1 + r), (v, lo, hi)
     floor_c = co.ALPHA_RATIO * sug["alpha_a"] / (1 - t)
     assert sug["alpha_c"] == pytest.approx(max(sc.learning.alpha_c, floor_c), rel=rel)
     assert sug["alpha_c"] >= max(sc.learning.alpha_c, floor_c)  # rounded up: never below its floor
@@ -373,3 +374,31 @@ def test_the_models_truth_is_computed_once_and_cannot_be_changed():
     truth = co.condition_truth(load_scenario("rover-di-game"))
     with pytest.raises(dataclasses.FrozenInstanceError):
         truth.g_star = 0.0
+
+
+def test_alpha_a_lies_inside_its_interval_when_its_cap_exceeds_one():
+    """lambda_max(R) = 100: (43)'s cap (8 * 100 - 2) / 102 = 7.8, so alpha_a's interval [t cap, (1 - t) cap] is
+    far from [t, (1 - t) cap] (a lower end read as t alone); the game keeps a saddle point at gamma = 30.
+    Its suggested L is 1.1 ||K||, below 1 here, rounded up to six digits."""
+    sc = load_scenario("rover-di-game")
+    sc = dataclasses.replace(sc, problem=sc.problem.with_(R=100.0 * np.eye(sc.problem.m), gamma=30.0))
+    sug = co.suggest_constants(sc)
+    _placed_inside(sc, sug)
+    kn = co.condition_truth(sc).K_norm
+    assert 1.1 * kn < 0.9 and sug["L"] == co._round6(1.1 * kn, down=False) and sug["L"] >= 1.1 * kn
+
+
+def test_no_constants_names_the_fixed_beta(monkeypatch):
+    """A program the solver cannot solve at t = 0 leaves nothing to suggest: the error says so and names the
+    fixed beta it was solved at (none when beta is free)."""
+    import cvxpy as cp
+
+    def fails(self, *args, **kwargs):
+        raise cp.error.SolverError("stand-in")
+
+    monkeypatch.setattr(cp.Problem, "solve", fails)
+    sc = load_scenario("rover-di-game")
+    with pytest.raises(ParameterError, match=r"no constants satisfy \(42\)-\(43\) with beta = 0\.9$"):
+        co.suggest_constants(sc)
+    with pytest.raises(ParameterError, match=r"no constants satisfy \(42\)-\(43\)$"):
+        co.suggest_constants(sc, beta_fixed=False)
