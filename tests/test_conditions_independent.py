@@ -307,7 +307,7 @@ def test_a_free_beta_is_raised_to_its_upper_end():
     """beta_fixed=False: beta is a variable in [0.05, 0.99] and the program maximises it."""
     sc = load_scenario("rover-di-game")
     sug = co.suggest_constants(sc, beta_fixed=False)
-    assert 0.98 < sug["beta"] <= 0.99 and sug["beta"] != sc.trigger.beta
+    assert 0.98999 <= sug["beta"] <= 0.99 and sug["beta"] != sc.trigger.beta  # 0.99 to six digits, rounded down
     _placed_inside(sc, sug)
 
 
@@ -402,3 +402,12 @@ def test_no_constants_names_the_fixed_beta(monkeypatch):
         co.suggest_constants(sc)
     with pytest.raises(ParameterError, match=r"no constants satisfy \(42\)-\(43\)$"):
         co.suggest_constants(sc, beta_fixed=False)
+
+
+def test_alpha_d_scales_with_one_over_eta():
+    """(43)'s interval of alpha_d is gamma^2 / eta times one that eta leaves alone, and eta enters nothing else:
+    at eta = 2 the suggested alpha_d is half the one at eta = 1 (to the six digits of each), the rest the same."""
+    sc = load_scenario("rover-di-game")
+    one, two = co.suggest_constants(sc), co.suggest_constants(sc, eta=2.0)
+    assert two["alpha_d"] == pytest.approx(one["alpha_d"] / 2.0, rel=2e-5)
+    assert all(two[k] == pytest.approx(one[k], rel=2e-5) for k in ("L1", "alpha_a", "beta", "L", "margin"))
