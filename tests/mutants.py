@@ -197,6 +197,22 @@ def _report(tmp: Path, pkg: Path, sections: str, interpreted: bool = False) -> t
     return r.returncode, rep, r.stderr
 
 
+def assert_caught(name: str, tmp: Path) -> None:
+    """Apply mutant ``name`` to a fresh copy under ``tmp`` and require the quick report over its sections to
+    exit 1, failing one of the checks meant to catch it and naming the failures in one line."""
+    m = MUTANTS[name]
+    pkg = _copy(tmp)
+    f = pkg / m.path
+    text = f.read_text()
+    assert text.count(m.old) == 1, f"{name}: the mutated text must occur exactly once in {m.path}"
+    f.write_text(text.replace(m.old, m.new))
+    rc, rep, err = _report(tmp, pkg, m.sections, m.interpreted)
+    failed = {c["id"] for c in rep.get("checks", []) if c["verdict"] == "FAIL"}
+    assert rc == 1, (name, err[-2000:])
+    assert failed & set(m.caught_by), (name, sorted(failed))
+    assert "failed: " in err  # the report names the failing checks in one line
+
+
 def catalogue_half(k: int) -> list[str]:
     """Every other mutant name, from the k-th (k = 0, 1)."""
     return sorted(MUTANTS)[k::2]

@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from mutants import INTERPRETED, MUTANTS, PACKAGES, ROOT, _copy, _kept, _report, catalogue_half
+from mutants import INTERPRETED, MUTANTS, PACKAGES, ROOT, _copy, _kept, _report, assert_caught, catalogue_half
 
 
 @pytest.fixture(scope="module")
@@ -55,14 +55,4 @@ def test_the_unmutated_copy_passes(shared):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", catalogue_half(0))
 def test_mutant_is_caught_by_the_quick_report(name, shared):
-    m = MUTANTS[name]
-    pkg = _copy(shared)
-    f = pkg / m.path
-    text = f.read_text()
-    assert text.count(m.old) == 1, f"{name}: the mutated text must occur exactly once in {m.path}"
-    f.write_text(text.replace(m.old, m.new))
-    rc, rep, err = _report(shared, pkg, m.sections, m.interpreted)
-    failed = {c["id"] for c in rep.get("checks", []) if c["verdict"] == "FAIL"}
-    assert rc == 1, (name, err[-2000:])
-    assert failed & set(m.caught_by), (name, sorted(failed))
-    assert "failed: " in err  # the report names the failing checks in one line
+    assert_caught(name, shared)
