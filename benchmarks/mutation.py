@@ -13,7 +13,8 @@ Surviving mutants are listed (file, line and column, operator, the span it rewri
 they change and the line the mutant makes of it, for a person to classify as equivalent or as a missing
 test. A survivor classified equivalent (it computes the same as the code on every input the code can
 see) goes into :data:`EQUIVALENT` (``benchmarks/mutation_equivalent.toml``: the file, the line, the
-mutant's line and why they agree), and so is, by rule, a survivor that rewrites an annotation of a
+mutant's line and why they agree; and the function, for a line whose text other functions share with other
+verdicts), and so is, by rule, a survivor that rewrites an annotation of a
 module that postpones them (``from __future__ import annotations``: never evaluated). The benchmark
 lists them apart and reports the score both with them (``raw``) and without them, the usual definition
 of a mutation score. A registry entry whose line is no longer in its file is reported as stale.
@@ -66,8 +67,8 @@ TARGETS = {
                  "tests/planning/test_checker_can_fail.py"),
     "planner_kernels": (("rrtqx/planning/_rrtx_kernel.py", "rrtqx/planning/_kernel_repair.py",
                          "rrtqx/planning/_kernel_queue.py", "rrtqx/planning/_kernel_grid.py"),
-                        "tests/planning/test_kernel.py tests/planning/test_independent.py "
-                        "tests/planning/test_rrtx_properties.py tests/planning/test_one_repair_semantics.py "
+                        "tests/planning/test_kernel_contracts.py tests/planning/test_kernel.py "
+                        "tests/planning/test_independent.py tests/planning/test_rrtx_properties.py tests/planning/test_one_repair_semantics.py "
                         "tests/planning/test_checker_can_fail.py tests/planning/test_moved_balls.py"),
     "conditions": ("rrtqx_verify/truth/conditions.py",
                    "-n 0 tests/test_conditions_independent.py tests/test_proofs_and_gains.py -k 'not proofs_cli_json'"),
@@ -94,20 +95,75 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     return max(0.0, c - h), min(1.0, c + h)
 
 
-def load_equivalent(path: Path = EQUIVALENT) -> dict[tuple[str, str, str], str]:
-    """The registry of equivalent mutants: (file, line, mutant's line), each stripped, -> why."""
+def load_equivalent(path: Path = EQUIVALENT) -> dict[tuple[str, str | None, str, str], str]:
+    """The registry of equivalent mutants: (file, function, line, mutant's line), each stripped, -> why.
+    ``function`` (optional: None matches the line wherever it stands) names the function that holds the
+    line, for a line whose text several functions share and whose mutants are not all equivalent."""
     if not path.exists():
         return {}
     rows = tomllib.loads(path.read_text()).get("equivalent", [])
-    return {(r["file"], r["line"].strip(), r["mutant"].strip()): r["why"] for r in rows}
+    return {(r["file"], r.get("function"), r["line"].strip(), r["mutant"].strip()): r["why"] for r in rows}
 
 
-def stale_equivalent(registry: dict, root: Path = ROOT) -> list[tuple[str, str, str]]:
-    """The registry's entries whose file no longer holds their line."""
+def function_lines(code: str) -> dict[str, set[str]]:
+    """Each function's name (dotted inside classes and functions) -> the stripped lines of its decorators and body."""
+    import ast
+
+    lines, out = code.splitlines(), {}
+
+    def visit(node, prefix):
+        for ch in ast.iter_child_nodes(node):
+            if isinstance(ch, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                name = f"{prefix}{ch.name}"
+                if not isinstance(ch, ast.ClassDef):
+                    first = min([ch.lineno] + [d.lineno for d in ch.decorator_list])
+                    out[name] = {ln.strip() for ln in lines[first - 1:ch.end_lineno]}
+                visit(ch, name + ".")
+
+    visit(ast.parse(code), "")
+    return out
+
+
+def enclosing_function(code: str, line: int) -> str | None:
+    """The innermost function (dotted name) whose body holds the 1-based ``line``; None at module level."""
+    import ast
+
+    best = None
+
+    def visit(node, prefix):
+        nonlocal best
+        for ch in ast.iter_child_nodes(node):
+            if isinstance(ch, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                name = f"{prefix}{ch.name}"
+                first = min([ch.lineno] + [d.lineno for d in getattr(ch, "decorator_list", [])])
+                if first <= line <= ch.end_lineno:
+                    if not isinstance(ch, ast.ClassDef):
+                        best = name
+                    visit(ch, name + ".")
+
+    visit(ast.parse(code), "")
+    return best
+
+
+def registered_why(registry: dict, key: tuple[str, str | None, str, str]) -> str | None:
+    """The registry's reason for a survivor (file, function, line, mutant): an entry of its function, else one
+    that names no function."""
+    file, func, line, mutant = key
+    return registry.get((file, func, line, mutant)) or registry.get((file, None, line, mutant))
+
+
+def stale_equivalent(registry: dict, root: Path = ROOT) -> list[tuple]:
+    """The registry's entries whose file (or function, when the entry names one) no longer holds their line."""
     out = []
     for key in registry:
-        f = root / key[0]
-        if not f.exists() or key[1] not in {ln.strip() for ln in f.read_text().splitlines()}:
+        file, func, line = key[0], key[1], key[2]
+        f = root / file
+        if not f.exists():
+            out.append(key)
+            continue
+        code = f.read_text()
+        held = {ln.strip() for ln in code.splitlines()} if func is None else function_lines(code).get(func, set())
+        if line not in held:
             out.append(key)
     return out
 
@@ -188,9 +244,10 @@ def _job(args) -> list[tuple[str, str | None, tuple | None]]:
             text, mutant = _mutant_line(m, code)
             row = code.splitlines()[m.start_pos[0] - 1]
             span = row[m.start_pos[1]:m.end_pos[1]] if m.start_pos[0] == m.end_pos[0] else "..."
-            line = (f"{m.module_path}:{m.start_pos[0]}:{m.start_pos[1]} {m.operator_name} #{m.occurrence} "
-                    f"on {span!r}: {text}\n        mutant: {mutant}")
-            ekey = ANNOTATION if in_annotation(code, m.start_pos) else (Path(m.module_path).as_posix(), text, mutant)
+            func = enclosing_function(code, m.start_pos[0])
+            line = (f"{m.module_path}:{m.start_pos[0]}:{m.start_pos[1]} ({func or 'module'}) {m.operator_name} "
+                    f"#{m.occurrence} on {span!r}: {text}\n        mutant: {mutant}")
+            ekey = ANNOTATION if in_annotation(code, m.start_pos) else (Path(m.module_path).as_posix(), func, text, mutant)
         out.append((key, line, ekey))
     return out
 
@@ -222,7 +279,7 @@ def run_target(work: Path, name: str, sample: int, seed: int, timeout: float, jo
     for res in results:
         for key, line, ekey in res:
             counts[key] += 1
-            why = ANNOTATION_WHY if ekey == ANNOTATION else registry.get(ekey)
+            why = ANNOTATION_WHY if ekey == ANNOTATION else None if ekey is None else registered_why(registry, ekey)
             if why is not None:
                 counts["equivalent"] += 1
                 equivalent.append(f"{line}\n        why: {why}")
@@ -253,7 +310,8 @@ def main() -> None:
             _copy_checkout(tmp / f"job{k}")
         os.environ["PYTHONPATH"] = str(tmp)
         for key in stale_equivalent(load_equivalent()):
-            print(f"stale entry of {EQUIVALENT.name}: {key[0]} no longer holds {key[1]!r}")
+            where = key[0] + (f" ({key[1]})" if key[1] else "")
+            print(f"stale entry of {EQUIVALENT.name}: {where} no longer holds {key[2]!r}")
         killed = survived = equivalent = 0
         print(f"{'target':15s} {'mutants':>8s} {'sampled':>8s} {'killed':>7s} {'survived':>9s} {'equiv.':>7s} "
               f"{'incomp.':>8s} {'raw':>5s} {'score':>6s} {'95% CI':>14s} {'target met':>11s} {'wall s':>7s}")

@@ -21,7 +21,7 @@ def test_every_entry_names_a_line_its_file_holds():
     reg = b.load_equivalent()
     assert reg, "the registry is empty or missing"
     assert b.stale_equivalent(reg) == []
-    for (file, line, mutant), why in reg.items():
+    for (file, func, line, mutant), why in reg.items():
         assert line != mutant and why.strip(), (file, line)
 
 
@@ -29,8 +29,35 @@ def test_an_edited_line_makes_its_entry_stale(tmp_path):
     """The mutant of the staleness check: a registry whose line is not in the file is reported."""
     b = _benchmark()
     (tmp_path / "m.py").write_text("x = 1\n")
-    reg = {("m.py", "x = 1", "x = 2"): "a", ("m.py", "y = 1", "y = 2"): "b", ("gone.py", "x = 1", "x = 0"): "c"}
-    assert sorted(b.stale_equivalent(reg, tmp_path)) == [("gone.py", "x = 1", "x = 0"), ("m.py", "y = 1", "y = 2")]
+    reg = {("m.py", None, "x = 1", "x = 2"): "a", ("m.py", None, "y = 1", "y = 2"): "b",
+           ("gone.py", None, "x = 1", "x = 0"): "c"}
+    assert sorted(b.stale_equivalent(reg, tmp_path), key=str) == [("gone.py", None, "x = 1", "x = 0"),
+                                                                 ("m.py", None, "y = 1", "y = 2")]
+
+
+def test_an_entry_of_one_function_covers_that_function_only(tmp_path):
+    """Two functions share a line: an entry naming one of them classifies the survivors there only, and is
+    stale once its function no longer holds the line (the other one still does)."""
+    b = _benchmark()
+    code = ("import numba\n"
+            "@numba.njit\n"
+            "def f(k):\n"
+            "    while k >= 0:\n"
+            "        k -= 1\n"
+            "class C:\n"
+            "    def g(self, k):\n"
+            "        while k >= 0:\n"
+            "            k -= 2\n")
+    assert [b.enclosing_function(code, i) for i in range(1, 10)] == [None, "f", "f", "f", "f", None, "C.g", "C.g", "C.g"]
+    reg = {("m.py", "f", "while k >= 0:", "while k > 0:"): "f's k never reaches 0"}
+    assert b.registered_why(reg, ("m.py", "f", "while k >= 0:", "while k > 0:")) == "f's k never reaches 0"
+    assert b.registered_why(reg, ("m.py", "C.g", "while k >= 0:", "while k > 0:")) is None
+    reg[("m.py", None, "k -= 1", "k -= 2")] = "anywhere"
+    assert b.registered_why(reg, ("m.py", "C.g", "k -= 1", "k -= 2")) == "anywhere"
+    (tmp_path / "m.py").write_text(code)
+    assert b.stale_equivalent(reg, tmp_path) == []
+    (tmp_path / "m.py").write_text(code.replace("    while k >= 0:\n        k -= 1", "    while k > 1:\n        k -= 1"))
+    assert b.stale_equivalent(reg, tmp_path) == [("m.py", "f", "while k >= 0:", "while k > 0:")]
 
 
 def test_a_mutant_inside_a_postponed_annotation_is_recognised():

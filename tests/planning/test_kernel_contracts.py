@@ -1,0 +1,225 @@
+"""Contracts of single compiled procedures of RRT^X that the whole-tree checks cannot see, because a
+breach leaves a consistent tree: the grid's cell of a point, a moved ball that blocked one pair, the start
+joining the grid, the pops counted, a full pair store, rewiring's cull, the parent walk at its bound, and
+the kernels computing the same interpreted (``NUMBA_DISABLE_JIT=1``, as the mutant catalogue runs them)
+as compiled."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rrtqx.planning import _kernel_grid as KG
+from rrtqx.planning import _rrtx_kernel as K
+from rrtqx.planning.geometry import Circle, Sphere
+from rrtqx.planning.rrtx import RRTX
+from rrtqx.planning.rrtx_core import _NODE_ARRAYS, _PAIR_ARRAYS
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_a_point_falls_in_the_cell_of_its_coordinates(d):
+    """Cell k of a coordinate is floor((x - lo) / h), the points outside the world in the border cells."""
+    pl = RRTX([[-50, 50]] * d, [0.0] * d, None, delta=4.0, rng=np.random.default_rng(d))
+    pl.grow(300)
+    st, prm = pl._st, pl._prm
+    h, rng = prm[4], np.random.default_rng(7)
+    seen = set()
+    for k in range(d):
+        m = int(st[7 + k])
+        assert m > 2
+        for x in np.concatenate([rng.uniform(-50, 50, 200), [-50.0, -1e3, 49.999, 1e3]]):
+            want = min(max(int(math.floor((x - prm[5 + k]) / h)), 0), m - 1)
+            assert KG._cell_axis(prm, st, float(x), k) == want, (k, x)
+            seen.add(want)
+    assert len(seen) > 3  # interior cells, not only the borders
+
+
+def _a_lone_blocker(pl: RRTX, dim: int):
+    """A tiny ball on one tree edge that blocks exactly that one pair (None when none is found)."""
+    X, par = pl.coords, pl.parent
+    for v in np.flatnonzero(par >= 0)[::7]:
+        mid = 0.5 * (X[v] + X[par[v]])
+        ball = (Circle if dim == 2 else Sphere)("lone", mid, 1e-3)
+        pl.update_obstacles(add=[ball])
+        if pl._n_blocked == 1:
+            return ball
+        pl.update_obstacles(remove=["lone"])
+        pl.reduce_inconsistency(full=True)
+    return None
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_a_moved_ball_restores_the_one_pair_it_blocked(dim):
+    """removeObstacle with a replacement (Algorithm 11) restores a pair the ball no longer meets, also when it
+    was the only blocked pair (the moved balls' compiled route and the one-at-a-time route alike)."""
+    for batch in (True, False):
+        pl = RRTX([[-50, 50]] * dim, [40.0] * dim, [-40.0] * dim, delta=8.0, epsilon=0.0,
+                  rng=np.random.default_rng(11))
+        pl.batch_balls = batch
+        pl.grow(600)
+        ball = _a_lone_blocker(pl, dim)
+        assert ball is not None
+        blocked = np.flatnonzero(pl._pblk[:pl._npairs])
+        assert len(blocked) == 1
+        far = (Circle if dim == 2 else Sphere)("lone", np.full(dim, -49.0), 1e-3)
+        pl.update_obstacles(replace=[far])
+        assert pl._n_blocked == 0 and not pl._pblk[blocked[0]], batch
+
+
+def test_the_start_joins_the_grid_once_it_has_a_parent():
+    """A start beyond the goal's ball is a node outside the grid until the tree reaches it; from then on the
+    grid holds it, once (a near query at the start finds it)."""
+    pl = RRTX([[-50, 50], [-50, 50]], [40.0, 40.0], [-40.0, -40.0], delta=5.0, rng=np.random.default_rng(3))
+    s = pl._start
+    assert not pl._start_indexed and pl.parent[s] < 0
+    while pl.parent[s] < 0:
+        pl.grow(200)
+        assert pl.n < 20000
+    assert pl._start_indexed
+    ids, dist = pl._near(pl.coords[s], 1e-9)
+    assert ids.tolist().count(s) == 1
+
+
+def test_the_pops_are_counted():
+    """reduceInconsistency returns its pops: none of an empty queue, one per consistent node queued."""
+    pl = RRTX([[0, 10], [0, 10]], (1, 1), None, delta=1.0, rng=np.random.default_rng(0))
+    pl.grow(200)
+    pl.reduce_inconsistency(full=True)
+    assert len(pl._Q) == 0 and pl.reduce_inconsistency(full=True) == 0
+    for v in (3, 9, 17, 40, 41):
+        pl._Q.push(v, (float(pl._g[v]), float(pl._g[v])))
+    assert pl.reduce_inconsistency(full=True) == 5 and len(pl._Q) == 0
+
+
+def test_a_full_pair_store_refuses_the_sample_and_changes_nothing():
+    """extend returns -2 when the sample's pairs do not fit (nothing written) and the main loop stops at that
+    sample: the pair arrays are passed with room for one pair only."""
+    pl = RRTX([[-20, 20], [-20, 20]], [10.0, 10.0], None, delta=4.0, rng=np.random.default_rng(4))
+    pl.grow(800)
+    k = pl._npairs
+    P1 = tuple(a[:k + 1] for a in pl._PP)
+    x = pl.coords[5] + 0.01
+    ids, dist = pl._near(x, pl.radius)
+    assert len(ids) >= 2
+    before = {name: getattr(pl, name)[:pl.n].copy() for name, _, _ in _NODE_ARRAYS if not name.startswith("_buf")}
+    st0 = pl._st.copy()
+    ids = np.ascontiguousarray(ids, dtype=np.int64)
+    assert K.extend(pl._SS, P1, pl._G, pl._O(), pl._st, pl._prm, x, ids, np.asarray(dist, float), len(ids)) == -2
+    pts = np.repeat(x[None], 5, axis=0)
+    assert K.grow(pl._SS, P1, pl._G, pl._O(), pl._st, pl._prm, pts, -1, 0) == 0
+    assert np.array_equal(pl._st, st0)
+    for name, a in before.items():
+        assert np.array_equal(getattr(pl, name)[:pl.n], a, equal_nan=True), name
+
+
+def test_rewiring_culls_the_running_pairs_beyond_the_radius():
+    """rewireNeighbors (Algorithm 4) culls first (Algorithm 3, its line 2): after it, every running pair of v
+    longer than the current ball radius r, but its parent's, is culled, none within r is, and the longest within r is
+    recorded as v's longest running edge.
+    Pairs just beyond r (within r + 1) are among them."""
+    pl = RRTX([[-30, 30], [-30, 30]], [25.0, 25.0], None, delta=6.0, ball_constant=20.0, epsilon=0.0,
+              rng=np.random.default_rng(9))
+    pl.grow(3000)
+    X, r = pl.coords, pl.radius
+    assert r < 6.0
+    checked = near_r = 0
+    for v in range(1, pl.n, 3):
+        ks = K.running_pairs(pl._SS, pl._PP, v)
+        if not len(ks):
+            continue
+        length = np.linalg.norm(X[pl._pa[ks]] - X[v], axis=1)
+        long_ = (length > r * (1 + 1e-9)) & (pl._pa[ks] != pl.parent[v]) & ~pl._pcull[ks]
+        if not long_.any():
+            continue
+        near_r += int(np.any(long_ & (length <= r + 1.0)))
+        pl._g[v] = pl._lmc[v] + 1.0  # inconsistent: the rewiring runs
+        K.rewire_neighbors(pl._SS, pl._PP, pl._st, pl._prm, v)
+        assert np.all(pl._pcull[ks[long_]]), v
+        within = length <= r * (1 + 1e-9)  # the longest of these is v's longest kept running edge
+        assert not pl._pcull[ks[within]].any()
+        assert pl._nr_max[v] == pytest.approx(length[within].max() if within.any() else 0.0, rel=1e-12)
+        checked += 1
+        if checked >= 40:
+            break
+    assert checked >= 10 and near_r >= 5
+
+
+def test_the_parent_walk_stops_at_its_bound():
+    """parent_chain takes v and at most ``steps`` ancestors: a chain of exactly that many is whole."""
+    parent = np.array([-1, 0, 1, 2, 3], dtype=np.int64)
+    assert K.parent_chain(parent, 4, 4).tolist() == [4, 3, 2, 1, 0]
+    assert K.parent_chain(parent, 4, 2).tolist() == [4, 3, 2]
+    assert K.parent_chain(parent, 0, 0).tolist() == [0]
+
+
+_SCRIPT = r"""
+import hashlib, json, sys
+import numpy as np
+sys.path.insert(0, sys.argv[1])
+from tests.planning.test_kernel_contracts import churn
+print(json.dumps(churn()))
+"""
+
+
+def churn() -> dict:
+    """A planner through growth and obstacle events (balls added across the tree, moved, removed, the robot
+    moved), its store's digest after each phase."""
+    pl = RRTX([[-50, 50], [-50, 50]], [40.0, 40.0], [-40.0, -40.0], delta=8.0, epsilon=0.0, ball_constant=30.0,
+              rng=np.random.default_rng(21))  # r < delta: culls, also next to parents newer than their child
+    out = {}
+
+    def digest(tag):
+        n, k = pl.n, pl._npairs
+        h = hashlib.sha256()
+        for name, _, _ in _NODE_ARRAYS:
+            if not name.startswith("_buf"):  # scratch
+                h.update(np.ascontiguousarray(getattr(pl, name)[:n]).tobytes())
+        for name, _ in _PAIR_ARRAYS:
+            h.update(np.ascontiguousarray(getattr(pl, name)[:k]).tobytes())
+        h.update(pl._X[:n].tobytes() + pl._st.tobytes())
+        path = pl.path()
+        h.update(b"none" if path is None else np.ascontiguousarray(path).tobytes())
+        out[tag] = h.hexdigest()
+
+    pl.grow(600)
+    digest("grown")
+    balls = [Circle(f"b{i}", c, 6.0) for i, c in enumerate(([0.0, 0.0], [-20.0, -15.0], [15.0, 20.0]))]
+    pl.update_obstacles(add=balls)
+    pl.reduce_inconsistency()
+    digest("added")
+    pl.update_obstacles(replace=[Circle("b0", [4.0, -3.0], 7.0), Circle("b1", [-24.0, -10.0], 5.0)])
+    pl.update_robot([-35.0, -38.0])
+    pl.reduce_inconsistency()
+    digest("moved")
+    pl.update_obstacles(remove=["b2"])
+    pl.grow(200)
+    pl.reduce_inconsistency(full=True)
+    digest("removed")
+    pl.update_obstacles(add=[Circle("b3", [10.0, 10.0], 8.0)])
+    pl.reduce_inconsistency(full=True)
+    digest("cut again")
+    return out
+
+
+def test_the_kernels_compute_the_same_interpreted_as_compiled():
+    """The catalogue's planner mutants run the kernels interpreted: the same planner through the same events
+    must give the same store, bit for bit, both ways."""
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    r = subprocess.run([sys.executable, "-c", _SCRIPT, str(ROOT)], capture_output=True, text=True, env=env,
+                       timeout=600, cwd=ROOT)
+    assert r.returncode == 0, r.stderr[-2000:]
+    interpreted = json.loads(r.stdout.strip().splitlines()[-1])
+    compiled = churn()
+    assert set(compiled) == {"grown", "added", "moved", "removed", "cut again"}
+    for tag in compiled:
+        assert interpreted[tag] == compiled[tag], tag
