@@ -74,8 +74,8 @@ TARGETS = {
                    "-n 0 tests/test_conditions_independent.py tests/test_proofs_and_gains.py -k 'not proofs_cli_json'"),
     "navigation": (("rrtqx/navigation/fleet.py", "rrtqx/navigation/encounters.py", "rrtqx/navigation/augmentation.py",
                     "rrtqx/navigation/escape.py"),
-                   "tests/test_fleet.py tests/test_encounters.py tests/test_escape.py tests/test_navigation.py "
-                   "tests/test_learner_batch.py"),
+                   "tests/test_navigation_units.py tests/test_fleet.py tests/test_encounters.py tests/test_escape.py "
+                   "tests/test_navigation.py tests/test_learner_batch.py"),
     "tuner": ("rrtqx_verify/tune", "tests/test_tune_units.py tests/test_tune.py"),
     "robustness": (("rrtqx_verify/certify", "rrtqx_verify/falsify"),
                    "tests/test_certify.py tests/test_tube.py tests/test_falsify.py"),
