@@ -163,8 +163,7 @@ def test_the_parent_walk_stops_at_its_bound():
 
 
 _SCRIPT = r"""
-import hashlib, json, sys
-import numpy as np
+import json, sys
 sys.path.insert(0, sys.argv[1])
 from tests.planning.test_kernel_contracts import churn
 print(json.dumps(churn()))
