@@ -307,3 +307,93 @@ def test_the_pareto_plot_draws_each_group_and_the_front_where_it_says(monkeypatc
     assert ax1.collections[1].get_offsets().tolist() == [[20.0, 0.03], [30.0, 0.04]]
     line = [ln for ln in ax0.lines if ln.get_label().startswith("Pareto")][0]
     assert line.get_xydata().tolist() == [[15.0, 1.3], [20.0, 1.2], [30.0, 1.1]]
+
+
+def _fixed(sp: SearchSpace, **over) -> dict:
+    """A candidate drawn with every fraction fixed (the box's middle unless given)."""
+    params = {"beta": 0.5, "L1_fraction": 0.5, "alpha_d_fraction": 0.5, "alpha_a_fraction": 0.5, "L_over_K": 2.0,
+              "dwell": sp.dt * 2, "bellman_window_steps": sp.windows()[0], "hat_intervals": sp.hat_intervals()[0],
+              "probe_scale": 0.1}
+    params.update(over)
+    return sp.sample(optuna.trial.FixedTrial(params))
+
+
+def test_at_the_least_ratio_l_still_exceeds_the_gain_norm():
+    """Fact 1 asks L > max_t ||R^-1 B'P(t)||: the draw at r = 1 is just above it, never at or below."""
+    sc = load_scenario("rover-di-game")
+    tt = condition_truth(sc)
+    c = _fixed(SearchSpace(sc, tt, "consistent"), L_over_K=1.0)
+    assert c["L"] > tt.K_norm and c["L"] >= 1.0001 * tt.K_norm
+
+
+def test_alpha_c_of_the_consistent_learner_is_its_floor_when_that_is_larger():
+    """``max(scenario's, 10.1 alpha_a)`` (the module docstring), rounded up."""
+    sc = load_scenario("rover-di-game")
+    sc = dataclasses.replace(sc, learning=dataclasses.replace(sc.learning, alpha_c=1.0))  # below the floor
+    sp = SearchSpace(sc, condition_truth(sc), "consistent")
+    c = _fixed(sp, alpha_a_fraction=0.99)
+    floor = 1.01 * space.ALPHA_RATIO * c["alpha_a"]
+    assert space.ALPHA_RATIO * 1.01 == pytest.approx(10.1) and floor > sc.learning.alpha_c
+    assert floor <= c["alpha_c"] <= floor * (1 + 4e-3)  # alpha_a rounded down, alpha_c up: four digits each
+
+
+def test_only_the_consistent_learners_table_has_a_probe():
+    consts = {"alpha_c": 1.0, "alpha_a": 0.1, "alpha_d": 0.01, "bellman_window": 0.05, "time_basis": "constant",
+              "probe_scale": 0.3, "beta": 0.9, "L": 2.0, "L1": 0.1, "dwell": 0.01}
+    assert output._tables(consts, "consistent")["learning"]["probe_scale"] == 0.3
+    assert "probe_scale" not in output._tables(consts, "paper")["learning"]
+    assert "probe_scale" not in output._tables(consts, "".join(["pa", "per"]))["learning"]
+
+
+def test_tunes_defaults_are_the_commands():
+    """Called from Python, tune searches as `rrtqx-verify tune` does by default."""
+    import inspect
+
+    from rrtqx_verify.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command").choices["tune"]
+    cli = {a.dest: a.default for a in sub._actions}
+    sig = inspect.signature(search.tune).parameters
+    for k in ("candidates", "seeds", "held_out", "horizons"):
+        assert sig[k].default == cli[k], k
+
+
+def test_the_pareto_plot_marks_the_chosen_candidate_when_the_defaults_have_no_score(monkeypatch, tmp_path):
+    figs = []
+    monkeypatch.setattr(output, "save_png", lambda fig, path, dpi=None: figs.append(fig))
+    cands = [dict(_scored(20.0, True, 1.2, 0.03), index=0)]
+    out = {"scenario": "s", "learner": "consistent", "drawn": 1, "candidates": cands,
+           "defaults": {"index": -1, "score": None}, "pareto_front": [0], "chosen": {"search_score": cands[0]["score"]}}
+    output.plot_pareto(out, str(tmp_path / "p.png"))
+    labels = [c.get_label() for a in figs[0].axes for c in a.collections]
+    assert "chosen" in labels and "defaults" not in labels
+
+
+def test_an_unsimulated_candidate_is_told_the_worst_violation_of_every_seed(monkeypatch):
+    """A candidate with no score (never simulated: outside the conditions) is told ``not_converged`` = 100 per
+    search seed, the violation of a run that diverged at every seed; and the result's total time holds the
+    search's and no more than the call's."""
+    import time
+
+    monkeypatch.setattr(search, "map_tasks", lambda fn, tasks, **kw: [fn(t) for t in tasks])
+    monkeypatch.setattr(search, "_score_seed", lambda task: _scored_row(task[4], events=task[0].trigger.beta))
+    real_candidate = search._candidate
+
+    def candidate(index, *a, **kw):  # candidate 1 outside a condition: never simulated
+        c = real_candidate(index, *a, **kw)
+        if index == 1:
+            c.update(conditions_hold=False, conditions_failed=["(43)"])
+        return c
+
+    monkeypatch.setattr(search, "_candidate", candidate)
+    studies = []
+    real = optuna.create_study
+    monkeypatch.setattr(optuna, "create_study", lambda **kw: studies.append(real(**kw)) or studies[-1])
+    t0 = time.perf_counter()
+    out = search.tune(load_scenario("rover-di-game"), candidates=3, batch=3, seeds=2, held_out=1, horizons=1,
+                      executor="serial")
+    wall = time.perf_counter() - t0
+    t = studies[0].trials[1]
+    assert out["candidates"][1]["score"] is None and t.constraints["not_converged"] == 200.0
+    assert t.value == search._PENALTY
+    assert 0.0 < out["timing"]["search_s"] <= out["timing"]["total_s"] <= wall
