@@ -68,7 +68,8 @@ TARGETS = {
     "planner_kernels": (("rrtqx/planning/_rrtx_kernel.py", "rrtqx/planning/_kernel_repair.py",
                          "rrtqx/planning/_kernel_queue.py", "rrtqx/planning/_kernel_grid.py"),
                         "tests/planning/test_kernel_contracts.py tests/planning/test_kernel.py "
-                        "tests/planning/test_independent.py tests/planning/test_rrtx_properties.py tests/planning/test_one_repair_semantics.py "
+                        "tests/planning/test_independent.py tests/planning/test_rrtx_properties.py "
+                        "tests/planning/test_one_repair_semantics.py "
                         "tests/planning/test_checker_can_fail.py tests/planning/test_moved_balls.py"),
     "conditions": ("rrtqx_verify/truth/conditions.py",
                    "-n 0 tests/test_conditions_independent.py tests/test_proofs_and_gains.py -k 'not proofs_cli_json'"),
@@ -105,44 +106,35 @@ def load_equivalent(path: Path = EQUIVALENT) -> dict[tuple[str, str | None, str,
     return {(r["file"], r.get("function"), r["line"].strip(), r["mutant"].strip()): r["why"] for r in rows}
 
 
-def function_lines(code: str) -> dict[str, set[str]]:
-    """Each function's name (dotted inside classes and functions) -> the stripped lines of its decorators and body."""
+def function_spans(code: str) -> dict[str, tuple[int, int]]:
+    """Each function's name (dotted inside classes and functions) -> its first line (decorators included) and
+    its last, 1-based."""
     import ast
 
-    lines, out = code.splitlines(), {}
+    out = {}
 
     def visit(node, prefix):
         for ch in ast.iter_child_nodes(node):
             if isinstance(ch, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
                 name = f"{prefix}{ch.name}"
                 if not isinstance(ch, ast.ClassDef):
-                    first = min([ch.lineno] + [d.lineno for d in ch.decorator_list])
-                    out[name] = {ln.strip() for ln in lines[first - 1:ch.end_lineno]}
+                    out[name] = (min([ch.lineno] + [d.lineno for d in ch.decorator_list]), ch.end_lineno)
                 visit(ch, name + ".")
 
     visit(ast.parse(code), "")
     return out
 
 
+def function_lines(code: str) -> dict[str, set[str]]:
+    """Each function's name -> the stripped lines of its decorators and body."""
+    lines = code.splitlines()
+    return {name: {ln.strip() for ln in lines[a - 1:b]} for name, (a, b) in function_spans(code).items()}
+
+
 def enclosing_function(code: str, line: int) -> str | None:
-    """The innermost function (dotted name) whose body holds the 1-based ``line``; None at module level."""
-    import ast
-
-    best = None
-
-    def visit(node, prefix):
-        nonlocal best
-        for ch in ast.iter_child_nodes(node):
-            if isinstance(ch, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
-                name = f"{prefix}{ch.name}"
-                first = min([ch.lineno] + [d.lineno for d in getattr(ch, "decorator_list", [])])
-                if first <= line <= ch.end_lineno:
-                    if not isinstance(ch, ast.ClassDef):
-                        best = name
-                    visit(ch, name + ".")
-
-    visit(ast.parse(code), "")
-    return best
+    """The innermost function (dotted name) whose span holds the 1-based ``line``; None at module level."""
+    holding = [(a, name) for name, (a, b) in function_spans(code).items() if a <= line <= b]
+    return max(holding)[1] if holding else None
 
 
 def registered_why(registry: dict, key: tuple[str, str | None, str, str]) -> str | None:

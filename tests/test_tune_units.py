@@ -261,13 +261,20 @@ def test_the_dwell_default_reads_a_learner_named_at_run_time():
     assert space._effective_dwell(sc, name) == space._effective_dwell(sc, "consistent") > 0.0
 
 
-def test_every_candidate_is_told_to_the_optimiser_with_its_value_and_constraints(monkeypatch):
-    """Each drawn trial is told: complete, with the candidate's objective value and its two constraints."""
+def _stub_search(monkeypatch) -> list:
+    """tune() in process with stand-in simulations (a run's events are its beta); returns the list that
+    receives the Optuna studies it creates."""
     monkeypatch.setattr(search, "map_tasks", lambda fn, tasks, **kw: [fn(t) for t in tasks])
     monkeypatch.setattr(search, "_score_seed", lambda task: _scored_row(task[4], events=task[0].trigger.beta))
     studies = []
     real = optuna.create_study
     monkeypatch.setattr(optuna, "create_study", lambda **kw: studies.append(real(**kw)) or studies[-1])
+    return studies
+
+
+def test_every_candidate_is_told_to_the_optimiser_with_its_value_and_constraints(monkeypatch):
+    """Each drawn trial is told: complete, with the candidate's objective value and its two constraints."""
+    studies = _stub_search(monkeypatch)
     out = search.tune(load_scenario("rover-di-game"), candidates=5, batch=4, seeds=1, held_out=1, horizons=1,
                       executor="serial")
     trials = studies[0].trials
@@ -375,8 +382,7 @@ def test_an_unsimulated_candidate_is_told_the_worst_violation_of_every_seed(monk
     search's and no more than the call's."""
     import time
 
-    monkeypatch.setattr(search, "map_tasks", lambda fn, tasks, **kw: [fn(t) for t in tasks])
-    monkeypatch.setattr(search, "_score_seed", lambda task: _scored_row(task[4], events=task[0].trigger.beta))
+    studies = _stub_search(monkeypatch)
     real_candidate = search._candidate
 
     def candidate(index, *a, **kw):  # candidate 1 outside a condition: never simulated
@@ -386,9 +392,6 @@ def test_an_unsimulated_candidate_is_told_the_worst_violation_of_every_seed(monk
         return c
 
     monkeypatch.setattr(search, "_candidate", candidate)
-    studies = []
-    real = optuna.create_study
-    monkeypatch.setattr(optuna, "create_study", lambda **kw: studies.append(real(**kw)) or studies[-1])
     t0 = time.perf_counter()
     out = search.tune(load_scenario("rover-di-game"), candidates=3, batch=3, seeds=2, held_out=1, horizons=1,
                       executor="serial")
