@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from rrtqx.planning import _kernel_grid as KG
+from rrtqx.planning import _kernel_queue as KQ
 from rrtqx.planning import _rrtx_kernel as K
 from rrtqx.planning.geometry import Circle, Sphere
 from rrtqx.planning.rrtx import RRTX
@@ -84,6 +85,7 @@ def test_the_start_joins_the_grid_once_it_has_a_parent():
     assert not pl._start_indexed and pl.parent[s] < 0
     while pl.parent[s] < 0:
         pl.grow(200)
+        assert pl._start_indexed == (pl.parent[s] >= 0)
         assert pl.n < 20000
     assert pl._start_indexed
     ids, dist = pl._near(pl.coords[s], 1e-9)
@@ -122,16 +124,18 @@ def test_a_full_pair_store_refuses_the_sample_and_changes_nothing():
         assert np.array_equal(getattr(pl, name)[:pl.n], a, equal_nan=True), name
 
 
-def test_rewiring_culls_the_running_pairs_beyond_the_radius():
+@pytest.mark.parametrize("scale", [1.0, 0.05])
+def test_rewiring_culls_the_running_pairs_beyond_the_radius(scale):
     """rewireNeighbors (Algorithm 4) culls first (Algorithm 3, its line 2): after it, every running pair of v
     longer than the current ball radius r, but its parent's, is culled, none within r is, and the longest within r is
     recorded as v's longest running edge.
-    Pairs just beyond r (within r + 1) are among them."""
-    pl = RRTX([[-30, 30], [-30, 30]], [25.0, 25.0], None, delta=6.0, ball_constant=20.0, epsilon=0.0,
-              rng=np.random.default_rng(9))
+    Pairs just beyond r (within r + 1) are among them. The same world scaled by 0.05 puts every length below 1."""
+    w = 30.0 * scale
+    pl = RRTX([[-w, w], [-w, w]], [25.0 * scale, 25.0 * scale], None, delta=6.0 * scale, ball_constant=20.0 * scale,
+              epsilon=0.0, rng=np.random.default_rng(9))
     pl.grow(3000)
     X, r = pl.coords, pl.radius
-    assert r < 6.0
+    assert r < 6.0 * scale
     checked = near_r = 0
     for v in range(1, pl.n, 3):
         ks = K.running_pairs(pl._SS, pl._PP, v)
@@ -141,7 +145,7 @@ def test_rewiring_culls_the_running_pairs_beyond_the_radius():
         long_ = (length > r * (1 + 1e-9)) & (pl._pa[ks] != pl.parent[v]) & ~pl._pcull[ks]
         if not long_.any():
             continue
-        near_r += int(np.any(long_ & (length <= r + 1.0)))
+        near_r += int(np.any(long_ & (length <= r + scale)))
         pl._g[v] = pl._lmc[v] + 1.0  # inconsistent: the rewiring runs
         K.rewire_neighbors(pl._SS, pl._PP, pl._st, pl._prm, v)
         assert np.all(pl._pcull[ks[long_]]), v
@@ -161,6 +165,111 @@ def test_the_parent_walk_stops_at_its_bound():
     assert K.parent_chain(parent, 4, 2).tolist() == [4, 3, 2]
     assert K.parent_chain(parent, 0, 0).tolist() == [0]
 
+
+
+def test_sifting_down_reads_no_slot_beyond_the_heap():
+    """q_down compares a node with its second child only when that child is in the heap: a stale entry just
+    past the end, with the least key of all, stays out (a heap of two whose root is the larger)."""
+    pl = RRTX([[0, 10], [0, 10]], (1, 1), None, delta=1.0, rng=np.random.default_rng(0))
+    pl.grow(50)
+    S, st = pl._SS, pl._st
+    qpos, heap, k1, k2 = S[13], S[14], S[15], S[16]
+    a, b, stale = 3, 4, 5
+    st[2] = 2
+    heap[:3] = [a, b, stale]
+    qpos[a], qpos[b], qpos[stale] = 0, 1, -1
+    k1[a], k1[b], k1[stale] = 5.0, 3.0, 1.0
+    k2[a], k2[b], k2[stale] = 5.0, 3.0, 1.0
+    KQ.q_down(S, st, 0)
+    assert heap[:2].tolist() == [b, a] and (qpos[a], qpos[b], qpos[stale]) == (1, 0, -1) and st[2] == 2
+
+
+def test_a_sample_without_a_free_neighbour_is_rejected():
+    """extend returns -1 when no near node can see the sample, and step returns -1 for a sample inside an
+    obstacle, both with the store unchanged."""
+    ball = Circle("c", np.array([5.0, 5.0]), 1.0)
+    pl = RRTX([[0, 10], [0, 10]], (1, 1), None, delta=1.0, obstacles=[ball], rng=np.random.default_rng(0))
+    pl.grow(300)
+    st0 = pl._st.copy()
+    none = np.zeros(0, dtype=np.int64)
+    x = np.array([2.0, 8.0])
+    assert K.extend(pl._SS, pl._PP, pl._G, pl._O(), pl._st, pl._prm, x, none, np.zeros(0), 0) == -1
+    inside = np.array([5.2, 4.9])
+    assert K.step(pl._SS, pl._PP, pl._G, pl._O(), pl._st, pl._prm, inside, -1) == -1
+    assert np.array_equal(pl._st, st0)
+
+
+def test_the_pair_store_admits_a_sample_that_fills_it_exactly():
+    """extend refuses a sample exactly when its f pairs do not fit: with room for f - 1 more it returns -2, with
+    room for f it adds the node; over stores whose pair count shares bits with f (where k ^ f < k + f)."""
+    seen = 0
+    for seed in range(12):
+        pl = RRTX([[-20, 20], [-20, 20]], [10.0, 10.0], None, delta=4.0, rng=np.random.default_rng(seed))
+        pl.grow(300 + 37 * seed)
+        k = pl._npairs
+        x = pl.coords[7] + 0.01
+        ids, dist = pl._near(x, pl.radius)
+        f = len(ids)
+        if f < 2 or not k & f:
+            continue
+        ids = np.ascontiguousarray(ids, dtype=np.int64)
+        args = (pl._G, pl._O(), pl._st, pl._prm, x, ids, np.asarray(dist, float), f)
+        short = tuple(a[:k + f - 1] for a in pl._PP)
+        assert K.extend(pl._SS, short, *args) == -2
+        exact = tuple(a[:k + f] for a in pl._PP)
+        assert K.extend(pl._SS, exact, *args) >= 0 and pl._st[1] == k + f
+        seen += 1
+    assert seen >= 3
+
+
+@pytest.mark.parametrize("scale", [1.0, 0.05])
+def test_culling_records_the_longest_running_edge_kept(scale):
+    """cullNeighbors (Algorithm 3) called on a node whose bound is loose (as an orphan's old parent edge
+    leaves it) culls its running pairs beyond r but the parent's, and records the longest within r (the
+    parent's among them),
+    at lengths above and below 1."""
+    w = 20.0 * scale
+    pl = RRTX([[-w, w], [-w, w]], [15.0 * scale, 15.0 * scale], None, delta=4.0 * scale, epsilon=0.0,
+              ball_constant=15.0 * scale, rng=np.random.default_rng(5))
+    pl.grow(1500)
+    X, r, checked = pl.coords, pl.radius * (1 + 1e-9), 0
+    for v in range(1, pl.n, 7):
+        ks = K.running_pairs(pl._SS, pl._PP, v)
+        ks = ks[~pl._pcull[ks]]
+        length = np.linalg.norm(X[pl._pa[ks]] - X[v], axis=1)
+        if not (length <= r).any():
+            continue
+        pl._nr_max[v] = 10.0 * w
+        K.cull_neighbors(pl._SS, pl._PP, pl._prm, v)
+        assert np.all(pl._pcull[ks] == ((length > r) & (pl._pa[ks] != pl.parent[v]))), v
+        assert pl._nr_max[v] == pytest.approx(length[length <= r].max(), rel=1e-12)
+        checked += 1
+    assert checked >= 20
+
+
+def _robot_planner():
+    pl = RRTX([[-20, 20], [-20, 20]], [15.0, 15.0], [-15.0, -15.0], delta=4.0, rng=np.random.default_rng(2))
+    while pl.parent[pl._start] < 0:
+        pl.grow(200)
+    pl.reduce_inconsistency(full=True)
+    return pl, pl._start
+
+
+def test_the_robots_node_at_the_top_of_the_queue_is_popped():
+    """Algorithm 5's loop goes on while v_bot is in Q, at its top too: a consistent v_bot alone in Q is popped."""
+    pl, b = _robot_planner()
+    assert pl._bot == b and len(pl._Q) == 0
+    pl._Q.push(b, (float(pl._g[b]), float(pl._g[b])))
+    assert pl.reduce_inconsistency() == 1 and len(pl._Q) == 0
+
+
+def test_an_inconsistent_robot_node_keeps_the_queue_popping():
+    """Algorithm 5's loop goes on while v_bot is inconsistent, even out of Q and below the top key."""
+    pl, b = _robot_planner()
+    u = int(pl.parent[b])
+    pl._g[b] = pl._lmc[b] + 1.0
+    pl._Q.push(u, (1e9, 1e9))
+    assert pl.reduce_inconsistency() >= 1 and u not in pl._Q
 
 _SCRIPT = r"""
 import json, sys
