@@ -77,6 +77,28 @@ def test_a_candidates_scores_over_its_seeds():
     assert s["events_per_horizon"] == pytest.approx(20.0) and s["failures"] == ["gain error"]
 
 
+
+def test_a_score_missing_on_one_seed_is_missing():
+    """The worst and the mean over the seeds exist only when every seed measured them."""
+    rows = [_scored_row(0), _scored_row(1), _scored_row(2)]
+    rows[1] = {**rows[1], "gain_error": None, "saddle_point_cost": None}
+    s = search.score_candidate(rows)
+    assert s["gain_error"] is None and s["saddle_point_cost"] is None
+    assert s["gain_error_integrated"] == 0.01 and s["zero_control_cost"] == 5.0
+
+
+def test_a_candidates_failures_are_its_first_five():
+    rows = [{**_scored_row(k, converged=False), "failures": [f"f{k}", f"f{k + 3}"]} for k in range(4)]
+    assert search.score_candidate(rows)["failures"] == ["f0", "f1", "f2", "f3", "f4"]
+
+
+def test_the_sort_key_ranks_by_the_objective_then_the_others_in_order():
+    score = {"events_per_horizon": 1.0, "time_to_converge": 2.0, "cost_ratio": 3.0}
+    assert search._sort_key(score, "time") == (2.0, 1.0, 3.0)
+    assert search._sort_key(score, "cost") == (3.0, 1.0, 2.0)
+    assert search._sort_key(score, "events") == (1.0, 2.0, 3.0)
+
+
 def test_the_search_refuses_a_share_outside_zero_to_one():
     sc = load_scenario("rover-di-game")
     args = ("events", 4, 1, 2, 2, 4)
@@ -222,12 +244,13 @@ def test_reaching_the_share_the_defaults_miss_is_better_at_the_share_itself():
     assert v["holds"] and v["failures"] == []
 
 
-def test_a_tune_draws_exactly_its_candidates_in_batches(monkeypatch):
-    """candidates = 5 in batches of 4: 5 drawn (4, then the 1 left), numbered 0-4 once; the search's time
-    lies within the whole run's. The simulations are stand-ins (every run converges)."""
+@pytest.mark.parametrize("batch", [4, 3])
+def test_a_tune_draws_exactly_its_candidates_in_batches(monkeypatch, batch):
+    """candidates = 5 in batches of 4 (4, then the 1 left) or 3 (3, then 2): 5 drawn, numbered 0-4 once; the
+    search's time lies within the whole run's. The simulations are stand-ins (every run converges)."""
     monkeypatch.setattr(search, "map_tasks", lambda fn, tasks, **kw: [fn(t) for t in tasks])
     monkeypatch.setattr(search, "_score_seed", lambda task: _scored_row(task[4], events=task[0].trigger.beta))
-    out = search.tune(load_scenario("rover-di-game"), candidates=5, batch=4, seeds=1, held_out=1, horizons=1,
+    out = search.tune(load_scenario("rover-di-game"), candidates=5, batch=batch, seeds=1, held_out=1, horizons=1,
                       executor="serial")
     assert out["drawn"] == 5 and [c["index"] for c in out["candidates"]] == [0, 1, 2, 3, 4]
     assert 0.0 <= out["timing"]["search_s"] <= out["timing"]["total_s"]
@@ -350,6 +373,14 @@ def test_only_the_consistent_learners_table_has_a_probe():
     assert output._tables(consts, "consistent")["learning"]["probe_scale"] == 0.3
     assert "probe_scale" not in output._tables(consts, "paper")["learning"]
     assert "probe_scale" not in output._tables(consts, "".join(["pa", "per"]))["learning"]
+    assert output._tables(consts, "".join(["consis", "tent"]))["learning"]["probe_scale"] == 0.3
+
+
+def test_the_bellman_window_is_its_steps_of_dt():
+    sc = load_scenario("rover-di-game")
+    sp = SearchSpace(sc, condition_truth(sc), "consistent")
+    for k in sp.windows():
+        assert _fixed(sp, bellman_window_steps=k)["bellman_window"] == pytest.approx(k * sp.dt, rel=1e-3)
 
 
 def test_tunes_defaults_are_the_commands():
