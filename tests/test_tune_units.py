@@ -77,7 +77,6 @@ def test_a_candidates_scores_over_its_seeds():
     assert s["events_per_horizon"] == pytest.approx(20.0) and s["failures"] == ["gain error"]
 
 
-
 def test_a_score_missing_on_one_seed_is_missing():
     """The worst and the mean over the seeds exist only when every seed measured them."""
     rows = [_scored_row(0), _scored_row(1), _scored_row(2)]

@@ -166,7 +166,6 @@ def test_the_parent_walk_stops_at_its_bound():
     assert K.parent_chain(parent, 0, 0).tolist() == [0]
 
 
-
 def test_sifting_down_reads_no_slot_beyond_the_heap():
     """q_down compares a node with its second child only when that child is in the heap: a stale entry just
     past the end, with the least key of all, stays out (a heap of two whose root is the larger)."""
@@ -226,8 +225,7 @@ def test_the_pair_store_admits_a_sample_that_fills_it_exactly():
 def test_culling_records_the_longest_running_edge_kept(scale):
     """cullNeighbors (Algorithm 3) called on a node whose bound is loose (as an orphan's old parent edge
     leaves it) culls its running pairs beyond r but the parent's, and records the longest within r (the
-    parent's among them),
-    at lengths above and below 1."""
+    parent's among them), at lengths above and below 1."""
     w = 20.0 * scale
     pl = RRTX([[-w, w], [-w, w]], [15.0 * scale, 15.0 * scale], None, delta=4.0 * scale, epsilon=0.0,
               ball_constant=15.0 * scale, rng=np.random.default_rng(5))
@@ -270,6 +268,7 @@ def test_an_inconsistent_robot_node_keeps_the_queue_popping():
     pl._g[b] = pl._lmc[b] + 1.0
     pl._Q.push(u, (1e9, 1e9))
     assert pl.reduce_inconsistency() >= 1 and u not in pl._Q
+
 
 _SCRIPT = r"""
 import json, sys
