@@ -241,7 +241,13 @@ def _job(args) -> list[tuple[str, str | None, tuple | None]]:
                     f"#{m.occurrence} on {span!r}: {text}\n        mutant: {mutant}")
             ekey = ANNOTATION if in_annotation(code, m.start_pos) else (Path(m.module_path).as_posix(), func, text, mutant)
         out.append((key, line, ekey))
+        _progress(work.name, len(out), len(items), key, line)
     return out
+
+
+def _progress(job: str, done: int, total: int, outcome: str, line: str | None) -> None:
+    """One line on stderr per mutant tested, with a survivor's description (a long run shows where it is)."""
+    print(f"{job} {done}/{total} {outcome}" + (f": {line}" if line else ""), file=sys.stderr, flush=True)
 
 
 def run_target(work: Path, name: str, sample: int, seed: int, timeout: float, jobs: int = 1) -> dict:

@@ -6,6 +6,7 @@ runs here: where a part calls the learner, a stand-in returns rows that name the
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import optuna
 import pytest
@@ -337,6 +338,49 @@ def test_the_pareto_plot_draws_each_group_and_the_front_where_it_says(monkeypatc
     line = [ln for ln in ax0.lines if ln.get_label().startswith("Pareto")][0]
     assert line.get_xydata().tolist() == [[15.0, 1.3], [20.0, 1.2], [30.0, 1.1]]
 
+    def marks(ax, label):
+        return [c.get_offsets().tolist() for c in ax.collections if c.get_label() == label]
+
+    assert marks(ax0, "defaults") == [[[15.0, 1.3]]] and marks(ax1, "defaults") == [[[15.0, 0.05]]]
+    assert marks(ax0, "chosen") == [[[20.0, 1.2]]] and marks(ax1, "chosen") == [[[20.0, 0.03]]]
+
+
+def test_the_pareto_plot_draws_thin_lines_and_small_legends_as_the_reports_figures_do(monkeypatch, tmp_path):
+    """The front and the 0.10 threshold at line width 0.8, each panel's legend at 7 pt."""
+    figs = []
+    monkeypatch.setattr(output, "save_png", lambda fig, path, dpi=None: figs.append(fig))
+    cands = [dict(_scored(20.0, True, 1.2, 0.03), index=0)]
+    out = {"scenario": "s", "learner": "consistent", "drawn": 1, "candidates": cands,
+           "defaults": dict(_scored(15.0, True, 1.3, 0.05), index=-1), "pareto_front": [-1, 0], "chosen": None}
+    output.plot_pareto(out, str(tmp_path / "p.png"))
+    ax0, ax1 = figs[0].axes
+    front = [ln for ln in ax0.lines if ln.get_label().startswith("Pareto")][0]
+    limit = [ln for ln in ax1.lines if ln.get_label() == "gain error 0.10"][0]
+    assert front.get_linewidth() == 0.8 and limit.get_linewidth() == 0.8 and list(limit.get_ydata()) == [0.1, 0.1]
+    assert all(t.get_fontsize() == 7 for a in (ax0, ax1) for t in a.get_legend().get_texts())
+
+
+def test_a_candidate_converged_at_each_of_many_seeds_is_feasible(monkeypatch):
+    """Feasibility compares the count of converged seeds with the count of seeds by value: at 300 seeds, past
+    the small integers CPython keeps one object of, as at two."""
+    sc = load_scenario("rover-di-game")
+    monkeypatch.setattr(search, "map_tasks", lambda fn, tasks, **kw: [fn(t) for t in tasks])
+    monkeypatch.setattr(search, "_score_seed", lambda task: _scored_row(task[4]))
+    cands = [{"index": 0, "constants": space.scenario_constants(sc, "consistent"), "conditions_hold": True}]
+    search._evaluate(cands, sc, "consistent", list(range(300)), 2, "episodes", {})
+    assert cands[0]["score"]["converged"] == 300 and cands[0]["feasible"]
+
+
+@pytest.mark.parametrize("learner", ["consistent", "paper"])
+def test_constants_read_back_from_json_apply_as_given(learner):
+    """A tune's JSON gives the constants back with keys read from the file, not the code's literals: they
+    set the same tables, and the learner named in them is the one passed."""
+    sc = load_scenario("rover-di-game")
+    given = space.scenario_constants(sc, learner)
+    read = json.loads(json.dumps(given))
+    a, b = space.with_constants(sc, given, learner), space.with_constants(sc, read, learner)
+    assert b.learning == a.learning and b.trigger == a.trigger and b.learning.learner == learner
+
 
 def _fixed(sp: SearchSpace, **over) -> dict:
     """A candidate drawn with every fraction fixed (the box's middle unless given)."""
@@ -347,10 +391,13 @@ def _fixed(sp: SearchSpace, **over) -> dict:
     return sp.sample(optuna.trial.FixedTrial(params))
 
 
-def test_at_the_least_ratio_l_still_exceeds_the_gain_norm():
-    """Fact 1 asks L > max_t ||R^-1 B'P(t)||: the draw at r = 1 is just above it, never at or below."""
+@pytest.mark.parametrize("scale", [1.0, 0.2, 0.05])
+def test_at_the_least_ratio_l_still_exceeds_the_gain_norm(scale):
+    """Fact 1 asks L > max_t ||R^-1 B'P(t)||: the draw at r = 1 is just above it, never at or below, for gain
+    norms above and below 1 (the scenario's 6.5 scaled to 1.3 and 0.32)."""
     sc = load_scenario("rover-di-game")
     tt = condition_truth(sc)
+    tt = dataclasses.replace(tt, K_norm=tt.K_norm * scale)
     c = _fixed(SearchSpace(sc, tt, "consistent"), L_over_K=1.0)
     assert c["L"] > tt.K_norm and c["L"] >= 1.0001 * tt.K_norm
 
