@@ -189,14 +189,12 @@ def leave_queue(S, st, O):
 @_NJ
 def cull_boundary(S, P, prm, O):
     """Cull (Algorithm 3) the nodes the queue-based repair would pop next to V^c_T: the non-orphans with a
-    finite lmc in N+(v) (blocked edges included) or p+(v) of an orphan v.  Their culls change no edge the
-    search over the orphans reads (only the boundary nodes' own running lists)."""
-    lmc, parent, off, n0len, nr_head, orph = S[2], S[3], S[5], S[6], S[7], S[12]
+    finite lmc in N+(v) (blocked edges included) of an orphan v.  An orphan's parent is one of them: I4
+    keeps it in N+(v), and v's culls spare it.  Their culls change no edge the search over the orphans
+    reads (only the boundary nodes' own running lists)."""
+    lmc, off, n0len, nr_head, orph = S[2], S[5], S[6], S[7], S[12]
     pa, pb, pnext, pcull = P[0], P[1], P[2], P[4]
     for v in O:
-        p = parent[v]
-        if p >= 0 and not orph[p] and lmc[p] < INF:
-            cull_neighbors(S, P, prm, p)
         for k in range(off[v], off[v] + n0len[v]):
             u = pb[k]
             if not orph[u] and lmc[u] < INF:

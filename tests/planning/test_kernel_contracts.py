@@ -20,7 +20,7 @@ import pytest
 from rrtqx.planning import _kernel_grid as KG
 from rrtqx.planning import _kernel_queue as KQ
 from rrtqx.planning import _rrtx_kernel as K
-from rrtqx.planning.geometry import Circle, Sphere
+from rrtqx.planning.geometry import Circle, ConvexPolygon, Sphere
 from rrtqx.planning.rrtx import RRTX
 from rrtqx.planning.rrtx_core import _NODE_ARRAYS, _PAIR_ARRAYS
 
@@ -330,3 +330,64 @@ def test_the_kernels_compute_the_same_interpreted_as_compiled():
     assert set(compiled) == {"grown", "added", "moved", "removed", "cut again"}
     for tag in compiled:
         assert interpreted[tag] == compiled[tag], tag
+
+
+def _drained(eps: float = 0.0) -> RRTX:
+    pl = RRTX([[-20, 20], [-20, 20]], [15.0, 15.0], None, delta=4.0, epsilon=eps, rng=np.random.default_rng(3))
+    pl.grow(800)
+    pl.reduce_inconsistency(full=True)
+    return pl
+
+
+def test_updating_a_consistent_tree_queues_nothing_and_a_changed_node_is_queued():
+    """updateLMC then verifyQueue (update_and_queue): at epsilon = 0 with the queue drained every lmc is already
+    its minimum, so no lmc or parent changes and nothing is queued; a node whose g and lmc were raised gets its
+    lower lmc back and is queued, inconsistent."""
+    pl = _drained()
+    n = pl.n
+    lmc, par = pl._lmc[:n].copy(), pl.parent[:n].copy()
+    K.update_and_queue(pl._SS, pl._PP, pl._st, pl._prm, np.arange(1, n, dtype=np.int64))
+    assert len(pl._Q) == 0 and np.array_equal(pl._lmc[:n], lmc) and np.array_equal(pl.parent[:n], par)
+    v = int(np.flatnonzero(par > 0)[5])
+    pl._g[v] += 1.0
+    pl._lmc[v] += 1.0
+    K.update_and_queue(pl._SS, pl._PP, pl._st, pl._prm, np.array([v], dtype=np.int64))
+    assert pl._Q.items() == [v] and pl._lmc[v] == lmc[v] and pl._g[v] == lmc[v] + 1.0
+
+
+def _box(lo: float, hi: float, w: float = 0.2) -> list:
+    """Four walls of width w around the square [lo, hi]^2: no edge leaves it."""
+    a, b = lo - w, hi + w
+    return [ConvexPolygon(f"wall{k}", v) for k, v in enumerate((
+        [(a, a), (b, a), (b, lo), (a, lo)], [(a, hi), (b, hi), (b, b), (a, b)],
+        [(a, a), (lo, a), (lo, b), (a, b)], [(hi, a), (b, a), (b, b), (hi, b)]))]
+
+
+def _queue_then_cut(pl: RRTX, queued: list[int], shapes: list) -> None:
+    """Put ``queued`` on Q with their consistent keys, cut the edges the shapes block, run the batch repair."""
+    for u in queued:
+        pl._Q.push(u, (float(pl._lmc[u]), float(pl._lmc[u])))
+    for o in shapes:
+        pl._add_new_obstacle(o)
+    pl._propagate_descendants()
+
+
+def test_an_orphan_that_was_queued_goes_back_on_the_queue_only_when_re_attached():
+    """Step 4 of the batch repair: an orphan that was in Q and not itself cut off from its parent is put
+    back on Q with g = infinity when it is re-attached, and left off Q when walls enclose it (lmc stays
+    infinite)."""
+    pl = _drained()
+    X, par = pl.coords, pl.parent
+    inside = np.all((X[:pl.n] > -13.0) & (X[:pl.n] < -7.0), axis=1)
+    w = int(next(u for u in np.flatnonzero(inside) if par[u] >= 0 and inside[par[u]]))
+    _queue_then_cut(pl, [w], _box(-13.0, -7.0))
+    assert pl._lmc[w] == math.inf and w not in pl._Q
+
+    pl = _drained()
+    par = pl.parent
+    grand = [u for u in range(1, pl.n) if par[u] > 0 and par[par[u]] > 0]
+    u = grand[len(grand) // 2]
+    v = int(par[u])
+    mid = 0.5 * (pl.coords[v] + pl.coords[par[v]])
+    _queue_then_cut(pl, [u], [Circle("cut", mid, 1e-3)])
+    assert pl._lmc[u] < math.inf and u in pl._Q and pl._g[u] == math.inf
