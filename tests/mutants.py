@@ -125,6 +125,9 @@ MUTANTS = {
                                                "        if pblk[k] or parent[u] == v or orph[u]:\n",
                                                "        if parent[u] == v or orph[u]:\n", "planner",
                                                ("planner.dijkstra", "planner.edges")),
+    "rrtx_extend_calls_every_edge_clear": Mutant("rrtqx/planning/_rrtx_kernel.py",
+                                                 "    clear = nb == 0 and npl == 0", "    clear = True", "planner",
+                                                 ("planner.edges",)),
 }
 
 

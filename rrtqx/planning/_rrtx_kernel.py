@@ -200,14 +200,15 @@ def update_lmc(S, P, prm, v):
 
 # ====================================================================== Algorithm 4
 @_NJ
-def _offer(S, st, prm, v, u, d):
-    g, lmc, qpos = S[1], S[2], S[13]
-    c = d + lmc[v]
-    if lmc[u] > c:
-        lmc[u] = c
-        make_parent_of(S, v, u)
-        if g[u] > c + prm[1] or qpos[u] >= 0:
-            q_push_key(S, st, u)
+def _adopt(S, st, prm, v, u, c):
+    """u takes v as its parent at the lower lmc c, and is queued when that leaves it inconsistent.  Called
+    only for a rewiring that happens: the call passes the node arrays, whose reference counts cost more than
+    the test of lmc(u) > c that the caller makes for each in-neighbour."""
+    g, qpos = S[1], S[13]
+    S[2][u] = c
+    make_parent_of(S, v, u)
+    if g[u] > c + prm[1] or qpos[u] >= 0:
+        q_push_key(S, st, u)
 
 
 @_NJ
@@ -231,7 +232,9 @@ def rewire_neighbors(S, P, st, prm, v):
             if cull:
                 kept = _cull_pair(pcull, k, u, p, s, r2, kept)
             if not pblk[k] and u != p:
-                _offer(S, st, prm, v, u, math.sqrt(s))
+                c = math.sqrt(s) + lmc[v]
+                if lmc[u] > c:
+                    _adopt(S, st, prm, v, u, c)
         k = pnext[k]
     if cull:
         S[4][v] = math.sqrt(kept) if kept >= 0.0 else 0.0
@@ -239,7 +242,9 @@ def rewire_neighbors(S, P, st, prm, v):
     for k in range(o, o + n0len[v]):
         u = pb[k]
         if not pcull[k] and not pblk[k] and u != p:
-            _offer(S, st, prm, v, u, _dist(X, v, u))
+            c = _dist(X, v, u) + lmc[v]
+            if lmc[u] > c:
+                _adopt(S, st, prm, v, u, c)
 
 
 # ====================================================================== Algorithm 5
@@ -292,10 +297,11 @@ def extend(S, P, G, O, st, prm, x, ids, dist, m):
     balls = np.empty(O[1].shape[0], dtype=np.int64)
     polys = np.empty(O[5].shape[0], dtype=np.int64)
     nb, npl = obstacles_within(O, x, reach * (1.0 + 1e-9), balls, polys)
+    clear = nb == 0 and npl == 0  # no obstacle within reach: every edge from x is free, no test is called
     f = 0
     for i in range(m):
         u = ids[i]
-        if not segment_hits_among(O, balls, nb, polys, npl, x, X[u]):
+        if clear or not segment_hits_among(O, balls, nb, polys, npl, x, X[u]):
             fid[f] = u
             fd[f] = dist[i]
             f += 1
@@ -306,7 +312,7 @@ def extend(S, P, G, O, st, prm, x, ids, dist, m):
             t = X[s, c] - x[c]
             ds += t * t
         ds = math.sqrt(ds)
-        if ds <= prm[3] and not segment_hits_among(O, balls, nb, polys, npl, x, X[s]):
+        if ds <= prm[3] and (clear or not segment_hits_among(O, balls, nb, polys, npl, x, X[s])):
             fid[f] = s
             fd[f] = ds
             f += 1
