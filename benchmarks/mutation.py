@@ -205,11 +205,29 @@ def _test_command(tests: str) -> str:
 
 
 def _copy_checkout(dest: Path) -> Path:
-    """A copy of the checkout's packages and tests (cosmic-ray edits files in place)."""
-    for name in ("rrtqx", "rrtqx_verify", "proofs_checks", "tests"):
+    """A copy of the checkout's packages, tests and the documents the tests read (cosmic-ray edits files in
+    place)."""
+    for name in ("rrtqx", "rrtqx_verify", "proofs_checks", "tests", "docs"):
         shutil.copytree(ROOT / name, dest / name, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
-    shutil.copy(ROOT / "pyproject.toml", dest / "pyproject.toml")
+    for path in [ROOT / "pyproject.toml", *ROOT.glob("*.md")]:
+        shutil.copy(path, dest / path.name)
     return dest
+
+
+def baseline_failure(work: Path, command: str, timeout: float) -> str | None:
+    """None when the unmutated copy at ``work`` passes ``command``; else the last line it printed (a mutant
+    can only be scored against tests that pass without it: otherwise every mutant would count as killed)."""
+    env = {**os.environ, "PYTHONPATH": str(work), "NUMBA_CACHE_DIR": str(work / ".numba-cache"),
+           "RRTQX_COMPILE": "0"}
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    try:
+        r = subprocess.run(command, shell=True, cwd=work, env=env, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return f"no result within {timeout:.0f} s"
+    if r.returncode == 0:
+        return None
+    lines = [ln for ln in (r.stdout + r.stderr).splitlines() if ln.strip()]
+    return lines[-1] if lines else f"exit {r.returncode}"
 
 
 def _job(args) -> list[tuple[str, str | None, tuple | None]]:
@@ -250,6 +268,10 @@ def _progress(job: str, done: int, total: int, outcome: str, line: str | None) -
     print(f"{job} {done}/{total} {outcome}" + (f": {line}" if line else ""), file=sys.stderr, flush=True)
 
 
+class BaselineFails(RuntimeError):
+    """A target's test subset fails on the unmutated copy."""
+
+
 def run_target(work: Path, name: str, sample: int, seed: int, timeout: float, jobs: int = 1) -> dict:
     """``sample`` mutants of the target drawn with ``seed``, run by ``jobs`` side by side (a copy each)."""
     from concurrent.futures import ProcessPoolExecutor
@@ -268,6 +290,9 @@ def run_target(work: Path, name: str, sample: int, seed: int, timeout: float, jo
         items = list(db.pending_work_items)
     picked = random.Random(seed).sample(items, min(sample, len(items)))
     copies = [work / f"job{k}" for k in range(jobs)]
+    why = baseline_failure(copies[0], command, 4 * timeout)
+    if why is not None:
+        raise BaselineFails(f"{name}: the tests fail without any mutant ({why}), so no mutant can be scored")
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=jobs) as ex:
         results = list(ex.map(_job, [(copies[k], picked[k::jobs], command, timeout) for k in range(jobs)]))
@@ -299,6 +324,9 @@ def main() -> None:
     ap.add_argument("--timeout", type=float, default=240.0, help="seconds per mutant's test run")
     ap.add_argument("--jobs", type=int, default=2, help="mutants tested side by side, each in its own copy (default 2)")
     args = ap.parse_args()
+    unknown = [t for t in args.targets.split(",") if t not in TARGETS]
+    if unknown:
+        ap.error(f"--targets: unknown target {unknown[0]!r}; expected some of {', '.join(TARGETS)}")
     if shutil.which("cosmic-ray") is None:
         sys.exit("benchmarks/mutation.py: cosmic-ray is not installed (pip install cosmic-ray)")
     tmp = Path(tempfile.mkdtemp(prefix="rrtqx-mutation-"))
@@ -311,10 +339,16 @@ def main() -> None:
             where = key[0] + (f" ({key[1]})" if key[1] else "")
             print(f"stale entry of {EQUIVALENT.name}: {where} no longer holds {key[2]!r}")
         killed = survived = equivalent = 0
+        unscored: list[str] = []
         print(f"{'target':15s} {'mutants':>8s} {'sampled':>8s} {'killed':>7s} {'survived':>9s} {'equiv.':>7s} "
               f"{'incomp.':>8s} {'raw':>5s} {'score':>6s} {'95% CI':>14s} {'target met':>11s} {'wall s':>7s}")
         for name in args.targets.split(","):
-            c = run_target(tmp, name, args.sample, args.seed, args.timeout, args.jobs)
+            try:
+                c = run_target(tmp, name, args.sample, args.seed, args.timeout, args.jobs)
+            except BaselineFails as e:
+                print(f"{name:15s} not scored: {e}", flush=True)
+                unscored.append(name)
+                continue
             k, s, e = c["killed"], c["survived"], c["equivalent"]
             killed, survived, equivalent = killed + k, survived + s, equivalent + e
             lo, hi = wilson(k, k + s - e)
@@ -327,11 +361,17 @@ def main() -> None:
                 print("    survived: " + line)
             for line in c["equivalent_survivors"]:
                 print("    equivalent: " + line)
+        if unscored:
+            print(f"not scored (their tests fail without a mutant): {', '.join(unscored)}")
+        if killed + survived == 0:
+            sys.exit(1)
         lo, hi = wilson(killed, killed + survived - equivalent)
         print(f"all: {killed} killed, {survived} survived, of which {equivalent} equivalent; "
               f"95% interval of the score without them [{lo:.2f}, {hi:.2f}]")
         print(f"RATIO mutation_score={killed / max(killed + survived - equivalent, 1):.3f} "
               f"raw_score={killed / max(killed + survived, 1):.3f}")
+        if unscored:
+            sys.exit(1)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

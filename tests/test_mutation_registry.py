@@ -4,6 +4,7 @@ entry names a line its file still holds, a mutant that differs from it, and why 
 from __future__ import annotations
 
 import importlib.util
+import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -77,3 +78,24 @@ def test_a_mutant_inside_a_postponed_annotation_is_recognised():
     assert not b.in_annotation(code, (4, 13))
     eager = code.split("\n", 1)[1]
     assert not b.in_annotation(eager, (1, eager.splitlines()[0].index("|")))
+
+
+def test_a_subset_that_fails_without_a_mutant_is_reported_not_scored(tmp_path):
+    """Every mutant would count as killed by tests that fail anyway: the benchmark runs the subset on the
+    unmutated copy first and names the failure instead of scoring."""
+    b = _benchmark()
+    (tmp_path / "test_ok.py").write_text("def test_ok():\n    assert True\n")
+    (tmp_path / "test_bad.py").write_text("def test_bad():\n    open('docs/missing.md').read()\n")
+    run = f"{sys.executable} -m pytest -q -p no:cacheprovider -n 0"
+    assert b.baseline_failure(tmp_path, f"{run} test_ok.py", 120) is None
+    why = b.baseline_failure(tmp_path, f"{run} test_bad.py", 120)
+    assert why is not None and "failed" in why
+
+
+def test_the_copy_holds_what_the_tests_read(tmp_path):
+    """The documents the tests open (docs/, the README) are copied with the packages and the tests."""
+    b = _benchmark()
+    b._copy_checkout(tmp_path)
+    for name in ("rrtqx", "rrtqx_verify", "proofs_checks", "tests", "docs/navigation.md", "README.md",
+                 "pyproject.toml"):
+        assert (tmp_path / name).exists(), name
