@@ -1,15 +1,8 @@
 """A uniform grid over the workspace for the planner's near and nearest queries (compiled).
 
 Cells of side ``prm[4]`` from the lower corner ``prm[5:]``, ``st[7:10]`` cells per axis (one on the
-third axis in the plane).  Points outside the box fall in the border cells.  See
-:mod:`rrtqx.planning._rrtx_kernel` for the store.
-
-The grid ``G = (head, start, sid, sX)`` holds the nodes in two parts.  The nodes present when it was
-last built are sorted by cell: cell c's are ``sid[start[c]:start[c + 1]]``, with their coordinates
-copied to the same rows of ``sX``, so that a query reads each cell's nodes from one contiguous block.
-The nodes added since are in per-cell lists, each headed by ``head[c]`` and linked through ``S[17]``.
-The planner rebuilds the grid (:func:`grid_fill`) when the lists hold a quarter as many nodes as the
-sorted part, and when it refines the cells.
+third axis in the plane); each cell heads a list of node ids linked through ``S[17]``.  Points
+outside the box fall in the border cells.  See :mod:`rrtqx.planning._rrtx_kernel` for the store.
 """
 
 from __future__ import annotations
@@ -34,44 +27,20 @@ def _cell_axis(prm, st, x, k):
 
 
 @_NJ
-def _cell_of(X, v, st, prm):
+def grid_add(S, G, st, prm, v):
+    X, nxt = S[0], S[17]
     c = 0
     for k in range(st[6]):
         c = c * st[7 + k] + _cell_axis(prm, st, X[v, k], k)
-    return c
-
-
-@_NJ
-def grid_add(S, G, st, prm, v):
-    """Index node v in its cell's list of nodes added since the grid was built."""
-    head, nxt = G[0], S[17]
-    c = _cell_of(S[0], v, st, prm)
-    nxt[v] = head[c]
-    head[c] = v
+    nxt[v] = G[c]
+    G[c] = v
 
 
 @_NJ
 def grid_fill(S, G, st, prm, ids):
-    """Build the grid's sorted part from the nodes ``ids`` (``sid`` and ``sX`` have their length) by a
-    counting sort over the cells, and empty its lists."""
-    X = S[0]
-    head, start, sid, sX = G
-    head[:] = -1
-    start[:] = 0
-    cells = np.empty(ids.shape[0], dtype=np.int64)
-    for i in range(ids.shape[0]):
-        c = _cell_of(X, ids[i], st, prm)
-        cells[i] = c
-        start[c + 1] += 1
-    for c in range(head.shape[0]):
-        start[c + 1] += start[c]
-    fill = start[:-1].copy()
-    for i in range(ids.shape[0]):
-        t = fill[cells[i]]
-        fill[cells[i]] = t + 1
-        sid[t] = ids[i]
-        for k in range(X.shape[1]):
-            sX[t, k] = X[ids[i], k]
+    G[:] = -1
+    for v in ids:
+        grid_add(S, G, st, prm, v)
 
 
 @_NJ
@@ -92,7 +61,6 @@ def sq_to_point(X, v, x, d):
 def grid_near(S, G, st, prm, x, r, out_ids, out_d):
     """The indexed nodes within r of x (written to out_ids, out_d); returns their count."""
     X, nxt = S[0], S[17]
-    head, start, sid, sX = G
     d = st[6]
     i0, i1 = _cell_range(prm, st, x, r, 0)
     j0, j1 = _cell_range(prm, st, x, r, 1)
@@ -104,17 +72,7 @@ def grid_near(S, G, st, prm, x, r, out_ids, out_d):
     for i in range(i0, i1 + 1):
         for j in range(j0, j1 + 1):
             for l in range(l0, l1 + 1):
-                c = (i * ny + j) * nz + l
-                for t in range(start[c], start[c + 1]):
-                    s = 0.0
-                    for k in range(d):
-                        w = sX[t, k] - x[k]
-                        s += w * w
-                    if s <= r2:
-                        out_ids[m] = sid[t]
-                        out_d[m] = math.sqrt(s)
-                        m += 1
-                v = head[c]
+                v = G[(i * ny + j) * nz + l]
                 while v >= 0:
                     s = sq_to_point(X, v, x, d)
                     if s <= r2:
@@ -127,16 +85,8 @@ def grid_near(S, G, st, prm, x, r, out_ids, out_d):
 
 @_NJ
 def _scan_cell(X, nxt, G, cell, x, d, best, bv):
-    """The nearest of the best so far and the nodes of one cell (its sorted block, then its list)."""
-    head, start, sid, sX = G
-    for t in range(start[cell], start[cell + 1]):
-        s = 0.0
-        for k in range(d):
-            w = sX[t, k] - x[k]
-            s += w * w
-        if s < best:
-            best, bv = s, sid[t]
-    v = head[cell]
+    """The nearest of the best so far and the nodes listed in one cell."""
+    v = G[cell]
     while v >= 0:
         s = sq_to_point(X, v, x, d)
         if s < best:

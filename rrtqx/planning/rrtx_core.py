@@ -69,10 +69,6 @@ _PAIR_ARRAYS = (("_pa", np.int64), ("_pb", np.int64), ("_pnext", np.int64), ("_p
                 ("_pcull", np.bool_))
 #: most cells a side of the node grid (plane, space)
 _GRID_SIDE = {2: 1024, 3: 128}
-#: the side of the node grid's cells, in radii r of the near query, when the grid is refined (to twice it)
-_GRID_H_PER_RADIUS = {2: 0.5, 3: 1.0}
-#: the grid is rebuilt once its lists hold more nodes than this and a quarter of its sorted part
-_GRID_LISTED = 2048
 
 
 class CompiledQueue:
@@ -178,27 +174,17 @@ class TreeCore:
         self._prm[4] = h
         self._st[7:10] = 1
         self._st[7:7 + d] = np.maximum(1, np.ceil((b[:, 1] - b[:, 0]) / h)).astype(np.int64)
-        cells = int(np.prod(self._st[7:10]))
+        self._G = np.full(int(np.prod(self._st[7:10])), -1, dtype=np.int64)
         self._tuples()
         ids = np.arange(self.n, dtype=np.int64)
         if not self._st[4]:
             ids = ids[ids != self._st[3]]
-        self._G = (np.full(cells, -1, dtype=np.int64), np.zeros(cells + 1, dtype=np.int64),
-                   np.empty(len(ids), dtype=np.int64), np.empty((len(ids), d)))
         K.grid_fill(self._SS, self._G, self._st, self._prm, ids)
-        self._grid_sorted = self.n
 
     def _refine_grid(self) -> None:
-        """Cells of side h in [r / 2, r] in the plane (a near query scans about 2.4 pi r^2 of nodes) and in
-        [r, 2 r] in space (half as fine: its 5^3 to 6^3 cells would hold about one node each); the nodes
-        all sorted by cell again once the lists of the newer ones are long (see
-        :mod:`rrtqx.planning._kernel_grid`)."""
-        h, r = self._prm[4], self._prm[3]
-        a = _GRID_H_PER_RADIUS[self.dim]
-        if h > 2.0 * a * r and h > self._grid_h_min * 1.000001:
-            self._set_grid(max(a * r, self._grid_h_min))
-        elif self.n - self._grid_sorted > max(_GRID_LISTED, self._grid_sorted // 4):
-            self._set_grid(h)  # the same cells, every node in the sorted part
+        h = self._prm[4]
+        if self._prm[3] < 0.5 * h and h > self._grid_h_min * 1.000001:
+            self._set_grid(max(self._prm[3], self._grid_h_min))
 
     def _reserve(self, nodes: int, pairs: int = 0) -> None:
         """Room for ``nodes`` more nodes and ``pairs`` more pairs (arrays doubled as needed)."""

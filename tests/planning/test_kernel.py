@@ -41,47 +41,20 @@ def test_compiled_queue_against_the_reference_heap(ops):
 
 @pytest.mark.parametrize("d", [2, 3])
 def test_grid_near_and_nearest_match_brute_force(d):
-    """Over the grid's sorted part alone (just built) and over it with lists of newer nodes beside it."""
     b = [[-50, 50]] * d
     P = RRTX(b, [0.0] * d, None, rng=np.random.default_rng(d))
     rng = np.random.default_rng(10 + d)
     for n in (50, 2000, 8000):
         P.grow_to(n)
-        for listed in (False, True):
-            P._set_grid(float(P._prm[4]))
-            if listed:
-                P.grow(200)
-            sorted_part = int(P._G[1][-1])
-            assert sorted_part == len(P._G[2]) > 0 and (P.n > sorted_part) == listed
-            _near_and_nearest_agree(P, rng, d)
-
-
-def test_the_grids_lists_of_newer_nodes_stay_short():
-    """The grid is rebuilt before its lists of nodes added since hold more than a quarter of its sorted part
-    (or 2048) by more than one chunk of samples (4096): most of a near query reads contiguous blocks."""
-    from rrtqx.planning.rrtx_core import _GRID_LISTED
-
-    P = RRTX([[-50, 50]] * 2, [0.0, 0.0], None, rng=np.random.default_rng(4))
-    rebuilt = 0
-    while P.n < 40000:
-        before = int(P._G[1][-1])
-        P.grow(1000)
-        sorted_part = int(P._G[1][-1])
-        rebuilt += sorted_part != before
-        assert P.n - sorted_part <= max(_GRID_LISTED, sorted_part // 4) + 4096
-    assert rebuilt >= 4
-
-
-def _near_and_nearest_agree(P, rng, d):
-    X = P.coords
-    for x in rng.uniform(-60, 60, (40, d)):
-        for r in (0.3, 2.0, 17.0, 200.0):
-            ids, dist = P._near(x, r)
-            D = np.linalg.norm(X - x, axis=1)
-            assert sorted(ids.tolist()) == np.flatnonzero(D <= r).tolist()
-            assert np.allclose(dist, D[ids])
-        v, dv = K.grid_nearest(P._SS, P._G, P._st, P._prm, x)
-        assert np.isclose(dv, D.min()) and np.isclose(D[v], D.min())
+        X = P.coords
+        for x in rng.uniform(-60, 60, (40, d)):
+            for r in (0.3, 2.0, 17.0, 200.0):
+                ids, dist = P._near(x, r)
+                D = np.linalg.norm(X - x, axis=1)
+                assert sorted(ids.tolist()) == np.flatnonzero(D <= r).tolist()
+                assert np.allclose(dist, D[ids])
+            v, dv = K.grid_nearest(P._SS, P._G, P._st, P._prm, x)
+            assert np.isclose(dv, D.min()) and np.isclose(D[v], D.min())
 
 
 @pytest.mark.parametrize("d", [2, 3])
