@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from rrtqx.navigation.fleet import (CONFLICT_SEPARATION, MAX_ROBOTS, MIN_TRIP, SEPARATION_FACTOR, SPHERE_QUANTUM,
-                                   Fleet, FleetView, fleet_endpoints, navigate_fleet, separations)
+                                   Fleet, FleetView, clear_endpoints, fleet_endpoints, navigate_fleet, separations)
 from rrtqx.errors import ParameterError
 from rrtqx.scenario import load_scenario
 from rrtqx.sim.city import City
@@ -249,6 +249,7 @@ def test_a_cut_flight_reports_its_simulated_time_and_a_separation_every_twentiet
     t = np.asarray(r.history["t"])
     np.testing.assert_allclose(t, 0.05 * np.arange(1, len(t) + 1), atol=1e-9)
     assert len(t) == 10 and len(r.history["separation"]) == 10
+    assert r.timing["real_time_factor"] == pytest.approx(r.sim_time / r.timing["wall_time_s"], rel=1e-12)
 
 
 def test_the_fleet_seed_defaults_to_zero(sc):
@@ -321,3 +322,18 @@ def test_the_compiled_kinodynamic_distance_in_space_is_the_float_formula():
         if k % 50 == 0:
             a[:3] = 0.0
         assert kinodynamic_distance_3d(a, b) == floats(a, b) == float(kinodynamic_distance(a, b, 3))
+
+
+def test_the_city_keeps_only_the_buildings_clear_of_every_endpoint():
+    """clear_endpoints drops a building that comes within the radius of a start or a goal (one beside each) and
+    keeps those farther off, one of them at exactly the radius (not within it)."""
+    from rrtqx.planning.geometry import Box
+
+    ends = [(np.array([0.0, 0.0, 5.0]), np.array([100.0, 0.0, 5.0]))]
+    near_start = Box("a", [1.0, -1.0, 0.0], [3.0, 1.0, 10.0])     # 1 m from the start
+    near_goal = Box("b", [96.0, -1.0, 0.0], [98.5, 1.0, 10.0])    # 1.5 m from the goal
+    clear = Box("c", [50.0, 10.0, 0.0], [60.0, 20.0, 10.0])      # far from both
+    edge = Box("d", [0.0, 2.0, 0.0], [4.0, 6.0, 10.0])           # 2 m from the start
+    city = City([[-10, 110], [-30, 30], [0, 40]], {o.id: o for o in (near_start, near_goal, clear, edge)})
+    out = clear_endpoints(city, ends, 2.0)
+    assert sorted(out.present) == ["c", "d"] and out.requested == 2
