@@ -14,10 +14,13 @@ from rrtqx._jit import cached_njit
 
 
 _NJ = cached_njit(deps=())
+#: the small helpers called once per pair or neighbour, inlined into their callers where numba compiles them: a call
+#: that passes arrays updates each one's reference count twice, which cost more than these helpers' work
+_NJ_INLINE = cached_njit(deps=(), inline="always")
 
 
 # ====================================================================== exact segment tests
-@_NJ
+@_NJ_INLINE
 def _length(p, q):
     """|q - p|^2 (at least 1e-300, the projections divide by it) and |q - p|."""
     dd = 0.0
@@ -28,7 +31,7 @@ def _length(p, q):
     return (dd if dd >= 1e-300 else 1e-300), L
 
 
-@_NJ
+@_NJ_INLINE
 def ball_hits(cc, cr, k, p, q, dd, L):
     """True if the closed segment [p, q] (squared length dd, length L) meets ball k (a free slot never)."""
     r = cr[k]

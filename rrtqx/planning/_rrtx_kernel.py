@@ -52,6 +52,9 @@ from rrtqx.planning._kernel_segments import obstacles_within, point_in, segment_
 INF = math.inf
 
 _NJ = cached_njit(deps=(_kernel_queue, _kernel_grid, _kernel_segments))
+#: the small helpers called once per pair or neighbour, inlined into their callers where numba compiles them: a call
+#: that passes arrays updates each one's reference count twice, which cost more than these helpers' work
+_NJ_INLINE = cached_njit(deps=(_kernel_queue, _kernel_grid, _kernel_segments), inline="always")
 
 
 # ====================================================================== children, makeParentOf
@@ -80,7 +83,7 @@ def ch_add(S, p, v):
     head[p] = v
 
 
-@_NJ
+@_NJ_INLINE
 def _dist(X, a, b):
     s = 0.0
     for k in range(X.shape[1]):
@@ -132,7 +135,7 @@ def cull_neighbors(S, P, prm, v):
 
 
 # ====================================================================== Algorithm 14
-@_NJ
+@_NJ_INLINE
 def _sq(X, u, v):
     """|X[u] - X[v]|^2 (the square root of which is ``_dist(X, v, u)``, bit for bit)."""
     s = 0.0
@@ -142,7 +145,7 @@ def _sq(X, u, v):
     return s
 
 
-@_NJ
+@_NJ_INLINE
 def _cull_pair(pcull, k, u, p, s, r2, kept):
     """cullNeighbors (Algorithm 3) on one running pair k of v (length^2 s, parent p); returns the longest
     kept length^2 so far."""
@@ -558,7 +561,7 @@ def attach(S, vs, ps):
 
 
 # ====================================================================== obstacle events (Algorithms 11, 12)
-@_NJ
+@_NJ_INLINE
 def _seg_sq_dist(X, a, b, c):
     """Squared distance from the point c to the segment [X[a], X[b]]."""
     dd = 0.0
