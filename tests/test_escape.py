@@ -181,3 +181,13 @@ def test_the_kinodynamic_distance_of_many_start_states_to_one_is_each_ones():
         many = kinodynamic_distance(a, b, dim)
         assert np.shape(many) == (5,)
         np.testing.assert_allclose(many, [kinodynamic_distance(r, b, dim) for r in a], rtol=1e-12)
+
+
+def test_the_direction_away_weighs_each_containing_ball_by_its_depth():
+    """``_away``: the sum over the containing obstacles of (r - |p - c|) (p - c) / |p - c|, normalised; p lies
+    4 deep in the first ball and 1 deep in the second, so the direction is (4, -1, 0) / sqrt(17)."""
+    from rrtqx.navigation.escape import _away
+
+    a, b = Sphere("a", [0.0, 0.0, 0.0], 5.0), Sphere("b", [1.0, 3.0, 0.0], 4.0)
+    u = _away(np.array([1.0, 0.0, 0.0]), [a, b])
+    np.testing.assert_allclose(u, np.array([4.0, -1.0, 0.0]) / np.sqrt(17.0), rtol=0, atol=1e-8)  # radii padded 1e-9
