@@ -250,6 +250,8 @@ def test_a_cut_flight_reports_its_simulated_time_and_a_separation_every_twentiet
     np.testing.assert_allclose(t, 0.05 * np.arange(1, len(t) + 1), atol=1e-9)
     assert len(t) == 10 and len(r.history["separation"]) == 10
     assert r.timing["real_time_factor"] == pytest.approx(r.sim_time / r.timing["wall_time_s"], rel=1e-12)
+    for v in r.summary()["vehicles"]:  # the BVP each was flying when the flight was cut is closed and recorded
+        assert v["bvps"] == len(v["bvps_detail"]) >= 1 and v["bvps_detail"][-1]["end"] == "max_time"
 
 
 def test_the_fleet_seed_defaults_to_zero(sc):
@@ -276,7 +278,8 @@ def _reference_refresh(pos, vel, centre, reach, active, i, radius, period):
 @pytest.mark.parametrize("seed", range(6))
 def test_the_compiled_sphere_renewal_and_proximity_are_the_formulas(seed):
     """renew_spheres and spheres_near against the formulas in numpy, bit for bit, over random fleets with
-    vehicles at exactly the quantum from their centre, at exactly their reach, landed, and never seen."""
+    vehicles at exactly the quantum from their centre, at exactly their reach, within it (slowed down), landed,
+    and never seen."""
     from rrtqx.navigation.fleet import renew_spheres, spheres_near
 
     rng = np.random.default_rng(seed)
@@ -289,6 +292,7 @@ def test_the_compiled_sphere_renewal_and_proximity_are_the_formulas(seed):
         centre[edge] = pos[edge] - [SPHERE_QUANTUM, 0.0, 0.0]
         reach = 0.5 + np.sqrt(np.einsum("ij,ij->i", vel, vel)) * 0.1 + SPHERE_QUANTUM
         reach[rng.random(k) < 0.3] -= 1e-3  # outgrown
+        reach[rng.random(k) < 0.2] += 1e-3  # slowed down: the larger sphere is kept
         reach[rng.random(k) < 0.1] = -np.inf  # no sphere yet
         active = rng.random(k) < 0.85
         i = int(rng.integers(k))

@@ -286,7 +286,7 @@ class FleetResult:
     fleet_collisions: int
     min_separation: float
     sim_time: float
-    conflicts: int = 0
+    conflicts: int
     timing: dict = field(default_factory=dict)
     history: dict = field(default_factory=dict)
 
