@@ -177,8 +177,9 @@ def test_a_vehicle_flown_alone_is_the_fleets_vehicle_in_the_same_city(sc):
     assert len(solo.vehicles) == 1 and solo.vehicles[0].start == fleet.vehicles[1].start
     assert solo.vehicles[0].goal == fleet.vehicles[1].goal and solo.vehicles[0].reached_goal
     assert solo.summary()["conflicts"] == 0 and solo.min_separation == np.inf
-    with pytest.raises(Exception, match="alone"):
-        navigate_fleet(sc, 11, 3, alone=3)
+    for alone in (3, 4, -1):
+        with pytest.raises(Exception, match="alone"):
+            navigate_fleet(sc, 11, 3, alone=alone)
 
 
 def test_a_sky_too_low_for_the_stacked_endpoints_is_refused(sc):
