@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import re
+import time
 
 import optuna
 import pytest
@@ -313,10 +315,26 @@ def test_the_held_out_line_counts_its_runs(monkeypatch, capsys, chosen):
     """The progress line counts the held-out runs: the defaults on each seed, and the chosen constants too."""
     monkeypatch.setattr(search, "map_tasks", lambda fn, tasks, **kw: [fn(t) for t in tasks])
     monkeypatch.setattr(search, "_score_seed", lambda task: _scored_row(task[4], converged=chosen))
+    t0 = time.perf_counter()
     search.tune(load_scenario("rover-di-game"), candidates=2, batch=2, seeds=1, held_out=3, horizons=1,
                 executor="serial", progress=True)
+    wall = time.perf_counter() - t0
     err = capsys.readouterr().err
     assert f"3 held-out seeds ({6 if chosen else 3} runs)" in err
+    took = re.search(r"tune: 2/2 candidates, \d+ feasible \((\d+) s\)", err)
+    assert took is not None and int(took.group(1)) <= wall + 1.0  # the seconds since the search began
+
+
+def test_a_candidates_least_margin_is_that_of_its_conditions():
+    """_candidate's min_condition_margin: the least margin over the conditions that have one."""
+    from rrtqx_verify.truth.conditions import check_conditions
+
+    sc = load_scenario("rover-di-game")
+    tt = condition_truth(sc)
+    consts = space.scenario_constants(sc, "consistent")
+    c = search._candidate(0, consts, sc, "consistent", tt)
+    margins = [x.margin for x in check_conditions(space.with_constants(sc, consts, "consistent"), truth=tt)]
+    assert c["min_condition_margin"] == min(m for m in margins if m is not None)
 
 
 def test_the_pareto_plot_draws_each_group_and_the_front_where_it_says(monkeypatch, tmp_path):
