@@ -214,14 +214,21 @@ def _copy_checkout(dest: Path) -> Path:
     return dest
 
 
+def _copy_env(work: Path, base) -> dict[str, str]:
+    """The environment the tests of the copy at ``work`` run in, unmutated or mutated alike: its packages
+    first on the path, its own numba cache, kernels interpreted (under CI the suite would compile every
+    kernel again for each mutant), one BLAS thread (jobs run side by side)."""
+    env = {**base, "PYTHONPATH": str(work), "NUMBA_CACHE_DIR": str(work / ".numba-cache"), "RRTQX_COMPILE": "0"}
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    return env
+
+
 def baseline_failure(work: Path, command: str, timeout: float) -> str | None:
     """None when the unmutated copy at ``work`` passes ``command``; else the last line it printed (a mutant
     can only be scored against tests that pass without it: otherwise every mutant would count as killed)."""
-    env = {**os.environ, "PYTHONPATH": str(work), "NUMBA_CACHE_DIR": str(work / ".numba-cache"),
-           "RRTQX_COMPILE": "0"}
-    env.setdefault("OPENBLAS_NUM_THREADS", "1")
     try:
-        r = subprocess.run(command, shell=True, cwd=work, env=env, capture_output=True, text=True, timeout=timeout)
+        r = subprocess.run(command, shell=True, cwd=work, env=_copy_env(work, os.environ), capture_output=True,
+                           text=True, timeout=timeout)
     except subprocess.TimeoutExpired:
         return f"no result within {timeout:.0f} s"
     if r.returncode == 0:
@@ -236,10 +243,7 @@ def _job(args) -> list[tuple[str, str | None, tuple | None]]:
     from cosmic_ray.mutating import mutate_and_test
 
     work, items, command, timeout = args
-    os.environ["PYTHONPATH"] = str(work)
-    os.environ["NUMBA_CACHE_DIR"] = str(work / ".numba-cache")
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    os.environ["RRTQX_COMPILE"] = "0"  # under CI the suite would compile every kernel again for each mutant
+    os.environ.update(_copy_env(work, os.environ))
     os.chdir(work)
     out = []
     for item in items:

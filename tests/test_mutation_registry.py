@@ -99,3 +99,20 @@ def test_the_copy_holds_what_the_tests_read(tmp_path):
     for name in ("rrtqx", "rrtqx_verify", "proofs_checks", "tests", "docs/navigation.md", "README.md",
                  "pyproject.toml"):
         assert (tmp_path / name).exists(), name
+
+
+def test_the_baseline_runs_in_the_environment_of_the_mutants(tmp_path):
+    """The unmutated subset and each mutant see the same copy, cache and settings: a test of the copy that
+    reads them passes the baseline only when the environment is the mutants' one."""
+    b = _benchmark()
+    env = b._copy_env(tmp_path, {"OPENBLAS_NUM_THREADS": "2", "HOME": "/h"})
+    assert env["PYTHONPATH"] == str(tmp_path) and env["NUMBA_CACHE_DIR"] == str(tmp_path / ".numba-cache")
+    assert env["RRTQX_COMPILE"] == "0" and env["OPENBLAS_NUM_THREADS"] == "2" and env["HOME"] == "/h"
+    assert b._copy_env(tmp_path, {})["OPENBLAS_NUM_THREADS"] == "1"
+    (tmp_path / "test_env.py").write_text(
+        "import os\n"
+        "def test_env():\n"
+        f"    assert os.environ['NUMBA_CACHE_DIR'] == {str(tmp_path / '.numba-cache')!r}\n"
+        "    assert os.environ['RRTQX_COMPILE'] == '0'\n")
+    run = f"{sys.executable} -m pytest -q -p no:cacheprovider -n 0"
+    assert b.baseline_failure(tmp_path, f"{run} test_env.py", 120) is None
