@@ -177,6 +177,13 @@ def test_the_command_certifies_the_learned_gain(capsys):
     out = json.loads(capsys.readouterr().out)
     assert rc == 0 and out["verdict"]["holds"], out["verdict"]
     assert set(out["policies"]) == {"learner", "saddle_point", "zero"} and out["policies"]["learner"]["certified"]
+    sc = load_scenario("rover-di-game")
+    e0 = np.array([0.0, 3.0, 1.0, -1.0]) - np.array([5.0, 1.0, 0.0, 0.0])  # the preset's x0 - x_r
+    assert np.allclose(sc.game.x0 - sc.game.x_r, e0)
+    P0 = solve_riccati(sc.problem, np.linspace(0.0, sc.problem.T, 401)).P[0]
+    assert out["saddle_value"] == pytest.approx(0.5 * e0 @ P0 @ e0, rel=1e-9)
+    # the game's value is the saddle-point policy's worst case
+    assert out["policies"]["saddle_point"]["worst_case_cost"] == pytest.approx(out["saddle_value"], rel=1e-4)
     assert main(["certify", "rover-di-game", "--samples", "0"]) == 2
     assert "--samples" in capsys.readouterr().err
 

@@ -65,11 +65,16 @@ def reproduced(simulated: float, predicted: float) -> bool:
     return bool(abs(simulated - predicted) <= WORST_CASE_RTOL * max(1.0, abs(predicted)))
 
 
+def initial_error(scenario: Scenario) -> np.ndarray:
+    """``x0 - x_r``: the state error the game starts from (every certified cost is taken from it)."""
+    return np.asarray(scenario.game.x0 - scenario.game.x_r, float)
+
+
 def certify_policies(scenario: Scenario, policies: dict[str, GainSchedule], samples: int = 24,
                      seed: int = 0) -> dict[str, Any]:
     """The certificate of every policy, with its two checks (see the module docstring)."""
     p = scenario.problem
-    x0 = scenario.game.x0 - scenario.game.x_r
+    x0 = initial_error(scenario)
     signals = signal_family(scenario, samples, seed)
     out: dict[str, Any] = {}
     for name, K in policies.items():
@@ -109,7 +114,6 @@ def certify_learned(scenario: Scenario, learner: str = "consistent", episodes: i
     run = run_game(scenario, learner=learner, episodes=episodes, seed=seed)
     grid = np.linspace(0.0, p.T, 401)
     sol = solve_riccati(p, grid)
-    x0 = scenario.game.x0 - scenario.game.x_r
     policies = {"saddle_point": GainSchedule(grid, np.array([p.R_inv @ p.B.T @ P for P in sol.P])),
                 "zero": GainSchedule.constant(np.zeros((p.m, p.n)), p.T)}
     failures = []
@@ -130,5 +134,5 @@ def certify_learned(scenario: Scenario, learner: str = "consistent", episodes: i
         failures.append(f"the learned gain does not certify gamma = {p.gamma:g}: P_K escapes at t = "
                         f"{rows['learner']['escape_time']:.4g} s")
     return {"scenario": scenario.name, "learner": learner, "episodes": episodes, "seed": seed, "gamma": p.gamma,
-            "saddle_value": float(0.5 * x0 @ sol.P[0] @ x0), "policies": rows,
+            "saddle_value": sol.value(initial_error(scenario)), "policies": rows,
             "verdict": {"holds": not failures, "failures": failures}}
