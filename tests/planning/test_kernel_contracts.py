@@ -77,6 +77,37 @@ def test_a_moved_ball_restores_the_one_pair_it_blocked(dim):
         assert pl._n_blocked == 0 and not pl._pblk[blocked[0]], batch
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+def test_an_edge_stays_blocked_while_another_obstacle_meets_it(dim):
+    """removeObstacle (Algorithm 11) restores only the pairs no remaining obstacle meets: a tiny ball B on the
+    far end of one edge that a large ball A meets keeps that edge blocked when A goes, although B lies far
+    from the middle of A's edges (the restore tests only the obstacles near those edges), and the edge comes
+    back when B goes too."""
+    Ball = Circle if dim == 2 else Sphere
+    pl = RRTX([[-50, 50]] * dim, [40.0] * dim, [-40.0] * dim, delta=8.0, epsilon=0.0, rng=np.random.default_rng(5))
+    pl.grow(800)
+    A = Ball("A", np.zeros(dim), 6.0)
+    pl.update_obstacles(add=[A])
+    pl.reduce_inconsistency(full=True)
+    X, pa, pb = pl.coords, pl._pa, pl._pb
+    met = np.flatnonzero(pl._pblk[:pl._npairs])
+    ends = np.concatenate([X[pa[met]], X[pb[met]]])
+    ctr = 0.5 * (ends.min(axis=0) + ends.max(axis=0))
+    # B on the end point of A's edges farthest from their centre, off A
+    far = max(range(len(met)), key=lambda i: min(np.linalg.norm(X[pa[met[i]]] - ctr), np.linalg.norm(X[pb[met[i]]] - ctr)))
+    k = int(met[far])
+    e = X[pa[k]] if np.linalg.norm(X[pa[k]]) > np.linalg.norm(X[pb[k]]) else X[pb[k]]
+    x = e + 0.05 * (X[pb[k]] + X[pa[k]] - 2 * e) / 2
+    assert np.linalg.norm(x) > 6.5 and np.linalg.norm(x - ctr) > 6.0
+    pl.update_obstacles(add=[Ball("B", x, 1e-3)])
+    pl.update_obstacles(remove=["A"])
+    assert pl._pblk[k], "the edge B meets was restored with A"
+    assert pl.invariant_report() == []
+    pl.update_obstacles(remove=["B"])
+    assert not pl._pblk[k] and pl._n_blocked == 0
+    assert pl.invariant_report() == []
+
+
 def test_the_start_joins_the_grid_once_it_has_a_parent():
     """A start beyond the goal's ball is a node outside the grid until the tree reaches it; from then on the
     grid holds it, once (a near query at the start finds it)."""
