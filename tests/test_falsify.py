@@ -225,6 +225,33 @@ def test_a_missed_deadline_is_a_counterexample(small):
     assert r["values"] is not None and r["replay_file"] is None and "--max-time 5.0" in r["replay_command"]
 
 
+def test_the_counterexample_is_the_simulation_that_violated_not_the_first(small, monkeypatch, tmp_path):
+    """The search stops at the first violating simulation, after others that held: the result's violation,
+    best index, values and replay are those of that last simulation."""
+    import rrtqx_verify.falsify.falsifier as fz
+
+    sc, _ = small
+    calls = []
+
+    def fake(scenario, seed, signal, T):
+        calls.append(np.array(signal.values, float))
+        k = len(calls)
+        bad = k == 3
+        rob = spec.Robustness(value=-0.2 if bad else 1.0 / k, safety=-0.2 if bad else 1.0 / k, reach=0.5,
+                              violation={"what": "collision", "time": 7.5} if bad else None)
+        return Simulation(rob, {"min_clearance": rob.safety, "call": k}, 0.0)
+
+    monkeypatch.setattr(fz, "simulate", fake)
+    out = tmp_path / "ce.json"
+    r = falsify_navigation(sc, BOUND, 5, SEED, augmentation=False, starts=4, out=out)
+    assert r["counterexample"] and r["simulations"] == 3 == len(calls)
+    assert r["violation"] == {"what": "collision", "time": 7.5}
+    assert r["best"]["index"] == 2 and r["best"]["navigation"]["call"] == 3
+    values = np.ravel(r["values"])
+    assert np.array_equal(values, calls[2].ravel()) and not np.array_equal(values, calls[0].ravel())
+    assert r["least_robustness"] == -0.2 and r["history"] == [1.0, 0.5, -0.2]
+
+
 # -- the command ----------------------------------------------------------------------------------------
 
 def _env():
