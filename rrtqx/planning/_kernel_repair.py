@@ -21,7 +21,7 @@ import numpy as np
 from rrtqx._jit import cached_njit
 from rrtqx.planning import _kernel_grid, _kernel_queue, _kernel_segments, _rrtx_kernel
 from rrtqx.planning._kernel_queue import q_push_key, q_remove
-from rrtqx.planning._kernel_segments import obstacles_within, segment_hits, segment_hits_among
+from rrtqx.planning._kernel_segments import segment_hits
 from rrtqx.planning._rrtx_kernel import _dist, ch_add, cull_neighbors, detach_orphans, update_and_queue
 
 INF = math.inf
@@ -79,44 +79,15 @@ def cut_pairs(S, P, st, pids):
 
 # ====================================================================== Algorithm 11
 @_NJ
-def _obstacles_near_pairs(X, pa, pb, pids, O, balls, polys):
-    """The obstacles that can meet an edge of ``pids`` (:func:`obstacles_within` the ball of centre c and radius
-    R about the edges' end points: each edge, a convex combination of two of them, lies in it); their slots in
-    ``balls`` and ``polys``, and the two counts.  The other obstacles fail :func:`segment_hits`' test on every
-    one of these edges, so testing these alone gives the same answers (the margin covers the rounding of R)."""
-    d = X.shape[1]
-    lo = np.full(d, INF)
-    hi = np.full(d, -INF)
-    for k in pids:
-        for e in (pa[k], pb[k]):
-            for c in range(d):
-                lo[c] = min(lo[c], X[e, c])
-                hi[c] = max(hi[c], X[e, c])
-    ctr = 0.5 * (lo + hi)
-    R2 = 0.0
-    for k in pids:
-        for e in (pa[k], pb[k]):
-            s = 0.0
-            for c in range(d):
-                t = X[e, c] - ctr[c]
-                s += t * t
-            R2 = max(R2, s)
-    return obstacles_within(O, ctr, math.sqrt(R2) * (1.0 + 1e-9) + 1e-9, balls, polys)
-
-
-@_NJ
 def restore_pairs(S, P, st, prm, O, pids):
     """Lines 2-7 of Algorithm 11 for the blocked pairs ``pids`` the vanished obstacle met: the pairs no
     obstacle of ``O`` meets are unblocked, and each of their end points (ascending ids) gets updateLMC
     and verifyQueue when it became inconsistent.  Returns the number of pairs restored."""
     X, pa, pb, pblk = S[0], P[0], P[1], P[3]
     ends = np.empty(2 * pids.shape[0], dtype=np.int64)
-    balls = np.empty(O[1].shape[0], dtype=np.int64)
-    polys = np.empty(O[5].shape[0], dtype=np.int64)
-    nb, npl = _obstacles_near_pairs(X, pa, pb, pids, O, balls, polys)
     m = 0
     for k in pids:
-        if not segment_hits_among(O, balls, nb, polys, npl, X[pa[k]], X[pb[k]]):
+        if not segment_hits(O, X[pa[k]], X[pb[k]]):
             if pblk[k]:
                 pblk[k] = False
                 st[5] -= 1
