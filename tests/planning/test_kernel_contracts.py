@@ -81,8 +81,8 @@ def test_a_moved_ball_restores_the_one_pair_it_blocked(dim):
 def test_an_edge_stays_blocked_while_another_obstacle_meets_it(dim):
     """removeObstacle (Algorithm 11) restores only the pairs no remaining obstacle meets: a tiny ball B on the
     far end of one edge that a large ball A meets keeps that edge blocked when A goes, although B lies far
-    from the middle of A's edges (the restore tests only the obstacles near those edges), and the edge comes
-    back when B goes too."""
+    from the middle of A's edges (a restore that tested only the obstacles about that middle would free it),
+    and the edge comes back when B goes too."""
     Ball = Circle if dim == 2 else Sphere
     pl = RRTX([[-50, 50]] * dim, [40.0] * dim, [-40.0] * dim, delta=8.0, epsilon=0.0, rng=np.random.default_rng(5))
     pl.grow(800)
