@@ -340,6 +340,26 @@ def test_the_adaptive_fallback_is_the_same_solution(rover):
     np.testing.assert_allclose(fast.P_at(0.0), P0, rtol=1e-7)
 
 
+def test_an_adaptive_solve_that_stops_short_escapes_where_it_stopped(rover, monkeypatch):
+    """DOP853 stopping before the horizon without its escape event (a failed step: status -1) is an escape at
+    the last time it reached, t = T - tau_last; the certificate keeps the solution up to there."""
+    from types import SimpleNamespace
+
+    sc, _, Kstar = rover
+    p = sc.problem
+    real = att.solve_ivp
+
+    def short(*args, t_eval, **kw):
+        sol = real(*args, t_eval=t_eval, **kw)
+        return SimpleNamespace(t=sol.t[:7], y=sol.y[:, :7], status=-1, t_events=[np.zeros(0)])
+
+    monkeypatch.setattr(att, "solve_ivp", short)
+    c = att._closed_loop_riccati_dop853(p, Kstar, p.gamma, 401, 1e-8)
+    tau = np.linspace(0.0, p.T, 401)
+    assert not c.certified and c.escape_time == pytest.approx(p.T - tau[6], abs=1e-12)
+    assert c.P.shape[0] == 7
+
+
 def test_the_sampled_signals_take_every_family_at_one_scale_before_the_next():
     """Signal k is family k mod 4, at the bound times SAMPLE_SCALES[k // 4 mod 3]: the first four families
     at the bound, the next four at 3 times it, then 10 times."""

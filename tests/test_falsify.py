@@ -92,7 +92,9 @@ def check_monitor_on_hand_made_signals():
     late = _trace(np.full(t.size, 0.8), 5.0 - t, np.full(t.size, 0.4))
     rob = spec.robustness(late, 3.0)
     assert rob.value == pytest.approx(0.4 - (5.0 - t[-1]), abs=1e-12) and rob.violated
-    assert rob.violation["what"] == "goal not reached"
+    assert rob.violation["what"] == "goal not reached" and rob.violation["time"] == pytest.approx(3.0, abs=1e-12)
+    rob = spec.robustness(_trace(np.full(200, 0.8), np.full(200, 5.0), np.full(200, 0.4)), 3.0)
+    assert rob.violation["what"] == "goal not reached" and rob.violation["time"] == pytest.approx(2.0, abs=1e-12)
 
 
 def test_robustness_of_hand_made_signals():
