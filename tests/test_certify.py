@@ -360,6 +360,35 @@ def test_an_adaptive_solve_that_stops_short_escapes_where_it_stopped(rover, monk
     assert c.P.shape[0] == 7
 
 
+def test_the_sampled_cost_is_that_of_an_independent_integration_with_a_fast_gain(rover):
+    """The cost (3) of u = -K(t) x under a disturbance held over each step, against scipy's DOP853 of the
+    same closed loop with its cost as a state: a gain that changes by up to 30 % per step (linear within each
+    step, so classical Runge-Kutta keeps its order) tells a stage read at the wrong time."""
+    from scipy.integrate import solve_ivp
+
+    sc, _, Kstar = rover
+    p = sc.problem
+    dt = 0.01
+    grid = np.arange(0.0, p.T + 0.5 * dt, dt)
+    Kt = Kstar.sample(grid) * (1.0 + 0.8 * np.sin(40.0 * grid))[:, None, None]
+    K = att.GainSchedule(grid, Kt)
+    x0 = sc.game.x0 - sc.game.x_r
+    sig = lambda t: np.array([0.3 * np.sin(t)])  # noqa: E731
+    cost = att.sampled_costs(p, K, p.gamma, x0, [sig], dt=dt)[0]
+
+    def rhs(t, z, d):
+        x = z[:-1]
+        u = -K(t) @ x
+        return np.concatenate([p.A @ x + p.B @ u + p.F @ d,
+                               [0.5 * (x @ p.M @ x + u @ p.R @ u - p.gamma**2 * d @ d)]])
+
+    z = np.concatenate([x0, [0.0]])
+    for a, b in zip(grid[:-1], grid[1:]):  # step by step: the disturbance is held from each step's start
+        z = solve_ivp(rhs, (a, b), z, method="DOP853", rtol=1e-11, atol=1e-12, args=(sig(a),)).y[:, -1]
+    want = z[-1] + 0.5 * z[:-1] @ p.P_T @ z[:-1]
+    assert cost == pytest.approx(want, rel=2e-6)
+
+
 def test_the_sampled_signals_take_every_family_at_one_scale_before_the_next():
     """Signal k is family k mod 4, at the bound times SAMPLE_SCALES[k // 4 mod 3]: the first four families
     at the bound, the next four at 3 times it, then 10 times."""
