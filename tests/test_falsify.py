@@ -135,6 +135,9 @@ def test_candidates_are_admissible_piecewise_constant_signals():
     for bad in (dict(bound=0.0), dict(bound=float("nan")), dict(hold=-1.0), dict(deadline=float("inf"))):
         with pytest.raises(ParameterError):
             PiecewiseConstant(**{**dict(q=1, bound=1.0, hold=1.0, deadline=5.0), **bad})
+    for shape in ((13,), (15,), (14, 1), (7, 2)):  # a candidate is exactly N numbers
+        with pytest.raises(ParameterError, match="14 numbers"):
+            sp.values(np.zeros(shape))
 
 
 # -- the search on a synthetic objective --------------------------------------------------------------
