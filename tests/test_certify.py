@@ -360,6 +360,40 @@ def test_an_adaptive_solve_that_stops_short_escapes_where_it_stopped(rover, monk
     assert c.P.shape[0] == 7
 
 
+@pytest.mark.parametrize("case", ["event_at_the_last_point", "non_finite_without_event"])
+def test_an_adaptive_solve_that_escapes_on_its_full_grid_is_no_certificate(rover, monkeypatch, case):
+    """The escape event firing at the grid's last point (t = 0), or a P that is not finite on a grid the solver
+    completed, is an escape: each alone refuses the certificate."""
+    from types import SimpleNamespace
+
+    sc, _, Kstar = rover
+    p = sc.problem
+    real = att.solve_ivp
+
+    def full(*args, **kw):
+        sol = real(*args, **kw)
+        y = sol.y.copy()
+        if case == "event_at_the_last_point":
+            return SimpleNamespace(t=sol.t, y=y, status=1, t_events=[np.array([p.T])])
+        y[:, -1] = np.nan
+        return SimpleNamespace(t=sol.t, y=y, status=0, t_events=[np.zeros(0)])
+
+    monkeypatch.setattr(att, "solve_ivp", full)
+    c = att._closed_loop_riccati_dop853(p, Kstar, p.gamma, 401, 1e-8)
+    assert not c.certified  # escaping at t = 0: the event's time T - T, or the last time the grid reached
+    assert c.escape_time == pytest.approx(0.0, abs=1e-12)
+
+
+def test_two_passes_agree_on_an_escape_within_one_percent_or_two_steps_and_not_beyond():
+    """_agree on two escaping passes (the fine one with twice the steps): escape steps kc, kf agree when
+    |2 kc - kf| <= max(2, kf / 100), on both sides of that bound."""
+    P = np.zeros((5, 1, 1))
+    every = 100  # 400 fine steps
+    for kc, kf, want in [(100, 200, True), (100, 202, True), (100, 203, False), (90, 200, False),
+                         (150, 299, True), (150, 303, True), (150, 304, False), (120, 200, False)]:
+        assert att._agree((P, kc), (P, kf), every, 1e-8) is want, (kc, kf)
+
+
 def test_the_sampled_cost_is_that_of_an_independent_integration_with_a_fast_gain(rover):
     """The cost (3) of u = -K(t) x under a disturbance held over each step, against scipy's DOP853 of the
     same closed loop with its cost as a state: a gain that changes by up to 30 % per step (linear within each

@@ -170,6 +170,32 @@ def test_the_search_respects_its_budget():
     assert len(log.f) == 7
 
 
+def test_cmaes_is_seeded_from_the_searchs_stream(monkeypatch):
+    """CMA-ES takes its seed from the search's own stream: the recorded seed for root seed 5 (a search is
+    reproduced by its seed across releases, so the stream is part of the interface), a seed of
+    [0, 2^31 - 1), and distinct root seeds give distinct CMA-ES seeds (40 of 40)."""
+    import cmaes
+
+    seen = []
+    real = cmaes.CMA
+
+    class Spy(real):
+        def __init__(self, *args, seed=None, **kw):
+            seen.append(seed)
+            super().__init__(*args, seed=seed, **kw)
+
+    monkeypatch.setattr(cmaes, "CMA", Spy)
+    far = _synthetic(np.array([5.0, 5.0, 5.0]))
+    search(far, 3, SearchSettings(budget=12, starts=2), 5)
+    assert seen == [1862568072]
+    firsts = []
+    for seed in range(40):
+        seen.clear()
+        search(far, 3, SearchSettings(budget=3, starts=2), seed)
+        firsts.append(seen[0])
+    assert len(set(firsts)) == 40 and all(0 <= v < 2**31 - 1 for v in firsts)
+
+
 def test_mutant_search_that_ignores_its_candidate_is_caught():
     def ignoring(evaluate, dim, settings, seed):
         return search(lambda z: evaluate(np.zeros(dim)), dim, settings, seed)
