@@ -128,6 +128,19 @@ def test_verdicts_yes_no_and_unknown(rover):
     assert v["verdict"] == "no" and v["attained"] > v["allowed"] == 0.0
 
 
+def test_in_space_a_radius_between_the_attained_and_the_bound_is_unknown(city):
+    """In space the tube's bound (8 directions of the normal plane) exceeds what its worst disturbance
+    attains: a radius between the two, even just above the attained distance, is neither proved nor refuted."""
+    plant, flights = city
+    fl = dict(flights[0])
+    no = T.tube_verdict(plant, {**fl, "augmentation_radius": fl["robot_radius"]}, BOUND)
+    lo, hi = no["attained"], no["kinodynamic_bound"]
+    assert no["verdict"] == "no" and lo < hi
+    for allowed in (0.5 * (lo + hi), lo * (1 + 1e-9)):
+        v = T.tube_verdict(plant, {**fl, "augmentation_radius": fl["robot_radius"] + allowed}, BOUND)
+        assert v["verdict"] == "unknown" and v["attained"] <= v["allowed"] < v["kinodynamic_bound"], allowed
+
+
 # -- mutants: each broken tube is caught by the soundness check -------------------------------------
 def _caught(plant, flights):
     rng = np.random.default_rng(1)
