@@ -339,10 +339,12 @@ def test_bad_flags_exit_2_with_one_line_naming_the_flag(argv, flag, tmp_path, ca
 
 def test_the_api_rejects_bad_input():
     sc = load_scenario("rover-di")
-    for kw in (dict(bound=-1.0), dict(bound=math.nan), dict(budget=0), dict(seed=-1), dict(hold=0.0),
-               dict(deadline=math.inf)):
+    for kw, field in ((dict(bound=-1.0), "--bound"), (dict(bound=0), "--bound"), (dict(bound=True), "--bound"),
+                      (dict(bound=math.nan), "--bound"), (dict(budget=0), "--budget"), (dict(seed=-1), "--seed"),
+                      (dict(seed=True), "--seed"), (dict(hold=0.0), "--hold"), (dict(hold=True), "--hold"),
+                      (dict(deadline=math.inf), "--deadline"), (dict(deadline=-5.0), "--deadline")):
         args = {**dict(bound=0.3, budget=1, seed=0), **kw}
-        with pytest.raises(ParameterError):
+        with pytest.raises(ParameterError, match=field):
             falsify_navigation(sc, args.pop("bound"), args.pop("budget"), args.pop("seed"), **args)
 
 

@@ -59,10 +59,8 @@ def replay_command(scenario: Scenario, seed: int, file: str, bound: float, deadl
     return cmd + ("" if augmentation else " --no-augmentation")
 
 
-def _check(bound, deadline, hold, seed) -> None:
-    for name, v in (("--bound", bound), ("--deadline", deadline), ("--hold", hold)):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
-            raise ParameterError(f"{name}: expected a positive number; found {v!r}")
+def _check_seed(seed) -> None:
+    """The search's seed is a non-negative integer (the bound, hold and deadline: :class:`PiecewiseConstant`)."""
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ParameterError(f"--seed: expected a non-negative integer; found {seed!r}")
 
@@ -116,10 +114,10 @@ def falsify_navigation(scenario: Scenario, bound: float, budget: int, seed: int,
     if scenario.navigation is None:
         raise ParameterError(f"scenario {scenario.name}: falsify needs the [navigation] table")
     T = float(scenario.navigation.max_time if deadline is None else deadline)
-    _check(bound, T, hold, seed)
+    _check_seed(seed)
+    space = PiecewiseConstant(scenario.problem.q, bound, hold, T)  # checks the bound, hold and deadline
     settings = SearchSettings(budget=budget, starts=starts)
     sc = falsification_scenario(scenario, bound=float(bound), deadline=T, augmentation=augmentation)
-    space = PiecewiseConstant(sc.problem.q, float(bound), float(hold), T)
     t0 = time.perf_counter()
     log = search(lambda z: simulate(sc, int(seed), space.signal(z), T), space.dim, settings, int(seed),
                  progress=progress)

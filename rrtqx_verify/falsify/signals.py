@@ -49,7 +49,7 @@ class PiecewiseConstant:
 
     def __post_init__(self):
         for name, v in (("--bound", self.bound), ("--hold", self.hold), ("--deadline", self.deadline)):
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ParameterError(f"{name}: expected a positive number; found {v}")
 
     @property
