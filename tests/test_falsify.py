@@ -135,6 +135,8 @@ def test_candidates_are_admissible_piecewise_constant_signals():
     for bad in (dict(bound=0.0), dict(bound=float("nan")), dict(hold=-1.0), dict(deadline=float("inf"))):
         with pytest.raises(ParameterError):
             PiecewiseConstant(**{**dict(q=1, bound=1.0, hold=1.0, deadline=5.0), **bad})
+    v = sp.bangbang(np.random.default_rng(0))  # a vertex of the box: every value -1 or +1, both signs drawn
+    assert v.shape == (14,) and set(v.tolist()) == {-1.0, 1.0}
     for shape in ((13,), (15,), (14, 1), (7, 2)):  # a candidate is exactly N numbers
         with pytest.raises(ParameterError, match="14 numbers"):
             sp.values(np.zeros(shape))

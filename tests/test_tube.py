@@ -186,6 +186,20 @@ def test_a_flight_recorded_wrongly_is_caught(rover, damage):
     assert any(caught)
 
 
+def test_a_recorded_state_off_by_a_known_amount_gives_that_relative_recording_error(rover):
+    """recording_error is max |simulated - recorded| / (1 + max |recorded|): one recorded state moved by 1e-6
+    (below the tube's tolerance, so only the record's check can see it) reads 1e-6 / (1 + max |x|), and counts
+    as one trajectory outside."""
+    plant, flights = rover
+    fl = flights[0]
+    x = np.array(fl["x"], float)
+    k = x.shape[0] // 2
+    x[k, 0] += 1e-6
+    c = T.tube_soundness(plant, {**fl, "x": x}, BOUND, np.random.default_rng(0), per_family=1)
+    assert c["recording_error"] == pytest.approx(1e-6 / (1.0 + np.max(np.abs(x))), rel=1e-3)
+    assert c["outside"] == 1
+
+
 def test_navigation_tubes_summary_and_figure(tmp_path, monkeypatch):
     import rrtqx.io
 
