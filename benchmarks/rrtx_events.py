@@ -56,12 +56,9 @@ def event_ms(pl: RRTX, repeats: int, radius: float = 0.5) -> tuple[list[float], 
     return times, cut
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeats", type=int, default=21)
-    ap.add_argument("--sizes", default="10000,40000,160000")
-    args = ap.parse_args()
-    sizes = [int(s) for s in args.sizes.split(",")]
+def measure(sizes: list[int], repeats: int, out=print) -> dict:
+    """Grow one tree of the forest through ``sizes`` and time the far event at each (see the module); returns
+    ``event_ms`` and ``cut`` (medians per size), the same for the scaled disc, and the ratios of the last line."""
     pl = RRTX([[-50, 50], [-50, 50]], (0.0, -40.0), (-40.0, 40.0), epsilon=0.5, rng=np.random.default_rng(0),
               obstacles=forest())
     med, aff, med_s, aff_s, r0 = {}, {}, {}, {}, None
@@ -70,26 +67,39 @@ def main() -> None:
         pl.grow_to(n)
         grow = time.perf_counter() - t0
         event_ms(pl, 2)  # warm
-        ms, cut = event_ms(pl, args.repeats)
+        ms, cut = event_ms(pl, repeats)
         med[n], aff[n] = statistics.median(ms), statistics.median(cut)
-        print(f"{pl.n:7d} nodes (grown in {grow:6.1f} s): add + remove of a far disc median {med[n]:7.3f} ms "
-              f"(min {min(ms):.3f}, max {max(ms):.3f}), edges cut per addition median {aff[n]:.0f}, "
-              f"{1e3 * med[n] / max(aff[n], 1):.2f} us per cut edge; invariant violations "
-              f"{len(pl.invariant_report(check_edges=False))}", flush=True)
+        out(f"{pl.n:7d} nodes (grown in {grow:6.1f} s): add + remove of a far disc median {med[n]:7.3f} ms "
+            f"(min {min(ms):.3f}, max {max(ms):.3f}), edges cut per addition median {aff[n]:.0f}, "
+            f"{1e3 * med[n] / max(aff[n], 1):.2f} us per cut edge; invariant violations "
+            f"{len(pl.invariant_report(check_edges=False))}")
         # the same event with the disc scaled with the ball radius: an affected region of constant size
         r0 = pl.radius if r0 is None else r0
-        ms, cut = event_ms(pl, args.repeats, 0.5 * pl.radius / r0)
+        ms, cut = event_ms(pl, repeats, 0.5 * pl.radius / r0)
         med_s[n], aff_s[n] = statistics.median(ms), statistics.median(cut)
-        print(f"        disc of radius {0.5 * pl.radius / r0:.3f} (0.5 r / r_{sizes[0] // 1000}k): median {med_s[n]:7.3f} ms, "
-              f"edges cut median {aff_s[n]:.0f}", flush=True)
+        out(f"        disc of radius {0.5 * pl.radius / r0:.3f} (0.5 r / r_{sizes[0] // 1000}k): median "
+            f"{med_s[n]:7.3f} ms, edges cut median {aff_s[n]:.0f}")
     lo, hi = sizes[0], sizes[-1]
     mid = 40000 if 40000 in med else sizes[len(sizes) // 2]
-    print(f"the affected region (edges cut) grows {aff[hi] / max(aff[lo], 1):.2f}x from {lo} to {hi} nodes")
-    per_edge = (med[hi] / max(aff[hi], 1)) / (med[lo] / max(aff[lo], 1))
     tag = f"{hi // 1000}k_over_{lo // 1000}k"
-    print(f"RATIO event_cost_{tag}={med[hi] / med[lo]:.2f} event_ms_{mid // 1000}k={med[mid]:.3f} "
-          f"affected_{tag}={aff[hi] / max(aff[lo], 1):.2f} per_cut_edge_cost_{tag}={per_edge:.2f} "
-          f"scaled_event_cost_{tag}={med_s[hi] / med_s[lo]:.2f}")
+    return {"event_ms": med, "cut": aff, "scaled_event_ms": med_s, "scaled_cut": aff_s, "tag": tag,
+            "mid": mid, "event_cost": med[hi] / med[lo], "affected": aff[hi] / max(aff[lo], 1),
+            "per_cut_edge_cost": (med[hi] / max(aff[hi], 1)) / (med[lo] / max(aff[lo], 1)),
+            "scaled_event_cost": med_s[hi] / med_s[lo]}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=21)
+    ap.add_argument("--sizes", default="10000,40000,160000")
+    args = ap.parse_args()
+    sizes = [int(s) for s in args.sizes.split(",")]
+    m = measure(sizes, args.repeats, out=lambda line: print(line, flush=True))
+    tag = m["tag"]
+    print(f"the affected region (edges cut) grows {m['affected']:.2f}x from {sizes[0]} to {sizes[-1]} nodes")
+    print(f"RATIO event_cost_{tag}={m['event_cost']:.2f} event_ms_{m['mid'] // 1000}k={m['event_ms'][m['mid']]:.3f} "
+          f"affected_{tag}={m['affected']:.2f} per_cut_edge_cost_{tag}={m['per_cut_edge_cost']:.2f} "
+          f"scaled_event_cost_{tag}={m['scaled_event_cost']:.2f}")
 
 
 if __name__ == "__main__":

@@ -17,6 +17,8 @@ Measured, in one process, each a median over repeats:
      collision-free path, p50 and p99 over the drops; for the first
      ``--ompl-drops`` of them OMPL plans from scratch (same world + disc) until its cost is within 2 % of
      that path's cost (capped; a capped run counts as the cap).
+  3b. an obstacle event far from the path (``benchmarks/rrtx_events.py``): add + remove of a small disc at
+     10k, 40k and 160k nodes, the median of 21; the time at 40k nodes and the cost per cut edge, 160k over 10k.
   4. moving discs (``--moving-trials`` seeds per speed): Scenario 1 of the moving-obstacle benchmark of
      Shen, Wilson, Gupta and Harvey, "SMART: Self-Morphing Adaptive Replanning Tree", IEEE RA-L 8(11),
      2023 (DOI 10.1109/LRA.2023.3315210), which compares replanners including RRT^X: a 32 m x 32 m
@@ -37,7 +39,7 @@ Usage:  python benchmarks/rrtx_vs_ompl.py [--quick] [--drops 50] [--ompl-drops 2
 (needs ``pip install ompl``, in a venv of its own).
 Last line:  RATIO rrtx_vs_ompl_nodes_per_s=... rrtx_vs_ompl_replan=... [rrtx_vs_ompl_native_nodes_per_s=...]
 rrtx_replan_p50_ms=... rrtx_replan_p99_ms=... replan_drops=... moving_success=... moving_replan_p50_ms=...
-moving_replan_p99_ms=...
+moving_replan_p99_ms=... event_ms_40k=... per_cut_edge_cost_160k_over_10k=...
 """
 
 from __future__ import annotations
@@ -321,6 +323,8 @@ def main(argv=None) -> int:
     ap.add_argument("--moving-trials", type=int, default=12, help="seeds per disc speed of the moving-disc scenario")
     ap.add_argument("--moving-nodes", type=int, default=5000, help="nodes grown before the robot starts")
     ap.add_argument("--moving-samples", type=int, default=50, help="samples RRT^X draws per step while moving")
+    ap.add_argument("--event-sizes", default="10000,40000,160000",
+                    help="tree sizes of the far event (benchmarks/rrtx_events.py; --quick: 10000,40000)")
     args = ap.parse_args(argv)
     reps = 1 if args.quick else 3
     drops = args.drops
@@ -430,6 +434,17 @@ def main(argv=None) -> int:
           f"p99 {float(np.quantile(ot, 0.99)):.2f} s ({capped} capped runs counted at the cap); "
           f"median ratio on those drops {ratio_replan:.0f}")
 
+    # 3b. an event far from the path, against the tree's size (benchmarks/rrtx_events.py)
+    from rrtx_events import measure as measure_events
+
+    sizes = [10000, 40000] if args.quick else [int(v) for v in args.event_sizes.split(",")]
+    print(f"\n## 3b. add + remove of a far disc (benchmarks/rrtx_events.py) at {', '.join(map(str, sizes))} nodes, "
+          "21 repeats each")
+    ev = measure_events(sizes, 21, out=lambda line: print(line, flush=True))
+    ev_ms = ev["event_ms"][ev["mid"]]
+    print(f"event at {ev['mid']} nodes: median {ev_ms:.3f} ms; per cut edge {sizes[-1]} over {sizes[0]} nodes "
+          f"{ev['per_cut_edge_cost']:.2f} (flat: <= 2)")
+
     # 4. moving discs
     speeds = (1.0, 2.0, 3.0, 4.0)
     trials = 2 if args.quick else args.moving_trials
@@ -458,7 +473,8 @@ def main(argv=None) -> int:
     native = "" if ratio_native is None else f" rrtx_vs_ompl_native_nodes_per_s={ratio_native:.2f}"
     print(f"RATIO rrtx_vs_ompl_nodes_per_s={ratio_nodes:.2f} rrtx_vs_ompl_replan={ratio_replan:.1f}{native} "
           f"rrtx_replan_p50_ms={p50:.2f} rrtx_replan_p99_ms={p99:.2f} replan_drops={drops} "
-          f"moving_success={mov_rate:.2f} moving_replan_p50_ms={mov50:.2f} moving_replan_p99_ms={mov99:.2f}")
+          f"moving_success={mov_rate:.2f} moving_replan_p50_ms={mov50:.2f} moving_replan_p99_ms={mov99:.2f} "
+          f"event_ms_{ev['mid'] // 1000}k={ev_ms:.3f} per_cut_edge_cost_{ev['tag']}={ev['per_cut_edge_cost']:.2f}")
     return 0
 
 
