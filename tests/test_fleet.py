@@ -170,6 +170,17 @@ def test_vehicles_not_flying_are_nobodys_obstacle(sc):
     assert fleet.spheres(0) == {} and fleet.near(0, np.zeros(3), 50.0) == {}
 
 
+def test_every_other_active_vehicle_is_a_mover_to_each_vehicle(sc):
+    """A vehicle's view schedules every other active vehicle as moving (never a static tree: its sphere over
+    the goal is no failure, standing in it is an escape from a mover), those before it and after it alike."""
+    starts = [np.array([10.0 * j, 0, 10, 0, 0, 0]) for j in range(5)]
+    fleet = Fleet(5, starts, 0.5, 0.1, active=[0, 1, 3, 4])
+    city = City(sc.world.bounds, {})
+    for i in range(5):
+        want = {f"vehicle{j}" for j in (0, 1, 3, 4) if j != i}
+        assert set(FleetView(city, fleet, i).schedules) == want, i
+
+
 @pytest.mark.slow
 def test_a_vehicle_flown_alone_is_the_fleets_vehicle_in_the_same_city(sc):
     fleet = navigate_fleet(sc, 11, 3)
