@@ -28,6 +28,10 @@ def blind(sc):
 def test_the_intruder_is_where_the_blind_vehicle_passes_the_crossing(sc, blind):
     c = enc.central_crossing(sc)
     assert np.linalg.norm(blind["p_star"][:2] - c) < 4.0  # the route goes through the crossing
+    # p* is the blind flight's closest point to the crossing, at t*: no recorded point is closer
+    assert np.all(np.linalg.norm(blind["x"][:, :2] - c, axis=1) >= np.linalg.norm(blind["p_star"][:2] - c))
+    assert blind["t_star"] in blind["t"] and np.array_equal(blind["x"][list(blind["t"]).index(blind["t_star"])],
+                                                            blind["p_star"])
     for nm in enc.ENCOUNTERS:
         e = enc._intruder(nm, blind)
         assert np.allclose(e.at(e.t_star)[:3], blind["p_star"])

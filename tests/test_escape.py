@@ -191,3 +191,14 @@ def test_the_direction_away_weighs_each_containing_ball_by_its_depth():
     a, b = Sphere("a", [0.0, 0.0, 0.0], 5.0), Sphere("b", [1.0, 3.0, 0.0], 4.0)
     u = _away(np.array([1.0, 0.0, 0.0]), [a, b])
     np.testing.assert_allclose(u, np.array([4.0, -1.0, 0.0]) / np.sqrt(17.0), rtol=0, atol=1e-8)  # radii padded 1e-9
+
+
+def test_a_ball_whose_centre_the_point_is_at_gives_no_direction_and_the_others_decide():
+    """``_away`` skips a containing ball whose centre is the point itself (no direction away from it): the
+    other containing ball decides; alone, such a ball gives none."""
+    from rrtqx.navigation.escape import _away
+
+    a, b = Sphere("a", [1.0, 0.0, 0.0], 5.0), Sphere("b", [1.0, 3.0, 0.0], 4.0)
+    np.testing.assert_allclose(_away(np.array([1.0, 0.0, 0.0]), [a, b]), [0.0, -1.0, 0.0], rtol=0, atol=1e-12)
+    assert _away(np.array([1.0, 0.0, 0.0]), [a]) is None
+
