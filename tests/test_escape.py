@@ -30,6 +30,15 @@ def test_out_of_one_sphere_straight_away_from_its_centre():
     assert not s.contains(q[None])[0]
 
 
+def test_from_just_inside_a_sphere_out_through_the_near_side():
+    """0.1 inside a ball's surface: the exit is 0.1 away along the outward normal, plus the margin; no direction
+    whose backward extension leaves the ball gives a nearer point."""
+    s = Sphere("s", [0.0, 0.0, 0.0], 5.0)
+    p = np.array([4.9, 0.0, 0.0])
+    q = escape_waypoint(p, [s], BOUNDS, margin=0.3)
+    assert np.allclose(q, [4.9 + 0.1 + 0.3, 0.0, 0.0], atol=1e-6)
+
+
 def test_out_of_a_box_through_its_nearest_face():
     b = Box("b", [-1.0, -3.0, -3.0], [4.0, 3.0, 3.0])
     q = escape_waypoint(np.array([0.0, 0.0, 0.0]), [b], BOUNDS, margin=0.1)

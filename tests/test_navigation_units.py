@@ -52,6 +52,21 @@ def test_one_state_in_the_plane_is_computed_in_floats():
     assert kinodynamic_distance(np.zeros(4), np.ones(4), 2) == 0.0
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+def test_a_batch_of_states_gets_the_distance_of_each(dim):
+    """(7) for one BVP start and a batch of states of any shape (a flight (N, n), the tube's (B, N, n)) is the
+    one-state value of each, in the plane and in space."""
+    rng = np.random.default_rng(dim)
+    n = 4 if dim == 2 else 6
+    a = rng.normal(size=n) * 5
+    for shape in ((7, n), (3, 5, n)):
+        b = rng.normal(size=shape) * 5
+        d = kinodynamic_distance(a, b, dim)
+        assert d.shape == shape[:-1]
+        want = np.array([kinodynamic_distance(a, x, dim) for x in b.reshape(-1, n)]).reshape(shape[:-1])
+        np.testing.assert_allclose(d, want, rtol=1e-12, atol=1e-12)
+
+
 def test_the_exit_distance_of_a_ball_near_its_edge():
     """Along a chord: the closed form sqrt(R^2 - |w|^2 + (u.w)^2) - u.w, also where it is below 1."""
     s = Sphere("s", [0.0, 0.0, 0.0], 1.0)
