@@ -353,3 +353,18 @@ def test_the_city_keeps_only_the_buildings_clear_of_every_endpoint():
     city = City([[-10, 110], [-30, 30], [0, 40]], {o.id: o for o in (near_start, near_goal, clear, edge)})
     out = clear_endpoints(city, ends, 2.0)
     assert sorted(out.present) == ["c", "d"] and out.requested == 2
+
+
+def test_a_vehicles_velocity_is_read_from_any_state_that_has_one():
+    """Fleet.move: the position is x[:3] and the velocity x[3:6] for a state of 6 entries or more (a plant with
+    further states, an acceleration say, keeps its velocity there); a 3-entry state or a hover has none."""
+    fleet = Fleet(2, [np.zeros(6), np.ones(6)], 0.5, 0.1)
+    fleet.move(0, np.arange(9.0))
+    assert fleet.pos[0].tolist() == [0.0, 1.0, 2.0] and fleet.vel[0].tolist() == [3.0, 4.0, 5.0]
+    fleet.move(0, np.arange(6.0) + 1)
+    assert fleet.vel[0].tolist() == [4.0, 5.0, 6.0]
+    fleet.move(0, np.arange(9.0), hover=True)
+    assert fleet.vel[0].tolist() == [0.0, 0.0, 0.0]
+    fleet.move(1, np.array([7.0, 8.0, 9.0]))
+    assert fleet.pos[1].tolist() == [7.0, 8.0, 9.0] and fleet.vel[1].tolist() == [0.0, 0.0, 0.0]
+
