@@ -156,6 +156,20 @@ def test_the_verdicts_ratio_to_the_defaults(dflt_events, ratio):
     v = search._verdict(_held(events=0.5), _held(events=dflt_events), "events", 0.95)
     assert v["objective_ratio_to_defaults"] == ratio
     assert v["holds"] == (dflt_events > 0.5)
+    assert v["objective_chosen"] == 0.5 and v["objective_defaults"] == dflt_events
+
+
+def test_the_verdict_reports_no_objective_for_defaults_that_have_none():
+    v = search._verdict(_held(events=0.5), _held(events=None), "events", 0.95)
+    assert v["objective_defaults"] is None and v["objective_chosen"] == 0.5 and v["objective_ratio_to_defaults"] is None
+
+
+def test_the_held_out_seeds_are_consecutive_after_the_offset():
+    """n held-out seeds seed + HELD_OUT_OFFSET + i, i < n: distinct, and apart from every search seed."""
+    for seed in (0, 3, 7, 100):
+        held = search.held_out_seeds(seed, 12)
+        assert held == list(range(seed + search.HELD_OUT_OFFSET, seed + search.HELD_OUT_OFFSET + 12))
+    assert search.held_out_seeds(5, 0) == []
 
 
 @pytest.mark.parametrize("zero, learner, same", [(1.0, 1.0, True), (1.009, 1.0, True), (1.02, 1.0, False),
@@ -177,6 +191,16 @@ def test_the_table_shows_each_rows_scores():
 
 def test_booleans_are_written_as_toml_booleans():
     assert output.dump_toml({"a": True, "b": False, "t": {"c": False}}) == "a = true\nb = false\n\n[t]\nc = false\n"
+
+
+def test_a_comment_line_takes_a_word_that_fills_it_to_99_characters_exactly():
+    """The width is 99 characters included: a word that makes the line exactly 99 long stays on it; a word too
+    long for any line stands alone on its own (no empty comment line before it)."""
+    assert output._header("a" * 97 + " b").splitlines() == ["# " + "a" * 97, "# b"]
+    assert output._header("a" * 50 + " " + "c" * 46 + " b").splitlines() == ["# " + "a" * 50 + " " + "c" * 46, "# b"]
+    assert output._header("a" * 50 + " " + "c" * 47).splitlines() == ["# " + "a" * 50, "# " + "c" * 47]
+    assert output._header("a" * 98 + " b").splitlines() == ["# " + "a" * 98, "# b"]
+    assert output._header("b " + "a" * 98).splitlines() == ["# b", "# " + "a" * 98]
 
 
 def test_the_header_is_filled_greedily_to_its_width():
@@ -364,7 +388,8 @@ def test_the_pareto_plot_draws_each_group_and_the_front_where_it_says(monkeypatc
 
 
 def test_the_pareto_plot_draws_thin_lines_and_small_legends_as_the_reports_figures_do(monkeypatch, tmp_path):
-    """The front and the 0.10 threshold at line width 0.8, each panel's legend at 7 pt."""
+    """The front and the 0.10 threshold at line width 0.8, each panel's legend at 7 pt, on a figure of
+    12 x 4.8 in; the defaults and the chosen point marked at 120 pt^2 in both panels, the candidates at 18."""
     figs = []
     monkeypatch.setattr(output, "save_png", lambda fig, path, dpi=None: figs.append(fig))
     cands = [dict(_scored(20.0, True, 1.2, 0.03), index=0)]
@@ -376,6 +401,10 @@ def test_the_pareto_plot_draws_thin_lines_and_small_legends_as_the_reports_figur
     limit = [ln for ln in ax1.lines if ln.get_label() == "gain error 0.10"][0]
     assert front.get_linewidth() == 0.8 and limit.get_linewidth() == 0.8 and list(limit.get_ydata()) == [0.1, 0.1]
     assert all(t.get_fontsize() == 7 for a in (ax0, ax1) for t in a.get_legend().get_texts())
+    assert figs[0].get_size_inches().tolist() == [12.0, 4.8]
+    for a in (ax0, ax1):
+        sizes = {c.get_label(): c.get_sizes().tolist() for c in a.collections}
+        assert sizes["defaults"] == [120.0] and sizes["converged at every search seed"] == [18.0], sizes
 
 
 def test_a_candidate_converged_at_each_of_many_seeds_is_feasible(monkeypatch):

@@ -53,10 +53,11 @@ MODEL_KNOWLEDGE = ("chosen by rrtqx-verify tune with model knowledge: every cons
                    "alpha_d and alpha_a are fractions of the bounds (42)-(43) (M, R and gamma only)")
 
 
-def _header() -> str:
-    words, lines, cur = MODEL_KNOWLEDGE.split(), [], "#"
+def _header(text: str = MODEL_KNOWLEDGE) -> str:
+    """``text`` as comment lines of at most 99 characters, filled greedily (a longer word alone on its line)."""
+    words, lines, cur = text.split(), [], "#"
     for w_ in words:
-        if len(cur) + len(w_) > 98:
+        if cur != "#" and len(cur) + len(w_) > 98:
             lines.append(cur)
             cur = "#"
         cur += " " + w_

@@ -117,6 +117,11 @@ def _mean(values: list) -> float | None:
     return float(np.mean(vals)) if len(vals) == len(values) and vals else None
 
 
+def held_out_seeds(seed: int, n: int) -> list[int]:
+    """The n seeds the chosen constants and the defaults are re-measured on: ``seed + HELD_OUT_OFFSET + i``."""
+    return [seed + HELD_OUT_OFFSET + i for i in range(n)]
+
+
 def _objective_value(score: dict[str, Any], objective: str) -> float:
     key = {"events": "events_per_horizon", "time": "time_to_converge", "cost": "cost_ratio"}[objective]
     v = score.get(key)
@@ -265,7 +270,7 @@ def _conclude(scenario, learner, objective, cands, defaults, search_seeds, held_
         "feasible": sum(c["feasible"] for c in cands), "defaults_feasible": bool(defaults["feasible"]),
         "defaults": defaults, "candidates": cands, "pareto_front": [ranked[i]["index"] for i in front],
         "model_knowledge": MODEL_KNOWLEDGE}
-    held = [seed + HELD_OUT_OFFSET + i for i in range(held_out)]
+    held = held_out_seeds(seed, held_out)
     out["held_out_seeds"] = held
     dref = dict(defaults, score=None)
     best = min(feas, key=lambda c: _sort_key(c["score"], objective)) if feas else None
