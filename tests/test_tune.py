@@ -46,6 +46,21 @@ def test_every_candidate_holds_the_bounds_it_is_drawn_inside(which):
             assert sc.game.dt <= c["dwell"] <= sc.problem.T / 20 * (1 + 1e-3)
 
 
+def test_the_drawn_constants_span_their_documented_ranges():
+    """alpha_a is drawn as a fraction in [0.05, 0.99] of the bound (43) and L as a multiple in [1, 10] of the
+    bound of Fact 1 (both bounds as check_conditions computes them): 60 draws stay inside and reach near both
+    ends of each range."""
+    sc = load_scenario("rover-di-game")
+    truth = condition_truth(sc)
+    fa, fl = [], []
+    for c in _sample(SearchSpace(sc, truth, "consistent"), 60, seed=4):
+        conds = {x.id: x for x in check_conditions(with_constants(sc, c, "consistent"), truth=truth)}
+        fa.append(c["alpha_a"] / conds["eq43.alpha_a"].rhs)
+        fl.append(c["L"] / conds["fact1.L"].rhs)
+    assert 0.05 * (1 - 1e-3) <= min(fa) < 0.15 and 0.9 < max(fa) <= 0.99, (min(fa), max(fa))
+    assert 1.0 <= min(fl) < 1.5 and 6.0 < max(fl) <= 10.0 * (1 + 1e-3), (min(fl), max(fl))
+
+
 def test_check_conditions_with_the_precomputed_truth_is_the_same():
     sc = load_scenario("rover-di-game")
     a = [c.as_dict() for c in check_conditions(sc)]

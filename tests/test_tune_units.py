@@ -159,6 +159,13 @@ def test_the_verdicts_ratio_to_the_defaults(dflt_events, ratio):
     assert v["objective_chosen"] == 0.5 and v["objective_defaults"] == dflt_events
 
 
+def test_chosen_constants_that_also_miss_the_share_must_beat_the_defaults_objective():
+    """Missing the share is excused against defaults that miss it only when the chosen constants reach it: with
+    both below it, chosen constants worse in the objective fail on both counts."""
+    v = search._verdict(_held(share=0.5, events=9.0), _held(share=0.5, events=1.0), "events", 0.95)
+    assert not v["holds"] and len(v["failures"]) == 2 and "do not beat the defaults" in v["failures"][1]
+
+
 def test_the_verdict_reports_no_objective_for_defaults_that_have_none():
     v = search._verdict(_held(events=0.5), _held(events=None), "events", 0.95)
     assert v["objective_defaults"] is None and v["objective_chosen"] == 0.5 and v["objective_ratio_to_defaults"] is None
